@@ -1,0 +1,1 @@
+"""Genetic-algorithm real-time glide guidance with point-mass prediction."""
