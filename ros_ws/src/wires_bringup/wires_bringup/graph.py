@@ -1,0 +1,365 @@
+"""The harness: run a set of WIRES nodes in one process (one executor) or as separate processes.
+
+    result = run_graph(scenario, nodes=("plant", "actuators", "controller"), processes=False)
+
+Every run uses its own ROS domain (`choose_domain_id`) and ROS_AUTOMATIC_DISCOVERY_RANGE =
+LOCALHOST, so parallel runs never cross-talk. The plant starts once every expected endpoint of
+the node set is discovered (WIRING), then the lockstep handshake drives the run; the run ends
+when the plant finishes (terminal altitude, duration, error) or `until` says so.
+In-process runs use rclpy.experimental.EventsExecutor (executor="events", default) or the
+SingleThreadedExecutor (executor="single"). Separate processes run the packages' console
+scripts from the venv (`<prefix>/lib/<package>/<executable> --ros-args -p scenario_file:=...`).
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.task import Future
+
+from wires_msgs.contract import TOPICS, decode_diagnostics, qos_profile
+from wires_msgs.scenario import Scenario, load_scenario, scenario_text
+from wires_msgs.timebase import seconds_to_ns
+
+NODE_NAMES = ("plant", "actuators", "controller", "guidance", "recorder")
+_DATA_TOPICS = tuple(k for k in TOPICS if not k.startswith("diagnostics_"))
+# Contract topic keys each node publishes and subscribes (what the plant waits for at start).
+WIRING = {
+    "plant": (("clock", "odometry", "navsat", "accel", "air_data", "wind"), ("surface_state",)),
+    "actuators": (("surface_state",), ("surface_command",)),
+    "controller": (("surface_command",), ("odometry", "air_data", "accel", "attitude_command")),
+    "guidance": (("attitude_command", "plan"), ("odometry", "navsat", "air_data", "wind")),
+    "recorder": ((), _DATA_TOPICS),
+}
+EXECUTABLES = {"plant": ("wires_plant", "plant_node"),
+               "actuators": ("wires_control", "actuators_node"),
+               "controller": ("wires_control", "controller_node"),
+               "guidance": ("wires_guidance", "guidance_node"),
+               "recorder": ("wires_msgs", "recorder_node")}
+DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
+STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
+_run_counter = itertools.count()
+
+
+@dataclass
+class RunResult:
+    final_time_s: float
+    terminated_reason: str
+    message_counts: dict          # topic name -> messages published (recorded in process mode)
+    wall_time_s: float            # from the plant's start to its end
+    steps: int
+    domain_id: int
+    mode: str                     # "in-process (EventsExecutor)" / "processes"
+    diagnostics: dict = field(default_factory=dict)   # node -> last health values
+    bag_dir: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return not self.terminated_reason.startswith("error")
+
+    @property
+    def steps_per_s(self) -> float:
+        return self.steps / self.wall_time_s if self.wall_time_s > 0 else 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.final_time_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
+
+
+def choose_domain_id(offset: int = 0) -> int:
+    """A ROS domain for this run, 1..101, from the pid and a per-process run counter."""
+    return 1 + (os.getpid() * 7 + next(_run_counter) * 13 + offset) % 101
+
+
+def expected_endpoints(nodes, extra_subscribers=()) -> dict:
+    """{topic name: (publishers, subscribers)} of the data topics used by the node set."""
+    counts = {}
+    for node in nodes:
+        publishes, subscribes = WIRING[node]
+        for key in publishes:
+            pubs, subs = counts.get(key, (0, 0))
+            counts[key] = (pubs + 1, subs)
+        for key in subscribes:
+            pubs, subs = counts.get(key, (0, 0))
+            counts[key] = (pubs, subs + 1)
+    for key in extra_subscribers:
+        pubs, subs = counts.get(key, (0, 0))
+        counts[key] = (pubs, subs + 1)
+    return {TOPICS[key].name: value for key, value in counts.items() if value[0] or value[1]}
+
+
+def _check_nodes(nodes) -> tuple:
+    nodes = tuple(nodes)
+    unknown = [n for n in nodes if n not in NODE_NAMES]
+    if unknown or "plant" not in nodes or len(set(nodes)) != len(nodes):
+        raise ValueError(f"nodes: {list(nodes)} must be distinct names from {list(NODE_NAMES)} "
+                         "and include 'plant'")
+    return nodes
+
+
+def _until_time(until) -> float | None:
+    return float(until) if isinstance(until, (int, float)) else None
+
+
+def _progress_values(values: dict) -> dict:
+    """Diagnostics values (text over the wire) back to numbers where they are numbers."""
+    result = {}
+    for key, value in values.items():
+        try:
+            result[key] = float(value)
+        except (TypeError, ValueError):
+            result[key] = value
+    return result
+
+
+# ---------------------------------------------------------------- in one process
+
+def _make_node(name, scenario, context, nodes, bag_dir):
+    if name == "plant":
+        from wires_plant.plant_node import PlantNode
+        return PlantNode(scenario=scenario, context=context,
+                         expected_endpoints=expected_endpoints(nodes))
+    if name == "actuators":
+        from wires_control.actuators_node import ActuatorsNode
+        return ActuatorsNode(scenario=scenario, context=context)
+    if name == "controller":
+        from wires_control.controller_node import ControllerNode
+        return ControllerNode(scenario=scenario, context=context,
+                              wait_for_guidance="guidance" in nodes)
+    if name == "guidance":
+        from wires_guidance.guidance_node import GuidanceNode
+        return GuidanceNode(scenario=scenario, context=context)
+    from wires_msgs.recorder_node import RecorderNode
+    return RecorderNode(output_dir=str(bag_dir), scenario_text=scenario_text(scenario),
+                        context=context)
+
+
+def _make_executor(kind: str, context):
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context), "EventsExecutor"
+    if kind == "single":
+        return SingleThreadedExecutor(context=context), "SingleThreadedExecutor"
+    raise ValueError(f"executor: {kind!r} not one of ['events', 'single']")
+
+
+def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, domain_id):
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    created = {}
+    try:
+        executor, executor_name = _make_executor(executor_kind, context)
+        for name in nodes:
+            created[name] = _make_node(name, scenario, context, nodes, bag_dir)
+            executor.add_node(created[name])
+        plant = created["plant"]
+        until_s = _until_time(until)
+        if until_s is not None:
+            plant.end_ns = min(plant.end_ns, seconds_to_ns(until_s))
+        done = Future()
+        clock = {}
+
+        def on_progress(node):
+            clock.setdefault("start", time.perf_counter())
+            values = node.diagnostic_values()
+            if progress is not None:
+                progress(values["time_s"], values.get("altitude_m", float("nan")), values)
+            if callable(until) and until(values["time_s"], values):
+                node.finish("until")
+
+        def on_finish(node):
+            clock["end"] = time.perf_counter()
+            done.set_result(node.terminated_reason)
+
+        plant.on_progress, plant.on_finish = on_progress, on_finish
+        executor.spin_until_future_complete(done)
+        drain_end = time.monotonic() + DRAIN_S
+        while time.monotonic() < drain_end:
+            executor.spin_once(timeout_sec=0.02)
+        reason = plant.terminated_reason
+        if reason.startswith("error: no surface_state"):
+            waiting = {n: node.waiting_for(plant.stamp_ns) for n, node in created.items()
+                       if hasattr(node, "waiting_for") and node.waiting_for(plant.stamp_ns)}
+            if waiting:
+                reason += f"; waiting for inputs: {waiting}"
+        counts = {}
+        for node in created.values():
+            for key, n in getattr(node, "published", {}).items():
+                counts[TOPICS[key].name] = counts.get(TOPICS[key].name, 0) + n
+        diagnostics = {name: node.health() for name, node in created.items()
+                       if hasattr(node, "health")}
+        return RunResult(final_time_s=plant.stamp_ns * 1e-9, terminated_reason=reason,
+                         message_counts=counts,
+                         wall_time_s=clock.get("end", 0.0) - clock.get("start", 0.0),
+                         steps=plant.k, domain_id=domain_id,
+                         mode=f"in-process ({executor_name})", diagnostics=diagnostics,
+                         bag_dir=str(bag_dir) if "recorder" in nodes else "")
+    finally:
+        for node in created.values():
+            node.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+# ---------------------------------------------------------------- separate processes
+
+def executable(name: str) -> Path:
+    """The console script of a node in this environment (<prefix>/lib/<package>/<exe>)."""
+    package, exe = EXECUTABLES[name]
+    path = Path(sys.prefix) / "lib" / package / exe
+    if not path.exists():
+        raise FileNotFoundError(f"{name}: console script {path} not found (run ./scripts/setup)")
+    return path
+
+
+def _yaml_list(items) -> str:
+    return "[" + ", ".join("'" + str(i).replace("'", "''") + "'" for i in items) + "]"
+
+
+def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=()) -> list:
+    """Command line of one node process."""
+    command = [str(executable(name)), "--ros-args", "-p", f"scenario_file:={scenario.source}"]
+    overrides = list(scenario.overrides) + list(extra_overrides)
+    if name == "recorder":
+        return command + ["-p", f"output_dir:={bag_dir}"]
+    if overrides:
+        command += ["-p", f"overrides:={_yaml_list(overrides)}"]
+    if name == "plant":
+        endpoints = expected_endpoints(nodes, extra_subscribers=_DATA_TOPICS)
+        command += ["-p", "expected_endpoints:=" + _yaml_list(
+            f"{topic}:{p}:{s}" for topic, (p, s) in endpoints.items())]
+    if name == "controller":
+        command += ["-p", f"wait_for_guidance:={'true' if 'guidance' in nodes else 'false'}"]
+    return command
+
+
+class _Observer(Node):
+    """The harness's view of a multi-process run: plant diagnostics and message counts."""
+
+    def __init__(self, context):
+        super().__init__("wires_harness", context=context)
+        self.plant = {}
+        self.counts = {}
+        self.finished_values = None
+        for key, topic in TOPICS.items():
+            self.counts[topic.name] = 0
+            qos = qos_profile(topic)
+            qos.depth = 1000
+            self.create_subscription(topic.msg_type, topic.name, self._counter(topic.name), qos,
+                                     raw=(key != "diagnostics_plant"))
+
+    def _counter(self, name):
+        def count(msg):
+            self.counts[name] += 1
+            if name == TOPICS["diagnostics_plant"].name:
+                for values in decode_diagnostics(msg).values():
+                    self.plant = _progress_values(values)
+                    if self.plant.get("finished") == "True":
+                        self.finished_values = self.plant
+        return count
+
+
+def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    until_s = _until_time(until)
+    extra = [f"simulation.duration_s={until_s}"] if until_s is not None else []
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    observer = _Observer(context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(observer)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    processes, logs = {}, {}
+    # the plant last, so that the others are up when it looks for its endpoints
+    order = [n for n in nodes if n != "plant"] + ["plant"]
+    try:
+        for name in order:
+            logs[name] = open(log_dir / f"{name}.log", "w")
+            processes[name] = subprocess.Popen(
+                node_command(name, scenario, nodes, bag_dir, extra), env=env,
+                stdout=logs[name], stderr=subprocess.STDOUT)
+        start = end = None
+        last_progress = -1.0
+        plant = processes["plant"]
+        while plant.poll() is None:
+            executor.spin_once(timeout_sec=0.05)
+            values = observer.plant
+            if values and values.get("time_s", -1.0) > last_progress:
+                last_progress = values["time_s"]
+                start = start or time.perf_counter()
+                if progress is not None:
+                    progress(values["time_s"], values.get("altitude_m", float("nan")), values)
+                if callable(until) and until(values["time_s"], values):
+                    plant.send_signal(signal.SIGINT)
+        end = time.perf_counter()
+        drain_end = time.monotonic() + DRAIN_S
+        while time.monotonic() < drain_end:
+            executor.spin_once(timeout_sec=0.02)
+        final = observer.finished_values or observer.plant
+        reason = final.get("terminated_reason", "") if final else ""
+        if not reason:
+            reason = "until" if callable(until) else (
+                f"error: plant exited with code {plant.returncode} "
+                f"(log {log_dir / 'plant.log'})")
+        return RunResult(
+            final_time_s=float(final.get("time_s", 0.0)) if final else 0.0,
+            terminated_reason=str(reason), message_counts=dict(observer.counts),
+            wall_time_s=(end - start) if start else 0.0,
+            steps=int(final.get("step", 0)) if final else 0, domain_id=domain_id,
+            mode="processes", diagnostics={"plant": final or {}},
+            bag_dir=str(bag_dir) if "recorder" in nodes else "")
+    finally:
+        _stop(processes)
+        for log in logs.values():
+            log.close()
+        observer.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+def _stop(processes):
+    for process in processes.values():
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + STOP_TIMEOUT_S
+    for process in processes.values():
+        try:
+            process.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+# ---------------------------------------------------------------- entry point
+
+def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), processes=False,
+              out_dir=None, progress=None, until=None, executor="events",
+              domain_id=None) -> RunResult:
+    """Run the node set on a scenario (a Scenario, a path, or None for the default).
+
+    progress(time_s, altitude_m, values) is called about once per simulated second (values: the
+    plant's diagnostics); `until` is a stop time [s] or a predicate until(time_s, values).
+    out_dir holds the bag (`bag/`, when the recorder runs) and the node logs (processes).
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    nodes = _check_nodes(nodes)
+    domain_id = choose_domain_id() if domain_id is None else int(domain_id)
+    if out_dir is None and (processes or "recorder" in nodes):
+        out_dir = tempfile.mkdtemp(prefix="wires_run_")
+    base = Path(out_dir) if out_dir else None
+    bag_dir = base / "bag" if base else None
+    if processes:
+        return _run_processes(scenario, nodes, bag_dir, progress, until, domain_id,
+                              base / "logs")
+    return _run_in_process(scenario, nodes, bag_dir, progress, until, executor, domain_id)

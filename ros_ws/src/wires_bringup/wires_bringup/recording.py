@@ -1,0 +1,130 @@
+"""Read a run's recording (rosbag2-style MCAP folder) into numpy arrays, with `rosbags` as an
+independent reader of what the recorder wrote. Used by the report, the summary and the
+along-flight linearization; it reads nothing but the recording.
+"""
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from mcap.reader import make_reader
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
+
+from wires_msgs.contract import TOPICS
+
+_TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+_KEY_OF_TOPIC = {topic.name: key for key, topic in TOPICS.items()}
+
+
+def _stamp_ns(header) -> int:
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
+def _vec(v) -> tuple:
+    return (v.x, v.y, v.z)
+
+
+@dataclass
+class Series:
+    """One topic as arrays: `t` [s] and named columns."""
+    t: np.ndarray
+    columns: dict
+
+    def __getitem__(self, name):
+        return self.columns[name]
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class Recording:
+    series: dict                       # topic key -> Series
+    plans: list                        # [(stamp_s, times_s (N,), positions_ned (N, 3))]
+    diagnostics: dict                  # node -> [(t_s, {key: text})]
+    counts: dict                       # topic name -> message count
+    metadata: dict = field(default_factory=dict)   # MCAP metadata records {name: {k: v}}
+    attachments: dict = field(default_factory=dict)  # name -> bytes
+
+
+def _extract(key, msg):
+    """(stamp_ns, {column: values}) of one decoded message."""
+    if key == "clock":
+        return msg.clock.sec * 1_000_000_000 + msg.clock.nanosec, {}
+    if key == "odometry":
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        return _stamp_ns(msg.header), {
+            "position_ned": _vec(p), "quaternion_wxyz": (o.w, o.x, o.y, o.z),
+            "velocity_body": _vec(msg.twist.twist.linear),
+            "rates_body": _vec(msg.twist.twist.angular)}
+    if key == "navsat":
+        return _stamp_ns(msg.header), {"latitude_deg": msg.latitude,
+                                       "longitude_deg": msg.longitude, "height_m": msg.altitude}
+    if key == "accel":
+        return _stamp_ns(msg.header), {"specific_force_body": _vec(msg.accel.linear),
+                                       "angular_accel_body": _vec(msg.accel.angular)}
+    if key == "wind":
+        return _stamp_ns(msg.header), {"wind_ned": _vec(msg.vector)}
+    if TOPICS[key].names:
+        columns = dict(zip(msg.name, msg.position))
+        columns.update({f"{name}_rate": v for name, v in zip(msg.name, msg.velocity)})
+        return _stamp_ns(msg.header), columns
+    raise KeyError(key)
+
+
+def _open_reader(run_dir: Path):
+    if (run_dir / "metadata.yaml").exists():
+        return Reader(run_dir)
+    files = sorted(run_dir.glob("*.mcap"))       # a recorder that never closed
+    if not files:
+        raise FileNotFoundError(f"no recording (metadata.yaml or *.mcap) in {run_dir}")
+    return Reader(files[0])
+
+
+def _mcap_records(run_dir: Path):
+    metadata, attachments = {}, {}
+    for path in sorted(run_dir.glob("*.mcap")):
+        with open(path, "rb") as stream:
+            reader = make_reader(stream)
+            try:
+                for record in reader.iter_metadata():
+                    metadata[record.name] = dict(record.metadata)
+                for record in reader.iter_attachments():
+                    attachments[record.name] = bytes(record.data)
+            except Exception:          # an unclosed file has no summary to index them
+                pass
+    return metadata, attachments
+
+
+def load_recording(run_dir) -> Recording:
+    run_dir = Path(run_dir)
+    rows, plans, diagnostics, counts = {}, [], {}, {}
+    with _open_reader(run_dir) as reader:
+        for connection, _log_time, raw in reader.messages():
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+            key = _KEY_OF_TOPIC.get(connection.topic)
+            if key is None:
+                continue
+            msg = _TYPESTORE.deserialize_cdr(raw, connection.msgtype)
+            if key == "plan":
+                times = np.array([_stamp_ns(p.header) for p in msg.poses]) * 1e-9
+                positions = np.array([_vec(p.pose.position) for p in msg.poses]).reshape(-1, 3)
+                plans.append((_stamp_ns(msg.header) * 1e-9, times, positions))
+            elif key.startswith("diagnostics_"):
+                node = key.removeprefix("diagnostics_")
+                for status in msg.status:
+                    values = {kv.key: kv.value for kv in status.values}
+                    values["message"] = status.message
+                    values["level"] = int(status.level)
+                    diagnostics.setdefault(node, []).append((_stamp_ns(msg.header) * 1e-9, values))
+            else:
+                stamp, columns = _extract(key, msg)
+                rows.setdefault(key, []).append((stamp, columns))
+    series = {}
+    for key, entries in rows.items():
+        t = np.array([stamp for stamp, _ in entries], dtype=float) * 1e-9
+        names = entries[0][1].keys()
+        series[key] = Series(t, {name: np.array([c.get(name, np.nan) for _, c in entries],
+                                                dtype=float) for name in names})
+    metadata, attachments = _mcap_records(run_dir)
+    return Recording(series, plans, diagnostics, counts, metadata, attachments)

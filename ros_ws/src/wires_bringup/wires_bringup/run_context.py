@@ -1,0 +1,56 @@
+"""What a run was asked to do, recovered from its scenario (the one stored in the recording)."""
+from dataclasses import dataclass
+import math
+
+import yaml
+
+from wires_bringup.summary import FlightGoal, geodetic_to_ned
+from wires_msgs.scenario import Scenario, scenario_from_dict
+from wires_plant.vehicle import VehicleParameters
+
+
+def flight_goal(scenario: Scenario) -> FlightGoal:
+    initial, target = scenario.plant.initial, scenario.guidance.target
+    control, guidance = scenario.control, scenario.guidance
+    omega = 2.0 * math.pi * control.omega_hz
+    # the attitude loop settles in ~4/(zeta omega); the command filter adds ~4 tau
+    settle = 4.0 / (control.zeta * omega) + 4.0 * guidance.filter_time_constant_s
+    return FlightGoal(
+        origin_latitude=math.radians(initial.latitude_deg),
+        origin_longitude=math.radians(initial.longitude_deg),
+        origin_height=initial.altitude_m,
+        target_latitude=math.radians(target.latitude_deg),
+        target_longitude=math.radians(target.longitude_deg),
+        target_heading=math.radians(target.heading_deg),
+        surface_limit=math.radians(control.command_limit_deg),
+        settle_time_s=settle)
+
+
+@dataclass
+class RunContext:
+    scenario: Scenario
+    goal: FlightGoal
+    vehicle: VehicleParameters
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> "RunContext":
+        vehicle = VehicleParameters.load(scenario.resolve_path(scenario.plant.vehicle_file))
+        return cls(scenario, flight_goal(scenario), vehicle)
+
+    @classmethod
+    def from_recording(cls, recording) -> "RunContext":
+        name = recording.metadata.get("wires", {}).get("scenario_file")
+        text = recording.attachments.get(name) if name else None
+        if text is None:
+            raise ValueError("recording holds no scenario attachment: cannot interpret it")
+        return cls.from_scenario(scenario_from_dict(yaml.safe_load(text.decode("utf-8"))))
+
+    @property
+    def target_ne(self):
+        goal = self.goal
+        return geodetic_to_ned(goal.target_latitude, goal.target_longitude, 0.0, goal)[:2]
+
+    def eigenvalues(self, recording) -> dict:
+        """Design, ATF and closed-loop eigenvalues along the recorded flight (section 5.3)."""
+        from wires_control.analysis.linearize import eigenvalues_along_recording
+        return eigenvalues_along_recording(recording, self.scenario)

@@ -1,0 +1,138 @@
+"""Figures of merit of a run, computed from its recording (summary.json)."""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from wires_plant.frames import dcm_ecef_to_ned, geodetic_to_ecef, quat_to_euler
+
+STANDARD_GRAVITY = 9.80665
+
+
+@dataclass(frozen=True)
+class FlightGoal:
+    """What the flight was asked to do (from the scenario), SI units and radians."""
+    origin_latitude: float
+    origin_longitude: float
+    origin_height: float
+    target_latitude: float
+    target_longitude: float
+    target_heading: float
+    surface_limit: float
+    settle_time_s: float
+
+
+def geodetic_to_ned(latitude, longitude, height, goal: FlightGoal):
+    """NED position [m] of a geodetic point relative to the scenario origin."""
+    origin = geodetic_to_ecef(goal.origin_latitude, goal.origin_longitude, goal.origin_height)
+    delta = geodetic_to_ecef(latitude, longitude, height) - origin
+    return dcm_ecef_to_ned(goal.origin_latitude, goal.origin_longitude) @ delta
+
+
+def wrap_angle(angle):
+    """Angle wrapped to [-pi, pi)."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def settled_mask(t, events, settle_time_s):
+    """True where no event (start, re-plan) happened within the last settle_time_s."""
+    mask = np.ones_like(t, dtype=bool)
+    for event in events:
+        mask &= ~((t >= event) & (t < event + settle_time_s))
+    return mask
+
+
+def _error_stats(error):
+    if error.size == 0:
+        return {"rms_deg": None, "max_deg": None}
+    return {"rms_deg": math.degrees(float(np.sqrt(np.mean(error**2)))),
+            "max_deg": math.degrees(float(np.max(np.abs(error))))}
+
+
+def tracking(recording, goal: FlightGoal, replan_times):
+    """RMS and max alpha/beta/bank error once each command has settled."""
+    command, air, odometry = (recording.series.get(k) for k in
+                              ("attitude_command", "air_data", "odometry"))
+    if command is None or air is None or odometry is None or len(command) == 0:
+        return {}
+    roll = np.array([quat_to_euler(q)[0] for q in odometry["quaternion_wxyz"]])
+    actual = {"alpha": np.interp(command.t, air.t, air["alpha"]),
+              "beta": np.interp(command.t, air.t, air["beta"]),
+              "bank": np.interp(command.t, odometry.t, np.unwrap(roll))}
+    mask = settled_mask(command.t, [command.t[0], *replan_times], goal.settle_time_s)
+    result = {"settle_time_s": goal.settle_time_s, "samples": int(mask.sum())}
+    for axis in ("alpha", "beta", "bank"):
+        error = wrap_angle(actual[axis] - command[axis])
+        result[axis] = _error_stats(error[mask])
+    return result
+
+
+def saturation_fractions(recording, goal: FlightGoal):
+    """Fraction of surface commands at the command limit, per surface."""
+    commands = recording.series.get("surface_command")
+    if commands is None or len(commands) == 0:
+        return {}
+    return {name: float(np.mean(np.abs(values) >= goal.surface_limit * (1.0 - 1e-9)))
+            for name, values in commands.columns.items() if not name.endswith("_rate")}
+
+
+def load_factors(recording):
+    accel = recording.series.get("accel")
+    if accel is None or len(accel) == 0:
+        return {"max_load_factor": None, "max_axial_load_factor": None}
+    force = accel["specific_force_body"]
+    return {"max_load_factor": float(np.max(np.linalg.norm(force, axis=1)) / STANDARD_GRAVITY),
+            "max_axial_load_factor": float(np.max(np.abs(force[:, 0])) / STANDARD_GRAVITY)}
+
+
+def terminal_errors(recording, goal: FlightGoal):
+    """Miss distance (horizontal, to the target) and heading error at the last recorded state."""
+    navsat, air = recording.series.get("navsat"), recording.series.get("air_data")
+    if navsat is None or len(navsat) == 0:
+        return {"miss_distance_m": None, "final_heading_error_deg": None}
+    last = -1
+    here = geodetic_to_ned(math.radians(navsat["latitude_deg"][last]),
+                           math.radians(navsat["longitude_deg"][last]), 0.0, goal)
+    target = geodetic_to_ned(goal.target_latitude, goal.target_longitude, 0.0, goal)
+    result = {"miss_distance_m": float(np.hypot(*(here - target)[:2])),
+              "final_position_ned_m": [float(v) for v in here[:2]],
+              "target_position_ned_m": [float(v) for v in target[:2]],
+              "final_heading_error_deg": None}
+    if air is not None and len(air):
+        result["final_heading_error_deg"] = math.degrees(
+            float(wrap_angle(air["course"][last] - goal.target_heading)))
+    return result
+
+
+def guidance_figures(recording):
+    """Re-plan count and re-plan wall times from the guidance diagnostics."""
+    entries = recording.diagnostics.get("guidance", [])
+    walls = {}
+    for _t, values in entries:
+        if "replan_count" in values and "replan_wall_s" in values:
+            walls[int(values["replan_count"])] = float(values["replan_wall_s"])
+    times = np.array(list(walls.values()))
+    return {"replans": len(recording.plans),
+            "replan_wall_s": {"median": float(np.median(times)) if times.size else None,
+                              "max": float(np.max(times)) if times.size else None}}
+
+
+def summarize(recording, goal: FlightGoal, terminated_reason: str, wall_time_s: float,
+              complete: bool = True) -> dict:
+    odometry = recording.series.get("odometry")
+    flight_time = float(odometry.t[-1] - odometry.t[0]) if odometry is not None and len(odometry) else 0.0
+    replan_times = [stamp for stamp, _, _ in recording.plans]
+    summary = {
+        "terminated_reason": terminated_reason,
+        "recording_complete": complete,
+        "flight_time_s": flight_time,
+        "wall_time_s": wall_time_s,
+        "real_time_factor": flight_time / wall_time_s if wall_time_s > 0 else None,
+    }
+    summary.update(terminal_errors(recording, goal))
+    summary["guidance"] = guidance_figures(recording)
+    summary["tracking"] = tracking(recording, goal, replan_times)
+    summary["saturation_fraction"] = saturation_fractions(recording, goal)
+    summary.update(load_factors(recording))
+    summary["message_counts"] = dict(sorted(recording.counts.items()))
+    return summary

@@ -1,0 +1,100 @@
+"""Pseudo-inputs: PD (4.2-23/24), PID (D-47/D-49) gains, discrete and continuous forms, anti-windup."""
+import math
+
+import numpy as np
+import pytest
+
+from wires_control.pseudo_inputs import (PDPseudoInput, PIDPseudoInput, pd_gains, pid_gains,
+                                         ziegler_nichols_gains)
+
+ZETA = 1.0 / math.sqrt(2.0)
+OMEGAS = np.array([2 * math.pi * 1.0, 2 * math.pi * 0.8, 2 * math.pi * 0.4])   # alpha, beta, bank
+
+
+def test_pd_law_vectorised_over_three_axes_and_single_axis():
+    law = PDPseudoInput(OMEGAS, ZETA)
+    y, y_dot, y_com = np.array([0.1, -0.02, 0.3]), np.array([0.5, 0.1, -0.2]), np.array([0.2, 0.0, 0.0])
+    expected = -OMEGAS ** 2 * (y - y_com) - 2 * ZETA * OMEGAS * y_dot          # (4.2-23/24)
+    np.testing.assert_allclose(law.step(0.01, y, y_dot, y_com), expected, rtol=1e-15)
+    single = PDPseudoInput(OMEGAS[0], ZETA)
+    assert single.compute(y[0], y_dot[0], y_com[0]) == pytest.approx(expected[0], rel=1e-15)
+    for (n_com, n_fb, den), omega in zip(law.polynomials(), OMEGAS):
+        np.testing.assert_allclose(n_fb, [2 * ZETA * omega, omega ** 2])
+        np.testing.assert_allclose(n_com, [omega ** 2])
+
+
+def test_pd_ideal_transfer_has_the_design_poles():
+    num, den = PDPseudoInput(OMEGAS[1], ZETA).ideal_transfer()
+    poles = np.roots(den)
+    np.testing.assert_allclose(np.abs(poles), OMEGAS[1], rtol=1e-12)
+    np.testing.assert_allclose(-poles.real / np.abs(poles), ZETA, rtol=1e-12)
+    assert np.polyval(num, 0) / np.polyval(den, 0) == pytest.approx(1.0)
+
+
+def test_pid_gains_place_the_pole_at_0161_omega():
+    kp, ki, kd = pid_gains(OMEGAS, ZETA)
+    for i, omega in enumerate(OMEGAS):
+        poles = np.sort_complex(np.roots([1.0, kd[i], kp[i], ki[i]]))           # (D-48) denominator
+        real = poles[np.abs(poles.imag) < 1e-9]
+        assert real[0] == pytest.approx(-0.161 * omega, rel=1e-9)               # (D-6): s + T
+        pair = poles[np.abs(poles.imag) > 1e-9]
+        np.testing.assert_allclose(np.abs(pair), omega, rtol=1e-9)
+        np.testing.assert_allclose(-pair.real / np.abs(pair), ZETA, rtol=1e-9)
+
+
+def test_ziegler_nichols_table_d2_corrected():
+    omega = 3.0
+    kp, ki, kd = ziegler_nichols_gains(omega)
+    period = 2 * math.pi / omega
+    assert kp == pytest.approx(0.6 * omega ** 2)
+    assert kp / ki == pytest.approx(0.5 * period)                               # T_I = 0.5 T_C
+    assert kd / kp == pytest.approx(0.125 * period)                             # T_D = 0.125 T_C
+
+
+def test_pid_discrete_integrator_clamp_and_continuous_form():
+    pid = PIDPseudoInput(OMEGAS, ZETA, integrator_limit=[1.0, 0.05, 1.0])
+    error = np.array([0.1, 0.1, -0.2])
+    for _ in range(100):
+        v = pid.step(0.01, error, 0.0, 0.0)
+    np.testing.assert_allclose(pid.integral, [0.1, 0.05, -0.2], rtol=1e-12)    # Euler; clamp on axis 2
+    held = np.array([0.099, 0.05, -0.198])                                       # state before the last step
+    np.testing.assert_allclose(v, -pid.kp * error - pid.ki * held, rtol=1e-12)
+    rate = pid.integral_derivative(error, 0.0, pid.integral)
+    np.testing.assert_allclose(rate, [0.1, 0.0, -0.2])                          # no outward motion at the limit
+    pid.reset()
+    assert np.all(pid.integral == 0.0)
+
+
+def _double_integrator_overshoot(anti_windup, v_max, dt=1e-3, duration=15.0):
+    """y'' = sat(v): the saturation an inversion sees when the surfaces hit their stops."""
+    pid = PIDPseudoInput(OMEGAS[0], ZETA)
+    y = y_dot = peak = 0.0
+    for _ in range(int(duration / dt)):
+        v = pid.compute(y, y_dot, 1.0)
+        achieved = float(np.clip(v, -v_max, v_max))
+        pid.advance(dt, y, 1.0, v, achieved if anti_windup else None)
+        y_dot += dt * achieved
+        y += dt * y_dot
+        peak = max(peak, y)
+    return 100.0 * (peak - 1.0), abs(y - 1.0)
+
+
+def test_back_calculation_prevents_windup_and_is_inert_without_saturation():
+    wound, _ = _double_integrator_overshoot(False, v_max=3.0)
+    protected, final_error = _double_integrator_overshoot(True, v_max=3.0)
+    assert wound > 80.0                      # measured 93 %: the winding of the thesis's PID run
+    assert protected < 10.0 and final_error < 1e-6       # measured 5.9 %
+    free = _double_integrator_overshoot(False, v_max=1e3)[0]
+    assert _double_integrator_overshoot(True, v_max=1e3)[0] == pytest.approx(free, abs=1e-12)
+    assert free == pytest.approx(20.0, abs=0.3)          # the 20 % design (Euler, dt 1 ms)
+
+
+def test_validation_names_the_argument():
+    with pytest.raises(ValueError, match="omega"):
+        PDPseudoInput(-1.0, ZETA)
+    with pytest.raises(ValueError, match="zeta"):
+        PIDPseudoInput(1.0, [0.7, np.nan])
+    with pytest.raises(ValueError, match="integrator_limit"):
+        PIDPseudoInput(1.0, ZETA, integrator_limit=0.0)
+    with pytest.raises(ValueError, match="dt"):
+        PIDPseudoInput(1.0, ZETA).advance(0.0, 0.1, 0.0)

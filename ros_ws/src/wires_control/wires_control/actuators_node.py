@@ -1,0 +1,87 @@
+"""Actuators node: the servo bank (wires_control.servo) between surface command and surface state.
+
+Lockstep (docs/DESIGN.md section 4): a command stamped t_k is answered with the surface state at
+t_k; the servos then hold that command (zero-order hold) over the next step. The servos are
+advanced lazily, from their time to the stamp of the next command, in whole loop steps, so the
+same code serves real-time runs where commands can arrive late or be skipped.
+"""
+import functools
+import math
+
+import numpy as np
+
+from wires_control.servo import ServoBank, SurfaceConfig
+from wires_msgs.contract import SURFACE_NAMES, decode_named_values, encode_named_values
+from wires_msgs.node_base import WiresNode, run_standalone
+
+
+def servo_bank(scenario) -> ServoBank:
+    """The servo bank of a scenario's `actuators` section (failures scheduled)."""
+    a = scenario.actuators
+    order = 2 if a.model == "second_order" else 1
+    travel = {"elevon_left": a.elevon_travel_deg, "elevon_right": a.elevon_travel_deg,
+              "rudder": a.rudder_travel_deg}
+    configs = [SurfaceConfig(name=name, order=order, frequency_hz=a.omega_hz, damping=a.zeta,
+                             time_constant_s=a.time_constant_s,
+                             command_limit_rad=math.radians(travel[name]),
+                             travel_limit_rad=math.radians(travel[name]),
+                             rate_limit_rps=math.radians(a.rate_limit_dps))
+               for name in SURFACE_NAMES]
+    bank = ServoBank(configs)
+    for failure in a.failures:
+        bank.set_failure(failure.surface, failure.mode, failure.time_s, failure.direction)
+    return bank
+
+
+class ActuatorsNode(WiresNode):
+    NODE_NAME = "actuators"
+    DIAGNOSTICS_KEY = "diagnostics_actuators"
+
+    def __init__(self, scenario=None, context=None, **kwargs):
+        super().__init__(scenario, context, **kwargs)
+        self.servos = servo_bank(self.scenario)
+        self._travel = np.array([c.travel_limit_rad for c in self.servos.configs])
+        self._command = np.zeros(len(SURFACE_NAMES))
+        self._servo_ns = None                # time of the servo state
+        self._answered = (None, None)        # (stamp, message) of the last answer
+        self._steps = self._at_stop_steps = 0
+        self.publisher("surface_state")
+        self.subscribe("surface_command",
+                       functools.partial(decode_named_values, "surface_command"),
+                       self._on_command)
+
+    def _on_command(self, command):
+        stamp = command.stamp_ns
+        if stamp == self._answered[0]:                    # lockstep retransmission
+            self.publish("surface_state", self._answered[1])
+            return
+        if self._servo_ns is None:                        # first command: servo clock = stamp
+            self._servo_ns = stamp
+            self.servos.reset(time=stamp * 1e-9)
+        while self._servo_ns < stamp:                     # zero-order hold of the last command
+            self.servos.step(self.dt, self._command)
+            self._servo_ns += self.step_ns
+        state = self.servos.state
+        msg = encode_named_values("surface_state", stamp, state.position, state.rate)
+        self.publish("surface_state", msg)
+        self._answered = (stamp, msg)
+        self._command = command.position
+        self._steps += 1
+        self._at_stop_steps += int(np.any(np.abs(state.position) >= self._travel))
+        self.advance(stamp)
+
+    def diagnostic_values(self) -> dict:
+        state = self.servos.state
+        values = {f"{name}.position_deg": math.degrees(p)
+                  for name, p in zip(SURFACE_NAMES, state.position)}
+        values["steps"] = self._steps
+        values["steps_at_travel_stop"] = self._at_stop_steps
+        return values
+
+
+def main(args=None):
+    return run_standalone(ActuatorsNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

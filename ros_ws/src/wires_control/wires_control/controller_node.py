@@ -1,0 +1,160 @@
+"""Controller node: odometry, air data, accel and attitude command -> surface command.
+
+Law `hdi`: the three-axis HDI AttitudeController (wires_control.hdi). Law `sas`: the TM-600 pitch
+SAS u = K_q (q + T_q q_dot) on the elevons (wires_control.sas), lateral surfaces at zero.
+
+Lockstep (docs/DESIGN.md section 4): computes once it holds odometry, air data, accel and (when
+a guidance node is in the graph, `wait_for_guidance`) the attitude command all stamped t_k, and
+publishes the surface command stamped t_k; a repeated stamp re-sends the cached command. Real
+time: computes on every odometry with the latest inputs. Without a fresh attitude command
+(older than simulation.stale_after_s, or no guidance node) it holds the safe command: wings
+level at control.safe_alpha_deg.
+"""
+import functools
+import math
+
+import numpy as np
+
+from wires_control.hdi import AttitudeController, AttitudeControllerConfig, limit_surfaces
+from wires_control.sas import PitchSAS
+from wires_msgs.contract import (SURFACE_NAMES, decode_accel, decode_named_values,
+                                 decode_odometry, encode_named_values)
+from wires_msgs.node_base import WiresNode, run_standalone
+from wires_plant.aero_database import AeroDatabase
+from wires_plant.airframe import AirPoint
+from wires_plant.atmosphere import G0
+from wires_plant.frames import quat_to_euler
+from wires_plant.vehicle import VehicleParameters
+
+# air_data position[] indices (contract AIR_DATA_NAMES)
+AIRSPEED, ALPHA, BETA, MACH, _, DENSITY = range(6)
+LOCKSTEP_INPUTS = ("odometry", "air_data", "accel")
+
+
+def attitude_controller_config(scenario) -> AttitudeControllerConfig:
+    """The HDI settings of a scenario's `control` section (per-axis values override)."""
+    c = scenario.control
+    omega = [c.axes[a].omega_hz if c.axes[a].omega_hz is not None else c.omega_hz
+             for a in ("alpha", "beta", "bank")]
+    zeta = [c.axes[a].zeta if c.axes[a].zeta is not None else c.zeta
+            for a in ("alpha", "beta", "bank")]
+    return AttitudeControllerConfig.from_mapping({
+        "surface_limit_deg": c.command_limit_deg,
+        "max_condition_number": c.singularity_condition_max,
+        "inversion_neglect": list(c.neglect),
+        "pseudo_input": {"law": c.pseudo_input, "omega_hz": omega, "zeta": zeta,
+                         "integrator_limit_deg_s": c.pid_integrator_limit_deg_s},
+    })
+
+
+class ControllerNode(WiresNode):
+    NODE_NAME = "controller"
+    DIAGNOSTICS_KEY = "diagnostics_control"
+
+    def __init__(self, scenario=None, context=None, wait_for_guidance=None, **kwargs):
+        super().__init__(scenario, context, **kwargs)
+        self.declare_parameter("wait_for_guidance", True)
+        if wait_for_guidance is None:
+            wait_for_guidance = self.get_parameter("wait_for_guidance").value
+        self.wait_for_guidance = bool(wait_for_guidance) and self.lockstep
+        c = self.scenario.control
+        self.law = c.law
+        self.limit = math.radians(c.command_limit_deg)
+        self.safe_command = np.array([math.radians(c.safe_alpha_deg), 0.0,
+                                      math.radians(c.safe_bank_deg)])
+        if self.law == "hdi":
+            vehicle = VehicleParameters.load(self.scenario.resolve_path(
+                self.scenario.plant.vehicle_file))
+            db = AeroDatabase.load(self.scenario.resolve_path(
+                self.scenario.plant.aero_database_dir))
+            self.controller = AttitudeController(attitude_controller_config(self.scenario),
+                                                 vehicle, db)
+        else:
+            self.sas = PitchSAS(c.sas.gain_kq, c.sas.lead_tq_s)
+        self._x1 = np.zeros(8)
+        self._answered = (None, None)
+        self._counts = {"steps": 0, "safe_command_steps": 0, "saturated_steps": 0,
+                        "singular_steps": 0}
+        self._last_diag = {}
+        self.publisher("surface_command")
+        self.odometry = self.subscribe("odometry", decode_odometry, self._on_input)
+        self.air_data = self.subscribe("air_data",
+                                       functools.partial(decode_named_values, "air_data"),
+                                       self._on_input)
+        self.accel = self.subscribe("accel", decode_accel, self._on_input)
+        self.command = self.subscribe("attitude_command",
+                                      functools.partial(decode_named_values, "attitude_command"),
+                                      self._on_input)
+
+    def waiting_for(self, stamp_ns) -> list:
+        """Inputs not yet held at stamp_ns (for lockstep timeout messages)."""
+        keys = LOCKSTEP_INPUTS + (("attitude_command",) if self.wait_for_guidance else ())
+        return [key for key in keys if not self.inputs[key].has(stamp_ns)]
+
+    def _on_input(self, value):
+        if value.stamp_ns == self._answered[0]:          # lockstep retransmission
+            self.publish("surface_command", self._answered[1])
+            return
+        stamp = self.odometry.stamp_ns
+        if stamp is None or (self._answered[0] is not None and stamp <= self._answered[0]):
+            return
+        if self.lockstep:
+            if self.waiting_for(stamp):
+                return
+        elif value is not self.odometry.value or self.air_data.value is None \
+                or self.accel.value is None:
+            return                                       # real time: compute on odometry
+        self._compute(stamp)
+
+    def _attitude_command(self, stamp) -> np.ndarray:
+        if self.wait_for_guidance:
+            return self.command.value.position
+        if self.command.value is None or self.command.is_stale(stamp):
+            self._counts["safe_command_steps"] += 1
+            return self.safe_command
+        return self.command.value.position
+
+    def _compute(self, stamp):
+        odometry, air = self.odometry.value, self.air_data.value.position
+        if self.law == "hdi":
+            roll, pitch, _ = quat_to_euler(odometry.quaternion_wxyz)
+            x1 = self._x1
+            x1[0:3] = air[AIRSPEED], air[ALPHA], air[BETA]
+            x1[3:6] = odometry.rates_body
+            x1[6:8] = roll, pitch
+            speed_of_sound = air[AIRSPEED] / air[MACH] if air[MACH] > 0.0 else 0.0
+            point = AirPoint(air[DENSITY], speed_of_sound, G0)
+            surfaces, diag = self.controller.compute(x1, point, self._attitude_command(stamp),
+                                                     self.dt)
+            self._counts["saturated_steps"] += int(np.any(diag["saturated"]))
+            self._counts["singular_steps"] += int(diag["fallback_used"])
+            self._last_diag = diag
+        else:
+            q, q_dot = odometry.rates_body[1], self.accel.value.angular_accel_body[1]
+            surfaces, _, saturated = limit_surfaces((0.0, self.sas.command(q, q_dot), 0.0),
+                                                    self.limit)
+            self._counts["saturated_steps"] += int(np.any(saturated))
+        msg = encode_named_values("surface_command", stamp, surfaces)
+        self.publish("surface_command", msg)
+        self._answered = (stamp, msg)
+        self._counts["steps"] += 1
+        self.advance(stamp)
+
+    def diagnostic_values(self) -> dict:
+        values = dict(self._counts)
+        values["law"] = self.law
+        if self._last_diag:
+            values["condition_number"] = float(self._last_diag["condition_number"])
+            values["fallback_used"] = bool(self._last_diag["fallback_used"])
+            raw = self._last_diag["surface_command_raw"]
+            values.update({f"{name}.raw_command_deg": math.degrees(v)
+                           for name, v in zip(SURFACE_NAMES, raw)})
+        return values
+
+
+def main(args=None):
+    return run_standalone(ControllerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,255 @@
+"""Hierarchical dynamic inversion (HDI) of the 3-input/3-output attitude loop, thesis section 5.2.
+
+Layer 1 is the airframe x1 = [Vc, alpha, beta, P, Q, R, Phi, Theta] (5.2-1), its outputs
+y1 = h1(x1) = [alpha, beta, Phi] (5.2-1-b) have relative degree 2 in y2 = [delta_a, delta_e,
+delta_r] once the inversion model neglects the surfaces' lift and drag (5.2-6). The law is
+    y2_com = [L_G L_f h]^-1 (v - L_f^2 h)                                            (5.2-16)
+with v from the pseudo-inputs (5.2-19). The Lie derivatives are not re-derived here: they are
+computed from the one airframe model (wires_plant.airframe) by central differences, so the law
+follows the model exactly; tests compare them with the thesis's closed forms (5.2-14).
+
+The generic function `relative_degree_two_terms` works for any state model x_dot = f(x) + G(x) u
+and any outputs that are states of relative degree 2; the chapter-4 single-input law is its
+special case (one output, one input).
+"""
+from dataclasses import dataclass, field
+from importlib import resources
+import math
+
+import numpy as np
+import yaml
+
+from wires_plant.aero_database import AeroDatabase
+from wires_plant.airframe import AirframeOptions, airframe_derivative
+from wires_plant.surfaces import mix, unmix
+from wires_plant.vehicle import VehicleParameters
+from wires_control.pseudo_inputs import PDPseudoInput, PIDPseudoInput
+
+OUTPUT_INDICES = (1, 2, 6)          # y1 = [alpha, beta, Phi] in x1 (5.2-1-b)
+# State scale of x1 for the difference steps: [m/s, rad, rad, rad/s x3, rad x2]
+STATE_SCALE = np.array([100.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+DIFFERENCE_STEP = 1.0e-5            # scaled step of the central differences (~eps^(1/3))
+
+
+@dataclass(frozen=True)
+class InversionTerms:
+    """Lie derivatives of y = x[output_indices] at one state (relative degree 2)."""
+    y: np.ndarray              # h(x)
+    y_dot: np.ndarray          # L_f h (5.2-7..9)
+    drift: np.ndarray          # L_f^2 h (5.2-17, 5.2-18)
+    decoupling: np.ndarray     # L_G L_f h (5.2-11, 5.2-12, 5.2-14)
+    feedthrough: np.ndarray    # L_G h, zero for relative degree 2 (5.2-6)
+
+
+def relative_degree_two_terms(derivative, x, n_inputs, output_indices=OUTPUT_INDICES,
+                              state_scale=STATE_SCALE, step=DIFFERENCE_STEP,
+                              neglect_feedthrough=True):
+    """L_f h, L_f^2 h and L_G L_f h of the outputs y = x[output_indices] of x_dot = derivative(x, u).
+
+    The model must be affine in u (x_dot = f(x) + G(x) u, (5.2-1-a)), so G's columns are exact
+    differences f(x, e_i) - f(x, 0). y_dot is evaluated at u = 0; the second derivatives are
+    central directional differences of y_dot along f and along each column of G, the step scaled
+    by `state_scale` (a perturbation of `step` in scaled units, truncation error ~step^2).
+    A direct effect of u on the output rates (L_G h != 0, e.g. the side force of the rudder in
+    beta_dot) is returned as `feedthrough`; with neglect_feedthrough it is dropped from the model
+    (y_dot at u = 0 and G's output rows zeroed), which is the thesis's assumption (5.2-6).
+    """
+    x = np.asarray(x, dtype=float)
+    index = np.asarray(output_indices)
+    zero = np.zeros(n_inputs)
+    f0 = np.asarray(derivative(x, zero), dtype=float)
+    g = np.empty((x.size, n_inputs))
+    for i in range(n_inputs):
+        unit = zero.copy()
+        unit[i] = 1.0
+        g[:, i] = np.asarray(derivative(x, unit), dtype=float) - f0
+
+    def output_rate_along(direction):
+        scaled_norm = float(np.linalg.norm(direction / state_scale))
+        if scaled_norm == 0.0:
+            return np.zeros(index.size)
+        tau = step / scaled_norm
+        plus = np.asarray(derivative(x + tau * direction, zero), dtype=float)[index]
+        minus = np.asarray(derivative(x - tau * direction, zero), dtype=float)[index]
+        return (plus - minus) / (2.0 * tau)
+
+    feedthrough = g[index].copy()
+    if neglect_feedthrough:
+        g[index] = 0.0
+    drift = output_rate_along(f0)
+    decoupling = np.column_stack([output_rate_along(g[:, i]) for i in range(n_inputs)])
+    terms = InversionTerms(y=x[index].copy(), y_dot=f0[index].copy(), drift=drift,
+                           decoupling=decoupling, feedthrough=feedthrough)
+    if not all(np.all(np.isfinite(a)) for a in (terms.y_dot, drift, decoupling)):
+        raise ValueError(f"x1: the inversion model is not finite at this state ({x.tolist()})")
+    return terms
+
+
+def solve_guarded(matrix, rhs, max_condition_number):
+    """x with matrix @ x = rhs; damped least squares where cond(matrix) > max_condition_number.
+
+    Returns (x, condition_number, fallback_used). The fallback keeps the singular directions
+    whose singular value is above sigma_max / max_condition_number nearly exact and shrinks the
+    others smoothly (Tikhonov damping lambda = sigma_max / max_condition_number); a zero matrix
+    gives x = 0.
+    """
+    u, sigma, vt = np.linalg.svd(matrix)
+    sigma_max = sigma[0]
+    condition = math.inf if sigma[-1] == 0.0 else float(sigma_max / sigma[-1])
+    if condition <= max_condition_number:
+        return np.linalg.solve(matrix, rhs), condition, False
+    damping = sigma_max / max_condition_number
+    gains = np.divide(sigma, sigma ** 2 + damping ** 2, out=np.zeros_like(sigma),
+                      where=(sigma ** 2 + damping ** 2) > 0.0)
+    return vt.T @ (gains * (u.T @ rhs)), condition, True
+
+
+def limit_surfaces(delta_ade, limit):
+    """Physical surface commands [eL, eR, rudder] within +-limit, pitch priority.
+
+    Policy: the symmetric elevon (delta_e) is clipped first; the differential part (delta_a) gets
+    what remains, |delta_a| <= limit - |delta_e|, so no elevon exceeds the limit (5.4-1) and the
+    pitch command survives; the rudder is clipped on its own. Returns (limited [3], raw [3],
+    saturated [3] bool: the raw physical command of that surface was beyond the limit).
+    """
+    delta_a, delta_e, delta_r = (float(d) for d in delta_ade)
+    raw = mix(delta_a, delta_e, delta_r)
+    delta_e = min(max(delta_e, -limit), limit)
+    aileron_room = limit - abs(delta_e)
+    delta_a = min(max(delta_a, -aileron_room), aileron_room)
+    delta_r = min(max(delta_r, -limit), limit)
+    limited = np.clip(mix(delta_a, delta_e, delta_r), -limit, limit)   # clip: rounding only
+    return limited, raw, np.abs(raw) > limit
+
+
+@dataclass(frozen=True)
+class AttitudeControllerConfig:
+    """Settings of the attitude controller (SI inside; the YAML file uses degrees and Hz)."""
+    surface_limit: float                    # command limit of each physical surface [rad] (5.4-1)
+    max_condition_number: float             # of L_G L_f h before the damped fallback
+    inversion_neglect: frozenset            # airframe terms the inversion model drops (5.2)
+    pseudo_input_law: str                   # "pd" (5.2-19) or "pid" (appendix D)
+    omega: np.ndarray = field(repr=False)   # attitude natural frequency per axis [rad/s]
+    zeta: np.ndarray = field(repr=False)    # damping per axis [-]
+    pid_pole_ratio: float = 0.161           # T / omega (appendix D)
+    integrator_limit: float = math.inf      # PID integrator clamp [rad s]
+
+    @classmethod
+    def from_mapping(cls, mapping=None):
+        """From a mapping in the layout of `data/attitude_controller.yaml` (missing keys: defaults)."""
+        defaults = yaml.safe_load(
+            resources.files("wires_control").joinpath("data/attitude_controller.yaml").read_text())
+        merged = {**defaults, **(mapping or {})}
+        pseudo = {**defaults["pseudo_input"], **merged.get("pseudo_input", {})}
+        for given, allowed, where in ((merged, defaults, ""), (pseudo, defaults["pseudo_input"],
+                                                               "pseudo_input.")):
+            unknown = set(given) - set(allowed)
+            if unknown:
+                raise ValueError(f"attitude controller config: unknown keys {where}{sorted(unknown)}, "
+                                 f"allowed {sorted(allowed)}")
+        limit_deg = float(merged["surface_limit_deg"])
+        if not 0.0 < limit_deg <= 90.0:
+            raise ValueError(f"surface_limit_deg must be in (0, 90], got {limit_deg}")
+        max_cond = float(merged["max_condition_number"])
+        if not max_cond > 1.0:
+            raise ValueError(f"max_condition_number must be > 1, got {max_cond}")
+        law = str(pseudo["law"]).lower()
+        if law not in ("pd", "pid"):
+            raise ValueError(f"pseudo_input.law must be 'pd' or 'pid', got {pseudo['law']!r}")
+        omega = 2.0 * math.pi * np.broadcast_to(np.asarray(pseudo["omega_hz"], float), (3,)).copy()
+        zeta = np.broadcast_to(np.asarray(pseudo["zeta"], float), (3,)).copy()
+        if not (np.all(np.isfinite(omega)) and np.all(omega > 0) and np.all(zeta > 0)):
+            raise ValueError("pseudo_input.omega_hz and zeta must be > 0 (one value or one per "
+                             f"axis alpha, beta, bank), got {pseudo['omega_hz']}, {pseudo['zeta']}")
+        integrator_limit = float(pseudo["integrator_limit_deg_s"])
+        if not integrator_limit > 0.0:
+            raise ValueError(f"pseudo_input.integrator_limit_deg_s must be > 0, got {integrator_limit}")
+        return cls(surface_limit=math.radians(limit_deg), max_condition_number=max_cond,
+                   inversion_neglect=frozenset(merged["inversion_neglect"]),
+                   pseudo_input_law=law, omega=omega, zeta=zeta,
+                   pid_pole_ratio=float(pseudo["pole_ratio"]),
+                   integrator_limit=math.radians(integrator_limit))
+
+    def make_pseudo_input(self):
+        """The pseudo-input law of the three axes (alpha, beta, bank)."""
+        if self.pseudo_input_law == "pd":
+            return PDPseudoInput(self.omega, self.zeta)
+        return PIDPseudoInput(self.omega, self.zeta, pole_ratio=self.pid_pole_ratio,
+                              integrator_limit=self.integrator_limit)
+
+
+class AttitudeController:
+    """Three-axis HDI attitude controller: command (alpha, beta, bank) -> physical surface commands.
+
+    `bank` is the roll Euler angle Phi, the thesis's third output (5.2-1-b).
+    """
+
+    def __init__(self, config=None, vehicle=None, db=None):
+        if not isinstance(config, AttitudeControllerConfig):
+            config = AttitudeControllerConfig.from_mapping(config)
+        self.config = config
+        self.vehicle = VehicleParameters.load() if vehicle is None else vehicle
+        self.db = AeroDatabase.load() if db is None else db
+        self.options = AirframeOptions(neglect=config.inversion_neglect)
+        self.pseudo_input = config.make_pseudo_input()
+        self.reset()
+
+    def reset(self):
+        """Forget the pseudo-input state (PID integrator)."""
+        self.pseudo_input.reset()
+
+    def inversion_terms(self, x1, air):
+        """Lie derivatives of y1 at x1 under the inversion model (5.2-7, 5.2-14, 5.2-18)."""
+        def derivative(x, controls_ade):
+            return airframe_derivative(x, controls_ade, air, self.vehicle, self.db, self.options)
+        return relative_degree_two_terms(derivative, x1, 3)
+
+    def law(self, x1, air, command, integral=None):
+        """Unlimited y2_com = [da, de, dr] of (5.2-16); the pseudo-input at the current (or the
+        given) PID integrator state, which is not advanced. Returns (y2_com, terms, v,
+        condition_number, fallback_used)."""
+        terms = self.inversion_terms(x1, air)
+        if isinstance(self.pseudo_input, PIDPseudoInput):
+            v = self.pseudo_input.compute(terms.y, terms.y_dot, command, integral=integral)
+        else:
+            v = self.pseudo_input.compute(terms.y, terms.y_dot, command)
+        y2_com, condition, fallback = solve_guarded(
+            terms.decoupling, v - terms.drift, self.config.max_condition_number)
+        return y2_com, terms, v, condition, fallback
+
+    def compute(self, x1, air, command, dt):
+        """One control step: (surface command [eL, eR, rudder] rad, diagnostics dict)."""
+        x1 = _checked_vector("x1", x1, 8)
+        command = _checked_vector("command (alpha, beta, bank)", command, 3)
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be finite and > 0 s, got {dt}")
+        if not x1[0] > 0.0:
+            raise ValueError(f"x1[0] (airspeed) must be > 0 m/s, got {x1[0]}")
+        if not (air.density >= 0.0 and air.speed_of_sound > 0.0 and math.isfinite(air.gravity)
+                and math.isfinite(air.density) and math.isfinite(air.speed_of_sound)):
+            raise ValueError(f"air must have density >= 0, speed_of_sound > 0, finite gravity, got {air}")
+        y2_com, terms, v, condition, fallback = self.law(x1, air, command)
+        surfaces, raw, saturated = limit_surfaces(y2_com, self.config.surface_limit)
+        v_achieved = terms.drift + terms.decoupling @ np.asarray(unmix(surfaces))
+        if isinstance(self.pseudo_input, PIDPseudoInput):
+            self.pseudo_input.advance(dt, terms.y, command, v, v_achieved)
+        diagnostics = {
+            "condition_number": condition,
+            "fallback_used": fallback,
+            "saturated": saturated,
+            "v": v,
+            "v_achieved": v_achieved,
+            "y2_command": y2_com,            # unlimited [da, de, dr] (5.2-16)
+            "surface_command_raw": raw,      # mixed, before limits [eL, eR, rudder]
+            "drift": terms.drift,
+            "decoupling": terms.decoupling,
+            "y_dot": terms.y_dot,
+        }
+        return surfaces, diagnostics
+
+
+def _checked_vector(name, value, size):
+    array = np.asarray(value, dtype=float)
+    if array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
+    return array

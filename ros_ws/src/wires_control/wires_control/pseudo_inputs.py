@@ -1,0 +1,149 @@
+"""Pseudo-inputs v of the dynamic inversion: PD (4.2-23/24, 5.2-19) and PID (appendix D).
+
+Every law is vectorised over its axes: the parameters are scalars (one axis, chapter 4) or arrays
+(alpha, beta, bank; chapter 5) and the inputs broadcast against them. Angles in rad, omega in
+rad/s (omega = 2 pi f). The derivative acts on the measurement, not on the error (D-47).
+
+    PD:   v = -K_P (y - y_com) - K_D y_dot                      (4.2-23), (5.2-19)
+          K_P = omega^2, K_D = 2 zeta omega                      (4.2-24)
+    PID:  v = -K_P (y - y_com) - K_D y_dot - K_I z,  z_dot = y - y_com       (D-47, D-51-f)
+          K_P = omega^2 + 2 zeta omega T, K_I = omega^2 T, K_D = 2 zeta omega + T,
+          T = 0.161 omega (20 % overshoot, table D-3)                         (D-49)
+
+The thesis's PID run diverged because the integrator wound up while the surfaces saturated
+(end of appendix D); here the integrator is clamped to +-integrator_limit and, when the caller
+reports the pseudo-input that the saturated surfaces actually realise, back-calculated towards
+it: z_dot = (y - y_com) - (v_achieved - v) / (K_I T_t).
+"""
+import math
+
+import numpy as np
+
+PID_POLE_RATIO = 0.161  # T / omega for 20 % step overshoot with zeta = 1/sqrt(2) (appendix D)
+
+
+def _positive(name, value):
+    array = np.asarray(value, dtype=float)
+    if array.ndim > 1 or not np.all(np.isfinite(array)) or not np.all(array > 0.0):
+        raise ValueError(f"{name} must be finite and > 0 (scalar or 1-D), got {value!r}")
+    return array
+
+
+def pd_gains(omega, zeta):
+    """(K_P, K_D) of (4.2-24)."""
+    omega, zeta = _positive("omega", omega), _positive("zeta", zeta)
+    return omega ** 2, 2.0 * zeta * omega
+
+
+def pid_gains(omega, zeta, pole_ratio=PID_POLE_RATIO):
+    """(K_P, K_I, K_D) of (D-49): denominator (s^2 + 2 zeta omega s + omega^2)(s + T), T = ratio omega."""
+    omega, zeta = _positive("omega", omega), _positive("zeta", zeta)
+    pole = _positive("pole_ratio", pole_ratio) * omega
+    return omega ** 2 + 2.0 * zeta * omega * pole, omega ** 2 * pole, 2.0 * zeta * omega + pole
+
+
+def ziegler_nichols_gains(omega):
+    """(K_P, K_I, K_D) of table D-2 with K_C = omega^2, T_C = 2 pi / omega, T_I = 0.5 T_C,
+    T_D = 0.125 T_C (REFERENCE B.1: the table prints T_I = 0.5 omega, T_D = 0.125 omega)."""
+    omega = _positive("omega", omega)
+    period = 2.0 * math.pi / omega
+    kp = 0.6 * omega ** 2
+    return kp, kp / (0.5 * period), kp * 0.125 * period
+
+
+class PDPseudoInput:
+    """v = -K_P (y - y_com) - K_D y_dot (4.2-23); stateless."""
+
+    def __init__(self, omega, zeta):
+        self.kp, self.kd = pd_gains(omega, zeta)
+
+    def compute(self, y, y_dot, y_com):
+        return -self.kp * (np.asarray(y) - y_com) - self.kd * np.asarray(y_dot)
+
+    def step(self, dt, y, y_dot, y_com, v_achieved=None):
+        """Discrete loop: same as compute (no state); dt and v_achieved accepted for symmetry."""
+        return self.compute(y, y_dot, y_com)
+
+    def reset(self):
+        """No state."""
+
+    def polynomials(self):
+        """(n_com, n_fb, d) per axis, descending powers: v = (n_com y_com - n_fb y) / d."""
+        return _per_axis([self.kp], [self.kd, self.kp], [1.0], self.kp)
+
+    def ideal_transfer(self):
+        """Closed loop with perfect actuators, y/y_com = K_P / (s^2 + K_D s + K_P) (4.3-5/7)."""
+        return _ideal(self.polynomials(), 2)
+
+
+class PIDPseudoInput:
+    """PID pseudo-input (D-47/D-49) with a clamped, back-calculated integrator state z [rad s]."""
+
+    def __init__(self, omega, zeta, pole_ratio=PID_POLE_RATIO, integrator_limit=math.inf,
+                 tracking_time=None, gains=None):
+        """gains = (K_P, K_I, K_D) overrides (D-49) (e.g. ziegler_nichols_gains); tracking_time
+        T_t of the back-calculation defaults to sqrt(T_I T_D) = sqrt(K_D / K_I)."""
+        if gains is None:
+            gains = pid_gains(omega, zeta, pole_ratio)
+        self.kp, self.ki, self.kd = (_positive(n, g) for n, g in zip(("K_P", "K_I", "K_D"), gains))
+        self.integrator_limit = np.asarray(integrator_limit, dtype=float)
+        if self.integrator_limit.ndim > 1 or not np.all(self.integrator_limit > 0.0):
+            raise ValueError(f"integrator_limit must be > 0 [rad s] (inf allowed), got {integrator_limit!r}")
+        self.tracking_time = (np.sqrt(self.kd / self.ki) if tracking_time is None
+                              else _positive("tracking_time", tracking_time))
+        shape = np.broadcast_shapes(self.kp.shape, self.integrator_limit.shape)
+        self.integral = np.zeros(shape)
+
+    def compute(self, y, y_dot, y_com, integral=None):
+        """v at the current (or the given) integrator state (D-47)."""
+        z = self.integral if integral is None else integral
+        return -self.kp * (np.asarray(y) - y_com) - self.kd * np.asarray(y_dot) - self.ki * z
+
+    def integral_derivative(self, y, y_com, integral, v=None, v_achieved=None):
+        """Continuous form: z_dot with back-calculation and the clamp (no outward motion at the limit)."""
+        rate = np.asarray(y, dtype=float) - y_com
+        if v_achieved is not None:
+            rate = rate - (np.asarray(v_achieved) - v) / (self.ki * self.tracking_time)
+        at_upper = (integral >= self.integrator_limit) & (rate > 0.0)
+        at_lower = (integral <= -self.integrator_limit) & (rate < 0.0)
+        return np.where(at_upper | at_lower, 0.0, rate)
+
+    def advance(self, dt, y, y_com, v=None, v_achieved=None):
+        """Discrete loop: integrate z over dt (forward Euler) with back-calculation and clamp."""
+        if not dt > 0.0:
+            raise ValueError(f"dt must be > 0 s, got {dt}")
+        rate = self.integral_derivative(y, y_com, self.integral, v, v_achieved)
+        self.integral = np.clip(self.integral + dt * rate, -self.integrator_limit, self.integrator_limit)
+
+    def step(self, dt, y, y_dot, y_com, v_achieved=None):
+        """Discrete loop: v from the held state, then advance z. v_achieved (the pseudo-input the
+        limited command realises, from the previous step if not known yet) drives the anti-windup."""
+        v = self.compute(y, y_dot, y_com)
+        self.advance(dt, y, y_com, v, v_achieved)
+        return v
+
+    def reset(self, integral=0.0):
+        self.integral = np.zeros_like(self.integral) + integral
+
+    def polynomials(self):
+        """(n_com, n_fb, d) per axis, descending powers: v = (n_com y_com - n_fb y) / d, d = s."""
+        return _per_axis([self.kp, self.ki], [self.kd, self.kp, self.ki], [1.0, 0.0], self.kp)
+
+    def ideal_transfer(self):
+        """(K_P s + K_I) / (s^3 + K_D s^2 + K_P s + K_I) (D-48)."""
+        return _ideal(self.polynomials(), 2)
+
+
+def _per_axis(n_com, n_fb, den, reference):
+    """Polynomials of one axis, or a list of them for a vectorised law."""
+    if np.ndim(reference) == 0:
+        return (np.array(n_com, dtype=float), np.array(n_fb, dtype=float), np.array(den, dtype=float))
+    return [(np.array([c[i] for c in n_com], dtype=float), np.array([c[i] for c in n_fb], dtype=float),
+             np.array(den, dtype=float)) for i in range(len(reference))]
+
+
+def _ideal(polys, relative_degree):
+    """y/y_com = n_com / (s^r d + n_fb) of a law on a pure r-fold integrator."""
+    def one(n_com, n_fb, den):
+        return n_com, np.polyadd(np.polymul(den, [1.0] + [0.0] * relative_degree), n_fb)
+    return one(*polys) if isinstance(polys, tuple) else [one(*p) for p in polys]

@@ -1,0 +1,52 @@
+"""First-order command filter of the guidance output (thesis section 5.4: time constant 0.4 s).
+
+tau y_dot + y = u, discretised exactly for an input held over the step (zero-order hold):
+  y_{k+1} = u_k + (y_k - u_k) exp(-dt / tau).
+tau = 0 passes the command through. Filters any number of channels at once (alpha, bank).
+"""
+import math
+
+import numpy as np
+
+
+class CommandFilter:
+    """Exact-discretisation first-order lag; `update(command, dt)` returns the filtered command."""
+
+    def __init__(self, time_constant_s=0.4, initial=None):
+        tau = float(time_constant_s)
+        if not (math.isfinite(tau) and tau >= 0.0):
+            raise ValueError(f"time_constant_s must be finite and >= 0, got {time_constant_s}")
+        self.time_constant_s = tau
+        self.state = None if initial is None else self._vector("initial", initial)
+        self._dt = None
+        self._decay = 0.0
+
+    @staticmethod
+    def _vector(name, value):
+        value = np.array(value, dtype=float, ndmin=1)
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"{name} must be finite")
+        return value
+
+    def reset(self, value):
+        """Set the output (e.g. to the measured attitude at engagement)."""
+        self.state = self._vector("value", value)
+
+    def update(self, command, dt):
+        """Advance by dt [s] > 0 under `command` held over the step; returns the new output.
+
+        The first call without an initial state starts at the command."""
+        command = self._vector("command", command)
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be finite and > 0, got {dt}")
+        if self.state is None:
+            self.state = command.copy()
+            return self.state.copy()
+        if self.state.shape != command.shape:
+            raise ValueError(f"command must have shape {self.state.shape}, got {command.shape}")
+        if dt != self._dt:
+            self._dt = dt
+            self._decay = math.exp(-dt / self.time_constant_s) if self.time_constant_s > 0.0 else 0.0
+        self.state = command + (self.state - command) * self._decay
+        return self.state.copy()

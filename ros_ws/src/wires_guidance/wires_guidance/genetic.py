@@ -1,0 +1,189 @@
+"""Genetic algorithm of thesis appendix C: bank Fourier genes (C-2-b), fitness (C-3), simple GA.
+
+Table C-1: 8 genes, 50 individuals, 200 generations, SGA selection (the best of parents and
+children survive), blend crossover, uniform mutation probability 0.3. Choices the thesis leaves
+open (documented here, configurable in GuidanceConfig): BLX-alpha extent 0.5; the population is
+paired at random and every pair gives two children; a mutated child has one gene, chosen at random,
+redrawn uniformly in its range; fitness is minimised (C-3 is a penalty).
+"""
+import dataclasses
+import math
+
+import numpy as np
+
+from wires_guidance.point_mass import CHI, EAST, NORTH
+
+
+@dataclasses.dataclass(frozen=True)
+class BankSeries:
+    """Bank angle as the normalised Fourier series (C-2-b) of time since the plan start.
+
+    Genes per individual: a0, a1..az, b1..bz, omega (z = harmonics), with a0max = amax = bmax = 1
+    so every coefficient lies in [-1, 1]:
+      Phi(t) = Phi_lim / (z + 1) * (a0 + sum_n (a_n cos(n w t) + b_n sin(n w t)) / sqrt(2)),
+    hence |Phi| <= Phi_lim. omega lies in [omega_min, omega_max] [rad/s].
+    """
+    bank_limit_rad: float
+    omega_min_radps: float
+    omega_max_radps: float
+    harmonics: int = 3
+
+    @property
+    def n_genes(self):
+        return 2 * self.harmonics + 2
+
+    @property
+    def names(self):
+        z = range(1, self.harmonics + 1)
+        return ("a0",) + tuple(f"a{n}" for n in z) + tuple(f"b{n}" for n in z) + ("omega",)
+
+    def bounds(self):
+        """(lower, upper) gene bounds."""
+        lower = np.full(self.n_genes, -1.0)
+        upper = np.full(self.n_genes, 1.0)
+        lower[-1], upper[-1] = self.omega_min_radps, self.omega_max_radps
+        return lower, upper
+
+    def bank(self, genes, times):
+        """Bank [rad] (T, N) of the individuals genes (N, n_genes) at times (T,) [s], or at
+        times (T, N) (one column per individual)."""
+        genes = np.atleast_2d(genes)
+        z = self.harmonics
+        t = np.asarray(times, dtype=float)
+        phase = (t[:, None] if t.ndim == 1 else t) * genes[:, -1]          # omega t, (T, N)
+        cos_1, sin_1 = np.cos(phase), np.sin(phase)
+        cos_n, sin_n = cos_1, sin_1
+        series = 0.0
+        for n in range(1, z + 1):
+            if n > 1:   # cos/sin of n omega t by the angle-addition recurrence
+                cos_n, sin_n = cos_n * cos_1 - sin_n * sin_1, sin_n * cos_1 + cos_n * sin_1
+            series = series + genes[:, n] * cos_n + genes[:, z + n] * sin_n
+        return (self.bank_limit_rad / (z + 1)) * (genes[:, 0] + series / math.sqrt(2.0))  # (C-2-b)
+
+    def shift(self, genes, delay_s):
+        """Genes of the same bank history started `delay_s` later: Phi_new(t) = Phi(t + delay).
+
+        Each harmonic (a_n, b_n) rotates by n omega delay, so the genes stay in range."""
+        genes = np.array(genes, dtype=float, copy=True)
+        z = self.harmonics
+        angle = genes[-1] * delay_s * np.arange(1, z + 1)
+        a, b = genes[1:z + 1].copy(), genes[z + 1:2 * z + 1].copy()
+        genes[1:z + 1] = a * np.cos(angle) + b * np.sin(angle)
+        genes[z + 1:2 * z + 1] = b * np.cos(angle) - a * np.sin(angle)
+        return genes
+
+
+@dataclasses.dataclass(frozen=True)
+class Target:
+    """Target position (map_ned north, east [m]) and heading [rad, clockwise from north]."""
+    north_m: float
+    east_m: float
+    heading_rad: float
+
+
+@dataclasses.dataclass(frozen=True)
+class FitnessWeights:
+    """Weights of (C-3-a): thesis values w_range = 1, w_dis = 1, w_azi = 1000."""
+    range: float = 1.0
+    distance: float = 1.0
+    azimuth: float = 1000.0
+
+
+NOT_LANDED_PENALTY = 1.0e6   # added to the fitness of an individual still airborne at the time limit
+
+
+def wrap_angle(angle):
+    """Angle wrapped to [-pi, pi)."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def fitness_terms(prediction, initial, target, terminal_altitude_m):
+    """(P_range, P_dis, P_azi) arrays of (C-3-b..d) for a Prediction from GlideState `initial`.
+
+    P_range: landing miss distance [m]; P_dis: flown ground path / straight distance from the
+    current point to the target (h0 taken above the terminal altitude); P_azi: squared heading
+    error / 2 pi, the error wrapped to [-pi, pi) (the thesis leaves the wrap implicit).
+    """
+    landing = prediction.landing_state
+    p_range = np.hypot(landing[NORTH] - target.north_m, landing[EAST] - target.east_m)   # (C-3-b)
+    straight = math.sqrt((initial.north_m - target.north_m) ** 2 + (initial.east_m - target.east_m) ** 2
+                         + (initial.altitude_m - terminal_altitude_m) ** 2)
+    p_dis = prediction.path_length_m / straight                                          # (C-3-c)
+    p_azi = np.square(wrap_angle(landing[CHI] - target.heading_rad)) / (2.0 * math.pi)  # (C-3-d)
+    return p_range, p_dis, p_azi
+
+
+def fitness_value(terms, weights, prediction):
+    """(C-3-a) weighted sum; +NOT_LANDED_PENALTY when airborne at the time limit, inf if invalid."""
+    p_range, p_dis, p_azi = terms
+    value = weights.range * p_range + weights.distance * p_dis + weights.azimuth * p_azi  # (C-3-a)
+    value = value + np.where(prediction.landed, 0.0, NOT_LANDED_PENALTY)
+    return np.where(prediction.valid & np.isfinite(value), value, np.inf)
+
+
+@dataclasses.dataclass(frozen=True)
+class GeneticSettings:
+    """Table C-1 values by default."""
+    population: int = 50
+    generations: int = 200
+    mutation_rate: float = 0.3
+    blend_alpha: float = 0.5
+
+
+@dataclasses.dataclass
+class Evolution:
+    """Result of `evolve`: final population sorted best first, with the best fitness per generation."""
+    genes: np.ndarray          # (population, n_genes)
+    fitness: np.ndarray        # (population,)
+    best_history: np.ndarray   # (generations + 1,)
+
+    @property
+    def best(self):
+        return self.genes[0]
+
+
+def _blend_crossover(parents, rng, alpha, lower, upper):
+    """Two BLX-alpha children per random pair; as many children as parents."""
+    n = parents.shape[0]
+    order = rng.permutation(n)
+    if n % 2:
+        order = np.append(order, rng.integers(n))
+    first, second = parents[order[0::2]], parents[order[1::2]]
+    low, high = np.minimum(first, second), np.maximum(first, second)
+    spread = alpha * (high - low)
+    low, high = low - spread, high + spread
+    children = low[None] + rng.random((2,) + low.shape) * (high - low)[None]
+    return np.clip(children.reshape(-1, parents.shape[1])[:n], lower, upper)
+
+
+def _mutate(children, rng, rate, lower, upper):
+    """Uniform mutation: with probability `rate` a child gets one random gene redrawn in range."""
+    mutated = np.flatnonzero(rng.random(children.shape[0]) < rate)
+    gene = rng.integers(children.shape[1], size=mutated.size)
+    children[mutated, gene] = lower[gene] + rng.random(mutated.size) * (upper - lower)[gene]
+    return children
+
+
+def evolve(fitness, lower, upper, settings, rng, seeds=None):
+    """Minimise fitness(genes (M, n) -> (M,)) over the box [lower, upper] with the simple GA.
+
+    seeds: optional (K, n) individuals that replace the first K random ones (warm start).
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    n = settings.population
+    genes = lower + rng.random((n, lower.size)) * (upper - lower)
+    if seeds is not None and len(seeds):
+        seeds = np.clip(np.atleast_2d(seeds)[:n], lower, upper)
+        genes[:seeds.shape[0]] = seeds
+    values = fitness(genes)
+    history = [values.min()]
+    for _ in range(settings.generations):
+        children = _mutate(_blend_crossover(genes, rng, settings.blend_alpha, lower, upper),
+                           rng, settings.mutation_rate, lower, upper)
+        pool = np.concatenate([genes, children])
+        pool_values = np.concatenate([values, fitness(children)])
+        keep = np.argsort(pool_values, kind="stable")[:n]       # SGA: best of parents + children
+        genes, values = pool[keep], pool_values[keep]
+        history.append(values[0])
+    order = np.argsort(values, kind="stable")
+    return Evolution(genes[order], values[order], np.array(history))

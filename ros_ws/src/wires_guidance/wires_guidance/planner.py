@@ -1,0 +1,299 @@
+"""Real-time glide planner of thesis appendix C: the GA re-plans the bank series from the current state.
+
+`Planner.replan(state, t)` runs the GA (genetic.py) on point-mass predictions (point_mass.py) from
+the current GlideState, warm-started from the previous plan; `Plan.command(t)` gives (alpha, bank)
+along the plan. A target out of reach yields the best-effort plan with `reachable = False` and a
+message, never an exception. The node calls `replan` when `due(t)` (every 20 s of glide).
+"""
+import dataclasses
+import math
+import pathlib
+import time
+
+import numpy as np
+import yaml
+
+from wires_guidance.genetic import (BankSeries, FitnessWeights, GeneticSettings, Target, evolve,
+                                    fitness_terms, fitness_value, wrap_angle)
+from wires_guidance.point_mass import (CHI, EAST, H, NORTH, AlphaSchedule, GlideState,
+                                       PointMassModel)
+
+DEFAULT_TARGET_FILE = pathlib.Path(__file__).resolve().parent / "data" / "default_target.yaml"
+
+
+def _check(name, value, low, high, low_open=False, high_open=False):
+    value = float(value)
+    ok = math.isfinite(value) and (value > low if low_open else value >= low) and (
+        value < high if high_open else value <= high)
+    if not ok:
+        bounds = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+        raise ValueError(f"{name} must be within {bounds}, got {value}")
+    return value
+
+
+def _check_int(name, value, low, high):
+    if isinstance(value, bool) or not float(value).is_integer() or not low <= int(value) <= high:
+        raise ValueError(f"{name} must be an integer within [{low}, {high}], got {value}")
+    return int(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class GuidanceConfig:
+    """Every guidance parameter, SI units and radians (the YAML uses degrees, see `from_mapping`)."""
+    target_north_m: float = 0.0
+    target_east_m: float = 29923.0
+    target_heading_rad: float = math.radians(90.0)
+    population: int = 50
+    generations: int = 200
+    mutation_rate: float = 0.3
+    blend_alpha: float = 0.5
+    harmonics: int = 3
+    bank_limit_rad: float = math.radians(60.0)
+    omega_min_radps: float = 0.002
+    omega_max_radps: float = 0.05
+    alpha_high_rad: float = math.radians(20.0)
+    alpha_low_rad: float = math.radians(12.0)
+    alpha_switch_altitude_m: float = 12000.0
+    weight_range: float = 1.0
+    weight_distance: float = 1.0
+    weight_azimuth: float = 1000.0
+    terminal_altitude_m: float = 0.0
+    prediction_step_s: float = 6.0
+    max_prediction_time_s: float = 3000.0
+    replan_period_s: float = 20.0
+    warm_start_fraction: float = 0.2
+    warm_start_spread: float = 0.05
+    bank_lag_s: float = 0.4
+    filter_time_constant_s: float = 0.4
+    reach_tolerance_m: float = 500.0
+    heading_tolerance_rad: float = math.radians(5.0)
+    wind_shear: bool = True
+    ned_origin_altitude_m: float = 0.0
+    seed: int = 3
+
+    def __post_init__(self):
+        big = 1.0e7
+        checks = {
+            "target_north_m": (-big, big), "target_east_m": (-big, big),
+            "target_heading_rad": (-2 * math.pi, 2 * math.pi),
+            "mutation_rate": (0.0, 1.0), "blend_alpha": (0.0, 10.0),
+            "bank_limit_rad": (0.0, math.radians(89.0), True),
+            "omega_min_radps": (0.0, 10.0, True), "omega_max_radps": (0.0, 10.0, True),
+            "alpha_high_rad": (math.radians(-30.0), math.radians(45.0)),
+            "alpha_low_rad": (math.radians(-30.0), math.radians(45.0)),
+            "alpha_switch_altitude_m": (-1000.0, 86000.0),
+            "weight_range": (0.0, big), "weight_distance": (0.0, big), "weight_azimuth": (0.0, big),
+            "terminal_altitude_m": (-1000.0, 29000.0),
+            "prediction_step_s": (0.0, 60.0, True), "max_prediction_time_s": (1.0, 1.0e5),
+            "replan_period_s": (0.0, 1.0e4, True), "warm_start_fraction": (0.0, 1.0),
+            "warm_start_spread": (0.0, 1.0), "bank_lag_s": (0.0, 10.0), "filter_time_constant_s": (0.0, 10.0),
+            "reach_tolerance_m": (0.0, big, True), "heading_tolerance_rad": (0.0, math.pi, True),
+            "ned_origin_altitude_m": (-1000.0, 86000.0),
+        }
+        for name, limits in checks.items():
+            object.__setattr__(self, name, _check(name, getattr(self, name), *limits))
+        for name, low, high in (("population", 2, 10000), ("generations", 0, 100000),
+                                ("harmonics", 0, 20), ("seed", 0, 2 ** 32 - 1)):
+            object.__setattr__(self, name, _check_int(name, getattr(self, name), low, high))
+        if not self.omega_min_radps < self.omega_max_radps:
+            raise ValueError("omega_min_radps must be < omega_max_radps")
+        if self.max_prediction_time_s <= self.prediction_step_s:
+            raise ValueError("max_prediction_time_s must be > prediction_step_s")
+        if not isinstance(self.wind_shear, bool):
+            raise ValueError("wind_shear must be true or false")
+
+    _DEGREE_FIELDS = {"target_heading_deg": "target_heading_rad", "bank_limit_deg": "bank_limit_rad",
+                      "alpha_high_deg": "alpha_high_rad", "alpha_low_deg": "alpha_low_rad",
+                      "heading_tolerance_deg": "heading_tolerance_rad"}
+
+    @classmethod
+    def from_mapping(cls, mapping):
+        """Config from flat fields (`*_deg` fields are converted); unknown fields raise ValueError."""
+        fields = {f.name for f in dataclasses.fields(cls)}
+        values = {}
+        for key, value in mapping.items():
+            if key in cls._DEGREE_FIELDS:
+                values[cls._DEGREE_FIELDS[key]] = math.radians(float(value))
+            elif key in fields:
+                values[key] = value
+            else:
+                raise ValueError(f"unknown guidance field {key!r}")
+        return cls(**values)
+
+    @classmethod
+    def load(cls, path=None):
+        """Config from a YAML file with `target` and `guidance` sections (None: the default target)."""
+        data = yaml.safe_load(pathlib.Path(path or DEFAULT_TARGET_FILE).read_text())
+        if not isinstance(data, dict) or not isinstance(data.get("guidance", {}), dict):
+            raise ValueError("guidance file must hold mappings 'target' and 'guidance'")
+        target = data.get("target", {}) or {}
+        flat = dict(data.get("guidance", {}) or {})
+        for key in ("north_m", "east_m", "heading_deg"):
+            if key in target:
+                flat["target_" + key] = target[key]
+        return cls.from_mapping(flat)
+
+    @property
+    def target(self):
+        return Target(self.target_north_m, self.target_east_m, self.target_heading_rad)
+
+    @property
+    def bank_series(self):
+        return BankSeries(self.bank_limit_rad, self.omega_min_radps, self.omega_max_radps,
+                          self.harmonics)
+
+    @property
+    def alpha_schedule(self):
+        return AlphaSchedule(self.alpha_switch_altitude_m, self.alpha_high_rad, self.alpha_low_rad)
+
+    @property
+    def weights(self):
+        return FitnessWeights(self.weight_range, self.weight_distance, self.weight_azimuth)
+
+    @property
+    def genetic(self):
+        return GeneticSettings(self.population, self.generations, self.mutation_rate,
+                               self.blend_alpha)
+
+
+@dataclasses.dataclass
+class Plan:
+    """One GA plan, valid from `start_time_s`; times below are relative to the simulation clock."""
+    start_time_s: float
+    genes: np.ndarray
+    bank_series: BankSeries
+    alpha_schedule: AlphaSchedule
+    fitness: float
+    terms: dict                 # P_range [m], P_dis [-], P_azi [-] of (C-3)
+    predicted_miss_m: float
+    heading_error_rad: float    # predicted landing heading minus target heading, wrapped
+    landing_time_s: float
+    landed: bool
+    reachable: bool
+    message: str
+    times_s: np.ndarray         # predicted path of the plan (step resolution)
+    north_m: np.ndarray
+    east_m: np.ndarray
+    altitude_m: np.ndarray
+    heading_rad: np.ndarray
+    ned_origin_altitude_m: float = 0.0
+    compute_time_s: float = 0.0
+    best_history: np.ndarray = None
+
+    def _relative(self, t):
+        tau = float(t) - self.start_time_s
+        if not math.isfinite(tau) or tau < -1e-9:
+            raise ValueError(f"t must be >= the plan start {self.start_time_s} s, got {t}")
+        return max(tau, 0.0)
+
+    def bank(self, t):
+        """Planned bank [rad] at simulation time t (C-2-b)."""
+        return float(self.bank_series.bank(self.genes[None], [self._relative(t)])[0, 0])
+
+    def command(self, t, altitude_m=None):
+        """(alpha, bank) [rad] at simulation time t; alpha from the schedule at `altitude_m`
+        (the measured altitude) or, when None, at the plan's predicted altitude."""
+        tau = self._relative(t)
+        if altitude_m is None:
+            altitude_m = np.interp(tau + self.start_time_s, self.times_s, self.altitude_m)
+        return float(self.alpha_schedule.alpha(altitude_m)), self.bank(t)
+
+    @property
+    def predicted_path(self):
+        """(times [s] (T,), positions map_ned [m] (T, 3)); down = origin altitude - altitude."""
+        down = self.ned_origin_altitude_m - self.altitude_m
+        return self.times_s, np.column_stack([self.north_m, self.east_m, down])
+
+
+class Planner:
+    """GA planner; keeps the last plan for the warm start and the re-plan schedule."""
+
+    def __init__(self, config=None, wind_ned=None, model=None):
+        self.config = config if config is not None else GuidanceConfig.load()
+        self.model = model if model is not None else PointMassModel(
+            wind_ned=wind_ned, wind_shear=self.config.wind_shear)
+        self.series = self.config.bank_series
+        self.schedule = self.config.alpha_schedule
+        self.rng = np.random.default_rng(self.config.seed)
+        self.plan = None
+
+    def due(self, t):
+        """True when no plan exists or replan_period_s has passed since the last plan's start."""
+        return self.plan is None or float(t) >= self.plan.start_time_s + self.config.replan_period_s - 1e-9
+
+    def predict(self, state, genes, record=False, step_s=None):
+        """Point-mass prediction of the bank series `genes` (N, n_genes) from GlideState `state`."""
+        genes = np.atleast_2d(genes)
+        c = self.config
+        return self.model.predict(
+            state, lambda times: self.series.bank(genes, times), self.schedule,
+            c.prediction_step_s if step_s is None else step_s, population=genes.shape[0],
+            terminal_altitude_m=c.terminal_altitude_m, max_time_s=c.max_prediction_time_s,
+            bank_lag_s=c.bank_lag_s, record=record)
+
+    def _seeds(self, t):
+        """Warm-start individuals: the previous plan shifted to t, then noisy copies of it."""
+        c = self.config
+        count = int(round(c.warm_start_fraction * c.population))
+        if self.plan is None or count == 0:
+            return None
+        lower, upper = self.series.bounds()
+        shifted = np.clip(self.series.shift(self.plan.genes, t - self.plan.start_time_s), lower, upper)
+        noise = self.rng.normal(0.0, c.warm_start_spread, (count - 1, shifted.size)) * (upper - lower)
+        return np.clip(np.vstack([shifted, shifted + noise]), lower, upper)
+
+    def replan(self, state, t):
+        """New Plan from GlideState `state` at simulation time t [s]; also kept as `self.plan`."""
+        if not isinstance(state, GlideState):
+            raise ValueError("state must be a GlideState")
+        t = _check("t", t, -1.0e9, 1.0e9)
+        c = self.config
+        clock = time.perf_counter()
+        target = c.target
+        if state.altitude_m <= c.terminal_altitude_m:
+            return self._keep_plan(t, "altitude at or below the terminal altitude: plan kept")
+
+        def fitness(genes):
+            prediction = self.predict(state, genes)
+            return fitness_value(fitness_terms(prediction, state, target, c.terminal_altitude_m),
+                                 c.weights, prediction)
+
+        lower, upper = self.series.bounds()
+        evolution = evolve(fitness, lower, upper, c.genetic, self.rng, self._seeds(t))
+        best = evolution.best
+        path = self.predict(state, best, record=True)
+        p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(path, state, target,
+                                                                    c.terminal_altitude_m))
+        heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))
+        landed = bool(path.landed[0])
+        problems = []
+        if not landed:
+            problems.append(f"still airborne after {c.max_prediction_time_s} s of prediction")
+        if p_range > c.reach_tolerance_m:
+            problems.append(f"target out of reach: predicted miss {p_range:.0f} m "
+                            f"> {c.reach_tolerance_m:.0f} m")
+        if abs(heading_error) > c.heading_tolerance_rad:
+            problems.append(f"target heading missed by {math.degrees(heading_error):.1f} deg "
+                            f"> {math.degrees(c.heading_tolerance_rad):.1f} deg")
+        if problems:
+            message = "; ".join(problems) + "; flying the best effort"
+        else:
+            message = (f"on target: predicted miss {p_range:.0f} m, "
+                       f"heading error {math.degrees(heading_error):.1f} deg")
+        states = path.states[:, :, 0]
+        self.plan = Plan(
+            start_time_s=t, genes=best.copy(), bank_series=self.series, alpha_schedule=self.schedule,
+            fitness=float(evolution.fitness[0]), terms={"range": p_range, "distance": p_dis, "azimuth": p_azi},
+            predicted_miss_m=p_range, heading_error_rad=heading_error,
+            landing_time_s=t + float(path.landing_time_s[0]), landed=landed, reachable=not problems,
+            message=message, times_s=t + path.times, north_m=states[:, NORTH], east_m=states[:, EAST],
+            altitude_m=states[:, H], heading_rad=states[:, CHI],
+            ned_origin_altitude_m=c.ned_origin_altitude_m,
+            compute_time_s=time.perf_counter() - clock, best_history=evolution.best_history)
+        return self.plan
+
+    def _keep_plan(self, t, message):
+        if self.plan is None:
+            raise ValueError("state altitude must be above terminal_altitude_m for the first plan")
+        self.plan = dataclasses.replace(self.plan, message=message, reachable=False)
+        return self.plan

@@ -1,0 +1,224 @@
+"""Base class of the WIRES nodes: contract publishers/subscriptions, safe decoding, staleness,
+sim-time diagnostics and the scenario parameter.
+
+A subscription created with `subscribe(key, decode, callback)` never lets an exception out of the
+callback: a ContractError, a stamp older than the last accepted one, or a stamp too far beyond
+the node's sim time is counted per input with the last reason, and the input keeps its last good
+value. A message with the same stamp as the last accepted one is a retransmission (lockstep
+retry) and is delivered again, counted as a duplicate, so the node can re-send its cached answer.
+An exception raised by the node's own callback is a fault: logged, reported as an error in the
+diagnostics and kept in `fault`.
+
+Time is the simulation time of the stamps (integer ns): `advance(now_ns)` tells the base the
+node's current step, which drives staleness and the periodic diagnostics (no wall timers, so
+diagnostics are identical run to run in lockstep).
+"""
+from __future__ import annotations
+
+import traceback
+
+import rclpy
+import rclpy.executors
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from wires_msgs.contract import TOPICS, ContractError, encode_diagnostics, qos_profile
+from wires_msgs.scenario import Scenario, load_scenario
+from wires_msgs.timebase import seconds_to_ns, step_ns
+
+# A stamp more than this beyond the node's sim time is rejected as "in the future".
+FUTURE_TOLERANCE_S = 1.0
+
+
+def stamp_of(data) -> int:
+    """Stamp [ns] of a decoded contract value (dataclass, (stamp, value) tuple or clock int)."""
+    if isinstance(data, int):
+        return data
+    if isinstance(data, tuple):
+        return data[0]
+    return data.stamp_ns
+
+
+class InputState:
+    """The last good value of one input and its health counters."""
+    __slots__ = ("key", "value", "stamp_ns", "received", "rejected", "duplicates",
+                 "stale_steps", "last_reason", "stale_after_ns")
+
+    def __init__(self, key: str, stale_after_ns: int):
+        self.key = key
+        self.value = None
+        self.stamp_ns = None
+        self.received = self.rejected = self.duplicates = self.stale_steps = 0
+        self.last_reason = ""
+        self.stale_after_ns = stale_after_ns
+
+    def has(self, stamp_ns: int) -> bool:
+        """True when the held value is stamped exactly `stamp_ns`."""
+        return self.stamp_ns == stamp_ns
+
+    def is_stale(self, now_ns: int) -> bool:
+        return self.stamp_ns is None or now_ns - self.stamp_ns > self.stale_after_ns
+
+    def reject(self, reason: str):
+        self.rejected += 1
+        self.last_reason = reason
+
+
+class WiresNode(Node):
+    """A WIRES node. Subclasses set NODE_NAME and DIAGNOSTICS_KEY (a contract topic key)."""
+    NODE_NAME = "wires_node"
+    DIAGNOSTICS_KEY = ""
+
+    def __init__(self, scenario: Scenario | None = None, context=None, parameter_overrides=None,
+                 node_name: str | None = None):
+        super().__init__(node_name or self.NODE_NAME, context=context,
+                         parameter_overrides=parameter_overrides)
+        self.declare_parameter("scenario_file", "")
+        self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY)
+        if scenario is None:
+            path = self.get_parameter("scenario_file").value or None
+            try:
+                overrides = self.get_parameter("overrides").value or ()
+            except ParameterUninitializedException:          # not given
+                overrides = ()
+            scenario = load_scenario(path, list(overrides))
+        self.scenario = scenario
+        self.step_ns = step_ns(scenario.simulation.loop_rate_hz)
+        self.dt = self.step_ns * 1e-9
+        self.lockstep = scenario.simulation.mode == "lockstep"
+        self.now_ns = None                       # the node's sim time (last advance)
+        self.fault = ""
+        self.inputs: dict[str, InputState] = {}
+        self._contract_publishers = {}
+        self.published: dict[str, int] = {}      # messages published per topic key
+        self._diag_period_ns = seconds_to_ns(scenario.simulation.diagnostics_period_s)
+        self._next_diag_ns = 0
+        self._stale_after_ns = seconds_to_ns(scenario.simulation.stale_after_s)
+        self._future_ns = seconds_to_ns(FUTURE_TOLERANCE_S)
+        if self.DIAGNOSTICS_KEY:
+            self.publisher(self.DIAGNOSTICS_KEY)
+
+    # ------------------------------------------------------------ topics
+
+    def publisher(self, key: str):
+        """The (single) publisher of contract topic `key`."""
+        if key not in self._contract_publishers:
+            topic = TOPICS[key]
+            self._contract_publishers[key] = self.create_publisher(topic.msg_type, topic.name,
+                                                          qos_profile(topic))
+            self.published[key] = 0
+        return self._contract_publishers[key]
+
+    def publish(self, key: str, msg):
+        self.publisher(key).publish(msg)
+        self.published[key] += 1
+
+    def subscribe(self, key: str, decode, callback=None, stale_after_s=None) -> InputState:
+        """Subscribe to contract topic `key`; `decode(msg)` -> value; `callback(value)` after."""
+        topic = TOPICS[key]
+        stale_ns = self._stale_after_ns if stale_after_s is None else seconds_to_ns(stale_after_s)
+        state = InputState(key, stale_ns)
+        self.inputs[key] = state
+
+        def receive(msg):
+            try:
+                value = decode(msg)
+                stamp = stamp_of(value)
+            except (ContractError, ValueError, TypeError, AttributeError) as error:
+                state.reject(str(error))
+                return
+            if state.stamp_ns is not None and stamp < state.stamp_ns:
+                state.reject(f"stamp {stamp} ns older than the last accepted {state.stamp_ns}")
+                return
+            reference = self.now_ns if self.now_ns is not None else state.stamp_ns
+            if reference is not None and stamp > reference + self._future_ns:
+                state.reject(f"stamp {stamp} ns more than {FUTURE_TOLERANCE_S} s beyond "
+                             f"the sim time {reference}")
+                return
+            if stamp == state.stamp_ns:
+                state.duplicates += 1
+            else:
+                state.received += 1
+            state.value, state.stamp_ns = value, stamp
+            if callback is not None:
+                self._guarded(callback, value)
+
+        self.create_subscription(topic.msg_type, topic.name, receive, qos_profile(topic))
+        return state
+
+    def _guarded(self, function, *args):
+        try:
+            function(*args)
+        except Exception:                       # a core failure must not kill the executor
+            if not self.fault:
+                self.fault = traceback.format_exc(limit=4).strip().splitlines()[-1]
+                self.get_logger().error(f"{self.get_name()} fault: {traceback.format_exc()}")
+
+    # ------------------------------------------------------------ time and diagnostics
+
+    def advance(self, now_ns: int):
+        """The node reached sim time `now_ns`: count stale inputs, publish due diagnostics."""
+        self.now_ns = now_ns
+        for state in self.inputs.values():
+            if state.is_stale(now_ns):
+                state.stale_steps += 1
+        if self.DIAGNOSTICS_KEY and now_ns >= self._next_diag_ns:
+            self._next_diag_ns = (now_ns // self._diag_period_ns + 1) * self._diag_period_ns
+            self.publish_diagnostics()
+
+    def diagnostic_values(self) -> dict:
+        """Node-specific key/values for the diagnostics (override)."""
+        return {}
+
+    def health(self) -> dict:
+        """Counters of every input plus the node's own values."""
+        values = {}
+        for key, state in self.inputs.items():
+            values[f"{key}.received"] = state.received
+            values[f"{key}.rejected"] = state.rejected
+            values[f"{key}.duplicates"] = state.duplicates
+            values[f"{key}.stale_steps"] = state.stale_steps
+            if state.last_reason:
+                values[f"{key}.last_reject_reason"] = state.last_reason
+        values.update({f"published.{k}": n for k, n in self.published.items()})
+        values.update(self.diagnostic_values())
+        if self.fault:
+            values["fault"] = self.fault
+        return values
+
+    def result_code(self) -> int:
+        """Exit code of a standalone run: 1 after a fault."""
+        return 1 if self.fault else 0
+
+    def publish_diagnostics(self, message: str = ""):
+        stamp = self.now_ns or 0
+        values = self.health()
+        problems = [k for k in self.inputs if self.inputs[k].rejected
+                    or self.inputs[k].is_stale(stamp)]
+        level = "error" if self.fault else ("warn" if problems else "ok")
+        text = message or self.fault or (f"inputs with problems: {problems}" if problems else "ok")
+        self.publish(self.DIAGNOSTICS_KEY,
+                     encode_diagnostics(stamp, self.get_name(), level, text, values))
+
+
+def run_standalone(node_class, args=None):
+    """`main()` of a node: init rclpy, spin until shutdown or `node.finished`, clean up."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not getattr(node, "finished", False):
+            executor.spin_once(timeout_sec=0.1)
+        return node.result_code()
+    except KeyboardInterrupt:
+        return 0
+    except rclpy.executors.ExternalShutdownException:
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()

@@ -1,0 +1,421 @@
+"""rosbag2-style MCAP recording of serialized (CDR) messages, without rclpy.
+
+A bag is a directory holding `metadata.yaml` and one `<name>_0.mcap` written with the MCAP `ros2`
+profile, as rosbag2 (Jazzy, metadata version 9) writes it: one `ros2msg` schema per type holding
+the full message definition (dependencies appended after `=====...` / `MSG: pkg/Type` lines),
+`cdr` channels with `offered_qos_profiles` and `topic_type_hash` metadata, zstd-compressed
+chunks with message indexes and a summary section. The scenario text is an attachment and the
+software version a metadata record, both written at open so they survive a crash.
+
+Crash safety (chunk/flush policy): a chunk is closed and the file flushed to the OS when a
+message arrives whose stamp is `chunk_duration_ns` (default 1 s of simulation time) past the
+chunk's first stamp, or when the chunk holds `chunk_bytes` (default 1 MiB) of payload. A killed
+writer therefore leaves every message of the closed chunks readable by a streaming MCAP reader
+(`read_messages_tolerant`); `recover()` rewrites such a file into a complete bag.
+"""
+from collections import defaultdict
+from dataclasses import dataclass
+from importlib import metadata as importlib_metadata
+from io import BytesIO
+import json
+import os
+from pathlib import Path
+import re
+import struct
+import sys
+
+import yaml
+from mcap.exceptions import EndOfFile
+
+from mcap.records import Attachment, Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC, CompressionType, Writer
+
+ROS_DISTRO = "jazzy"
+METADATA_VERSION = 9                      # rosbag2 Jazzy metadata.yaml version
+MSG_SEPARATOR = "=" * 80 + "\n"
+PRIMITIVE_TYPES = frozenset((
+    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
+    "uint32", "int64", "uint64", "string", "wstring", "time", "duration"))
+# A field line's type (rosbag2 message_definition_cache's MSG_FIELD_TYPE_REGEX).
+_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+_INFINITE = {"sec": 9223372036, "nsec": 854775807}   # RMW_DURATION_INFINITE as rosbag2 stores it
+COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
+                "none": CompressionType.NONE}
+
+
+# ---------------------------------------------------------------- message definitions
+
+def _share_prefixes() -> list:
+    """Install prefixes holding share/<pkg>/msg: AMENT_PREFIX_PATH, then this interpreter's."""
+    prefixes = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    return prefixes + [Path(sys.prefix)]
+
+
+def _interface_file(type_name: str, suffix: str) -> Path:
+    package, _, name = _split_type(type_name)
+    for prefix in _share_prefixes():
+        path = prefix / "share" / package / "msg" / f"{name}{suffix}"
+        if path.is_file():
+            return path
+    raise ValueError(f"type_name: no installed share/{package}/msg/{name}{suffix} for "
+                     f"'{type_name}' (searched AMENT_PREFIX_PATH and {sys.prefix})")
+
+
+def _split_type(type_name: str) -> tuple:
+    """'pkg/msg/Type' or 'pkg/Type' -> (pkg, 'msg', Type)."""
+    parts = type_name.split("/")
+    if len(parts) == 3 and parts[1] == "msg":
+        return parts[0], "msg", parts[2]
+    if len(parts) == 2:
+        return parts[0], "msg", parts[1]
+    raise ValueError(f"type_name '{type_name}': expected 'package/msg/Type'")
+
+
+def _dependencies(text: str, package: str) -> list:
+    """Non-primitive field types of a .msg text as 'pkg/Type', sorted (as rosbag2's std::set)."""
+    found = set()
+    for match in _FIELD_TYPE.finditer(text):
+        field_type = match.group(1)
+        if field_type in PRIMITIVE_TYPES:
+            continue
+        found.add(field_type if "/" in field_type else f"{package}/{field_type}")
+    return sorted(found)
+
+
+def message_definition(type_name: str) -> str:
+    """Full `ros2msg` definition text of a type as rosbag2 writes it in the MCAP schema.
+
+    The root .msg text, then each dependency not yet written, depth first, as
+    '\\n' + '=' * 80 + '\\nMSG: pkg/Type\\n' + its .msg text.
+    """
+    seen = set()
+
+    def append(package: str, name: str) -> str:
+        text = _interface_file(f"{package}/{name}", ".msg").read_text()
+        for dependency in _dependencies(text, package):
+            if dependency not in seen:
+                seen.add(dependency)
+                dep_package, _, dep_name = _split_type(dependency)
+                text += f"\n{MSG_SEPARATOR}MSG: {dependency}\n" + append(dep_package, dep_name)
+        return text
+
+    package, _, name = _split_type(type_name)
+    return append(package, name)
+
+
+def type_hash(type_name: str) -> str:
+    """RIHS01 type-description hash of an installed type (from share/<pkg>/msg/<Type>.json)."""
+    package, _, name = _split_type(type_name)
+    full_name = f"{package}/msg/{name}"
+    description = json.loads(_interface_file(type_name, ".json").read_text())
+    for entry in description["type_hashes"]:
+        if entry["type_name"] == full_name:
+            return entry["hash_string"]
+    raise ValueError(f"type_name: no hash for '{full_name}' in its .json description")
+
+
+# ---------------------------------------------------------------- QoS, stamps, version
+
+def qos_profiles(depth: int, reliability: str = "reliable", durability: str = "volatile",
+                 history: str = "keep_last") -> list:
+    """Offered QoS as rosbag2 v9 stores it (list of one profile, policy names in lower case)."""
+    if depth < 0:
+        raise ValueError(f"depth must be >= 0, got {depth}")
+    return [{"history": history, "depth": int(depth), "reliability": reliability,
+             "durability": durability, "deadline": dict(_INFINITE),
+             "lifespan": dict(_INFINITE), "liveliness": "automatic",
+             "liveliness_lease_duration": dict(_INFINITE),
+             "avoid_ros_namespace_conventions": False}]
+
+
+def _yaml_text(data) -> str:
+    return yaml.safe_dump(data, default_flow_style=False, sort_keys=False).strip()
+
+
+def stamp_from_cdr(data: bytes) -> int:
+    """Stamp [ns] of a CDR message whose first field is a builtin_interfaces/Time
+    (std_msgs/Header.stamp or rosgraph_msgs/Clock.clock): int32 sec, uint32 nanosec at byte 4."""
+    if len(data) < 12:
+        raise ValueError(f"data: {len(data)} bytes, a stamped CDR message has at least 12")
+    endian = "<" if data[1] & 1 else ">"      # encapsulation 0x0001 CDR_LE, 0x0000 CDR_BE
+    sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def software_version() -> str:
+    """Versions of the installed wires_* distributions and the git commit of the source tree."""
+    versions = []
+    for dist in importlib_metadata.distributions():
+        name = (dist.metadata["Name"] or "").replace("_", "-")
+        if name.startswith("wires-"):
+            versions.append(f"{name} {dist.version}")
+    commit = _git_commit(Path(__file__).resolve())
+    return ", ".join(sorted(versions) + ([f"git {commit}"] if commit else []))
+
+
+def _git_commit(start: Path) -> str:
+    """HEAD commit of the first enclosing git work tree ('' when none); reads .git directly."""
+    for folder in start.parents:
+        git = folder / ".git"
+        if not (git / "HEAD").is_file():
+            continue
+        head = (git / "HEAD").read_text().strip()
+        if not head.startswith("ref: "):
+            return head
+        ref = head[5:]
+        if (git / ref).is_file():
+            return (git / ref).read_text().strip()
+        packed = git / "packed-refs"
+        if packed.is_file():
+            for line in packed.read_text().splitlines():
+                if line.endswith(" " + ref):
+                    return line.split()[0]
+        return ""
+    return ""
+
+
+# ---------------------------------------------------------------- writer
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """A recorded topic: name, ROS type ('pkg/msg/Type') and the offered QoS depth."""
+    name: str
+    type_name: str
+    depth: int = 10
+
+
+class BagWriter:
+    """Write serialized CDR messages into a rosbag2-style MCAP bag directory.
+
+    `topics`: TopicSpec sequence, all registered at open. `write(topic, data, stamp_ns)` records
+    one message with log_time = publish_time = stamp_ns (simulation time). `close()` writes the
+    summary, the rosbag2 metadata record and metadata.yaml; use as a context manager.
+    """
+
+    def __init__(self, bag_dir, topics, scenario_text: str = "",
+                 scenario_name: str = "scenario.yaml", version: str = None,
+                 chunk_duration_ns: int = 1_000_000_000, chunk_bytes: int = 1 << 20,
+                 compression: str = "zstd"):
+        if chunk_duration_ns <= 0:
+            raise ValueError(f"chunk_duration_ns must be > 0, got {chunk_duration_ns}")
+        if chunk_bytes <= 0:
+            raise ValueError(f"chunk_bytes must be > 0, got {chunk_bytes}")
+        if compression not in COMPRESSIONS:
+            raise ValueError(f"compression '{compression}' not in {sorted(COMPRESSIONS)}")
+        self.bag_dir = Path(bag_dir)
+        if self.bag_dir.exists() and any(self.bag_dir.iterdir()):
+            raise ValueError(f"bag_dir '{self.bag_dir}' exists and is not empty")
+        self.bag_dir.mkdir(parents=True, exist_ok=True)
+        self.mcap_path = self.bag_dir / f"{self.bag_dir.name}_0.mcap"
+        self.chunk_duration_ns = int(chunk_duration_ns)
+        self.chunk_bytes = int(chunk_bytes)
+        self.version = software_version() if version is None else version
+        self.scenario_name = scenario_name
+        self._topics = {}
+        self._channel = {}
+        self._sequence = {}
+        self.message_counts = {}
+        self.flushed_count = 0            # messages in closed chunks (on disk after a kill)
+        self.chunk_count = 0
+        self.start_ns = None
+        self.end_ns = None
+        self._chunk_start_ns = None
+        self._chunk_payload = 0
+        self._chunk_messages = 0
+        self._closed = False
+        self._stream = open(self.mcap_path, "wb")
+        # the mcap Writer never closes a chunk by itself: the boundaries are this class's
+        self._writer = Writer(self._stream, chunk_size=1 << 62,
+                              compression=COMPRESSIONS[compression])
+        self._writer.start(profile="ros2", library=f"wires_msgs.recorder ({self.version})")
+        self._write_provenance(scenario_text)
+        schema_ids = {}
+        for topic in topics:
+            self._add_topic(topic, schema_ids)
+        self._writer.flush()
+
+    def _write_provenance(self, scenario_text: str):
+        self._writer.add_metadata("wires", {"software_version": self.version,
+                                            "scenario_file": self.scenario_name,
+                                            "ros_distro": ROS_DISTRO})
+        self._writer.add_attachment(create_time=0, log_time=0, name=self.scenario_name,
+                                    media_type="application/yaml",
+                                    data=scenario_text.encode("utf-8"))
+
+    def _add_topic(self, topic: TopicSpec, schema_ids: dict):
+        if topic.name in self._topics:
+            raise ValueError(f"topics: '{topic.name}' listed twice")
+        if topic.type_name not in schema_ids:
+            schema_ids[topic.type_name] = self._writer.register_schema(
+                name=topic.type_name, encoding="ros2msg",
+                data=message_definition(topic.type_name).encode("utf-8"))
+        entry = {"name": topic.name, "type": topic.type_name, "serialization_format": "cdr",
+                 "offered_qos_profiles": qos_profiles(topic.depth),
+                 "type_description_hash": type_hash(topic.type_name)}
+        self._channel[topic.name] = self._writer.register_channel(
+            topic=topic.name, message_encoding="cdr", schema_id=schema_ids[topic.type_name],
+            metadata={"offered_qos_profiles": _yaml_text(entry["offered_qos_profiles"]),
+                      "topic_type_hash": entry["type_description_hash"]})
+        self._topics[topic.name] = entry
+        self._sequence[topic.name] = 0
+        self.message_counts[topic.name] = 0
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.message_counts.values())
+
+    def write(self, topic: str, data: bytes, stamp_ns: int):
+        """Record one serialized message of a registered topic at simulation time stamp_ns."""
+        if self._closed:
+            raise ValueError(f"write({topic!r}): the bag '{self.bag_dir}' is closed")
+        if topic not in self._channel:
+            raise ValueError(f"topic '{topic}' is not registered (known: {sorted(self._channel)})")
+        stamp_ns = int(stamp_ns)
+        if stamp_ns < 0:
+            raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
+        if self._chunk_messages and (stamp_ns - self._chunk_start_ns >= self.chunk_duration_ns
+                                     or self._chunk_payload >= self.chunk_bytes):
+            self.flush()
+        if not self._chunk_messages:
+            self._chunk_start_ns = stamp_ns
+        sequence = self._sequence[topic]
+        self._writer.add_message(channel_id=self._channel[topic], log_time=stamp_ns,
+                                 data=bytes(data), publish_time=stamp_ns, sequence=sequence)
+        self._sequence[topic] = (sequence + 1) & 0xFFFFFFFF
+        self.message_counts[topic] += 1
+        self._chunk_payload += len(data)
+        self._chunk_messages += 1
+        self.start_ns = stamp_ns if self.start_ns is None else min(self.start_ns, stamp_ns)
+        self.end_ns = stamp_ns if self.end_ns is None else max(self.end_ns, stamp_ns)
+
+    def flush(self):
+        """Close the open chunk (if it holds messages) and hand the file to the OS."""
+        if self._closed:
+            return
+        if self._chunk_messages:
+            self.chunk_count += 1
+        self._writer.flush()
+        self.flushed_count += self._chunk_messages
+        self._chunk_messages = 0
+        self._chunk_payload = 0
+
+    def metadata(self) -> dict:
+        """The rosbag2 metadata (version 9) of what has been written so far."""
+        start = self.start_ns or 0
+        duration = (self.end_ns - start) if self.end_ns is not None else 0
+        count = self.message_count
+        return {"rosbag2_bagfile_information": {
+            "version": METADATA_VERSION,
+            "storage_identifier": "mcap",
+            "duration": {"nanoseconds": duration},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": count,
+            "topics_with_message_count": [
+                {"topic_metadata": entry, "message_count": self.message_counts[name]}
+                for name, entry in self._topics.items()],
+            "compression_format": "",
+            "compression_mode": "",
+            "relative_file_paths": [self.mcap_path.name],
+            "files": [{"path": self.mcap_path.name,
+                       "starting_time": {"nanoseconds_since_epoch": start},
+                       "duration": {"nanoseconds": duration}, "message_count": count}],
+            "custom_data": {"software_version": self.version,
+                            "scenario_file": self.scenario_name},
+            "ros_distro": ROS_DISTRO,
+        }}
+
+    def close(self):
+        """Finish the MCAP file (summary, rosbag2 metadata record) and write metadata.yaml."""
+        if self._closed:
+            return
+        self.flush()
+        info = self.metadata()
+        # the MCAP copy holds the inner mapping, as rosbag2's update_metadata writes it
+        self._writer.add_metadata("rosbag2", {"serialized_metadata": _yaml_text(
+            info["rosbag2_bagfile_information"])})
+        self._writer.finish()
+        self._stream.close()
+        self._closed = True
+        (self.bag_dir / "metadata.yaml").write_text(_yaml_text(info) + "\n")
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+# ---------------------------------------------------------------- reading a killed recording
+
+def read_messages_tolerant(mcap_path):
+    """(schemas, channels, messages, attachments, metadata) of an MCAP file read front to back,
+    ignoring a truncated end (a writer killed before its summary, or inside a record).
+
+    schemas/channels: dicts by id; messages: list of mcap Message in file order.
+    """
+    data = Path(mcap_path).read_bytes()
+    if data[:len(MCAP_MAGIC)] != MCAP_MAGIC:
+        raise ValueError(f"mcap_path '{mcap_path}': not an MCAP file")
+    schemas, channels, messages, attachments, metadata = {}, {}, [], [], []
+    stream = BytesIO(data[:_complete_records_end(data)])
+    try:
+        for record in StreamReader(stream, validate_crcs=True).records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif isinstance(record, Message):
+                messages.append(record)
+            elif isinstance(record, Attachment):
+                attachments.append(record)
+            elif isinstance(record, Metadata):
+                metadata.append(record)
+    except EndOfFile:                     # no footer: the file ends after its last full record
+        pass
+    return schemas, channels, messages, attachments, metadata
+
+
+def _complete_records_end(data: bytes) -> int:
+    """Offset after the last top-level record that is wholly in `data` (opcode u8, length u64)."""
+    offset = len(MCAP_MAGIC)
+    while offset + 9 <= len(data):
+        end = offset + 9 + struct.unpack_from("<Q", data, offset + 1)[0]
+        if end > len(data):
+            break
+        offset = end
+    return offset
+
+
+def recover(bag_dir, mcap_name: str = None) -> Path:
+    """Rebuild a complete bag from a killed recording (like `ros2 bag reindex`): every message
+    readable from `bag_dir`'s .mcap is rewritten into `<bag_dir>_recovered`; returns that path."""
+    bag_dir = Path(bag_dir)
+    source = bag_dir / (mcap_name or f"{bag_dir.name}_0.mcap")
+    schemas, channels, messages, attachments, records = read_messages_tolerant(source)
+    provenance = next((r.metadata for r in records if r.name == "wires"), {})
+    scenario = next((a for a in attachments if a.media_type == "application/yaml"), None)
+    topics = []
+    for channel in channels.values():
+        qos = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "")) or [{}]
+        topics.append(TopicSpec(channel.topic, schemas[channel.schema_id].name,
+                                int(qos[0].get("depth", 10))))
+    target = bag_dir.with_name(bag_dir.name + "_recovered")
+    with BagWriter(target, topics, scenario_text=scenario.data.decode() if scenario else "",
+                   scenario_name=scenario.name if scenario else "scenario.yaml",
+                   version=provenance.get("software_version", "")) as writer:
+        for message in messages:
+            writer.write(channels[message.channel_id].topic, message.data, message.log_time)
+    return target
+
+
+def counts_by_topic(messages, channels) -> dict:
+    """{topic: message count} of messages read with read_messages_tolerant."""
+    counts = defaultdict(int)
+    for message in messages:
+        counts[channels[message.channel_id].topic] += 1
+    return dict(counts)

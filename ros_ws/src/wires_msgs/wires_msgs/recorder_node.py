@@ -1,0 +1,183 @@
+"""The `recorder` node: every contract topic into a rosbag2-style MCAP bag (wires_msgs.recorder).
+
+Subscriptions are raw (serialized CDR bytes, nothing is deserialized); each message is logged at
+its own simulation stamp (header stamp, or the clock message's time for /clock). Publishes its
+message counts on TOPICS['diagnostics_recorder'] every `diagnostics_period_s` of steady time.
+
+Parameters: output_dir (bag directory; default `recording_<UTC date-time>`), scenario_file (its
+text is stored in the bag), use_sim_time, diagnostics_period_s, chunk_duration_s.
+The bag is closed (summary + metadata.yaml) by close(), destroy_node(), the context's shutdown,
+SIGINT or SIGTERM.
+"""
+from datetime import datetime, timezone
+from pathlib import Path
+import signal
+import sys
+import threading
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from wires_msgs.contract import TOPICS, encode_diagnostics
+from wires_msgs.recorder import BagWriter, TopicSpec, stamp_from_cdr
+from wires_msgs.timebase import seconds_to_ns
+
+NODE_NAME = "recorder"
+# Reader-side history: deep, so a momentarily slow recorder queues instead of dropping.
+RECORDER_DEPTH = 1000
+STOP_POLL_S = 0.1          # [s] longest wait of the spin loop before it checks for a signal
+# First field of each contract type that carries the stamp (checked at start-up).
+_STAMP_FIELDS = {("header", "std_msgs/Header"), ("clock", "builtin_interfaces/Time")}
+
+
+def _recorder_qos() -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORDER_DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def _stamped_first(msg_type) -> bool:
+    """True when the CDR stamp sits at byte 4 (first field is a header or a Time)."""
+    first = next(iter(msg_type.get_fields_and_field_types().items()))
+    return first in _STAMP_FIELDS
+
+
+class RecorderNode(Node):
+    """Records every topic of the contract. Keyword arguments override the ROS parameters;
+    `scenario_text` (not a parameter) is stored as given instead of reading scenario_file."""
+
+    def __init__(self, output_dir: str = None, scenario_text: str = None,
+                 scenario_file: str = None, context=None, use_sim_time: bool = None,
+                 diagnostics_period_s: float = None, chunk_duration_s: float = None):
+        overrides = {"output_dir": output_dir, "scenario_file": scenario_file,
+                     "use_sim_time": use_sim_time, "diagnostics_period_s": diagnostics_period_s,
+                     "chunk_duration_s": chunk_duration_s}
+        super().__init__(NODE_NAME, context=context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in overrides.items()
+            if value is not None])
+        self.declare_parameter("output_dir", "")
+        self.declare_parameter("scenario_file", "")
+        self.declare_parameter("diagnostics_period_s", 1.0)
+        self.declare_parameter("chunk_duration_s", 1.0)
+        bag_dir = self.get_parameter("output_dir").value or (
+            "recording_" + datetime.now(timezone.utc).strftime("%Y_%m_%d-%H_%M_%S"))
+        scenario_path = self.get_parameter("scenario_file").value
+        if scenario_text is None:
+            scenario_text = _read_scenario(scenario_path)
+        period_s = float(self.get_parameter("diagnostics_period_s").value)
+        if not period_s > 0:
+            raise ValueError(f"diagnostics_period_s must be > 0, got {period_s}")
+        chunk_duration_s = float(self.get_parameter("chunk_duration_s").value)
+        if not chunk_duration_s > 0:
+            raise ValueError(f"chunk_duration_s must be > 0, got {chunk_duration_s}")
+
+        self._lock = threading.RLock()
+        self.dropped_after_close = 0
+        self.writer = BagWriter(
+            bag_dir, [TopicSpec(t.name, t.type_name, t.depth) for t in TOPICS.values()],
+            scenario_text=scenario_text,
+            scenario_name=Path(scenario_path).name if scenario_path else "scenario.yaml",
+            chunk_duration_ns=seconds_to_ns(chunk_duration_s))
+        self.context.on_shutdown(self.close)
+        self._diagnostics = self.create_publisher(
+            TOPICS["diagnostics_recorder"].msg_type, TOPICS["diagnostics_recorder"].name, 10)
+        self.recorder_subscriptions = {
+            topic.name: self.create_subscription(
+                topic.msg_type, topic.name, self._make_callback(topic), _recorder_qos(),
+                raw=True)
+            for topic in TOPICS.values()}
+        self._diagnostics_timer = self.create_timer(
+            period_s, self.publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f"recording {len(TOPICS)} topics into {self.writer.bag_dir}")
+
+    def _make_callback(self, topic):
+        name = topic.name
+        if _stamped_first(topic.msg_type):
+            def stamp(data):
+                return stamp_from_cdr(data)
+        else:
+            def stamp(_data):
+                return self.get_clock().now().nanoseconds
+
+        def record(data: bytes):
+            with self._lock:
+                if self.writer.closed:
+                    self.dropped_after_close += 1
+                    return
+                self.writer.write(name, data, stamp(data))
+        return record
+
+    @property
+    def message_counts(self) -> dict:
+        """{topic: messages recorded}."""
+        return dict(self.writer.message_counts)
+
+    def publish_diagnostics(self):
+        """Publish the message counts (total, flushed to disk, per topic)."""
+        with self._lock:
+            values = {"messages": self.writer.message_count,
+                      "flushed_messages": self.writer.flushed_count,
+                      "chunks": self.writer.chunk_count,
+                      "dropped_after_close": self.dropped_after_close,
+                      "bag": str(self.writer.bag_dir)}
+            values.update(self.writer.message_counts)
+            stamp_ns = self.writer.end_ns or 0
+            level = "warn" if self.writer.closed else "ok"
+        self._diagnostics.publish(encode_diagnostics(
+            stamp_ns, NODE_NAME, level, "closed" if level == "warn" else "recording", values))
+
+    def close(self):
+        """Close the bag (idempotent): summary, metadata record and metadata.yaml written."""
+        with self._lock:
+            if self.writer.closed:
+                return
+            self.writer.close()
+        if self.context.ok():        # after shutdown the rosout log publisher is gone
+            self.get_logger().info(
+                f"closed {self.writer.bag_dir}: {self.writer.message_count} messages")
+
+    def destroy_node(self):
+        self.close()
+        return super().destroy_node()
+
+
+def _read_scenario(path: str) -> str:
+    if not path:
+        return ""
+    try:
+        return Path(path).read_text()
+    except OSError as error:
+        raise ValueError(f"scenario_file '{path}': cannot read ({error})") from error
+
+
+def main(args=None):
+    """Console script `recorder_node`: --ros-args -p output_dir:=... -p scenario_file:=...
+
+    SIGINT/SIGTERM stop the spin loop between callbacks (own handlers, not rclpy's, whose
+    shutdown can race the executor's wait set), then the bag is closed and the node destroyed.
+    """
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    rclpy.init(args=sys.argv if args is None else args,
+               signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=STOP_POLL_S)
+    finally:
+        if node is not None:
+            node.destroy_node()              # closes the bag
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

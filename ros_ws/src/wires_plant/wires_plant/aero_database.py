@@ -1,0 +1,216 @@
+"""Aerodynamic database on (alpha, Mach) grids: thesis (A-46), table A-2.
+
+A database directory holds one CSV file per coefficient, named `<coefficient>.csv` after the
+fields of `AeroCoefficients`; '#' lines are metadata, the first other line is the header
+`alpha_deg,M<mach>,...`, then one row per angle of attack [deg]. All files of a database share the
+same breakpoints. Values are interpolated linearly in alpha and Mach and clamped at the grid edges
+(no extrapolation); `clamp_counts` counts the evaluations that were clamped. A single Mach column
+makes the database Mach-independent.
+
+Names (all per rad; rate derivatives per rad of the non-dimensional rates b P/2V, cbar Q/2V,
+b R/2V, cbar alphadot/2V; delta_a in the thesis convention (5.4-1), delta_a = (eR - eL)/2):
+static CL, CD, Cm; elevator CL_de, CD_de (of |delta_e|, A-47-b), Cm_de; pitch rate CL_q, Cm_q,
+Cm_alphadot; side force Cy_beta, Cy_da, Cy_dr, Cy_p, Cy_r; roll Cl_*; yaw Cn_* (same suffixes).
+"""
+import bisect
+import dataclasses
+import pathlib
+
+import numpy as np
+import yaml
+from numpy.polynomial import polynomial as npoly
+
+DATA_DIR = pathlib.Path(__file__).resolve().parent / "data"
+DEFAULT_DIRECTORY = DATA_DIR / "aero" / "wires015"
+CHAPTER4_FILE = DATA_DIR / "chapter4.yaml"
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class AeroCoefficients:
+    """Every coefficient and derivative of table A-2 at one (alpha, Mach), per rad."""
+    CL: float
+    CD: float
+    Cm: float
+    CL_de: float
+    CD_de: float
+    Cm_de: float
+    CL_q: float
+    Cm_q: float
+    Cm_alphadot: float
+    Cy_beta: float
+    Cy_da: float
+    Cy_dr: float
+    Cy_p: float
+    Cy_r: float
+    Cl_beta: float
+    Cl_da: float
+    Cl_dr: float
+    Cl_p: float
+    Cl_r: float
+    Cn_beta: float
+    Cn_da: float
+    Cn_dr: float
+    Cn_p: float
+    Cn_r: float
+
+
+COEFFICIENT_NAMES = tuple(field.name for field in dataclasses.fields(AeroCoefficients))
+_CL, _CD = COEFFICIENT_NAMES.index("CL"), COEFFICIENT_NAMES.index("CD")
+
+
+def _read_table(path):
+    """(alpha_deg, mach, values[alpha, mach]) of one CSV file."""
+    lines = [line.strip() for line in path.read_text().splitlines()]
+    lines = [line for line in lines if line and not line.startswith("#")]
+    header = lines[0].split(",")
+    if header[0] != "alpha_deg" or not all(h.startswith("M") for h in header[1:]):
+        raise ValueError(f"{path}: header must be 'alpha_deg,M<mach>,...'")
+    mach = np.array([float(h[1:]) for h in header[1:]])
+    rows = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    if rows.ndim != 2 or rows.shape[1] != len(mach) + 1:
+        raise ValueError(f"{path}: every row needs alpha_deg and {len(mach)} values")
+    if not np.all(np.isfinite(rows)):
+        raise ValueError(f"{path}: non-finite value")
+    return rows[:, 0], mach, rows[:, 1:]
+
+
+def _check_grid(name, grid, minimum):
+    if grid.ndim != 1 or grid.size < minimum or np.any(np.diff(grid) <= 0):
+        raise ValueError(f"{name} breakpoints must be >= {minimum} strictly increasing values")
+
+
+class AeroDatabase:
+    """Interpolating coefficient tables; build with `load` or `chapter4`."""
+
+    def __init__(self, alpha_rad, mach, values, name="custom"):
+        """values[coefficient, alpha, mach] in the order of COEFFICIENT_NAMES."""
+        self.alpha_rad = np.asarray(alpha_rad, dtype=float)
+        self.mach = np.asarray(mach, dtype=float)
+        _check_grid("alpha", self.alpha_rad, 2)
+        _check_grid("mach", self.mach, 1)
+        self.values = np.asarray(values, dtype=float)
+        expected = (len(COEFFICIENT_NAMES), self.alpha_rad.size, self.mach.size)
+        if self.values.shape != expected:
+            raise ValueError(f"values must have shape {expected}, got {self.values.shape}")
+        self.name = name
+        self.clamp_counts = {"alpha_low": 0, "alpha_high": 0, "mach_low": 0, "mach_high": 0}
+        # scalar fast path: breakpoints as lists (bisect), values as [alpha, mach, coef] rows
+        self._alpha_list = self.alpha_rad.tolist()
+        self._mach_list = self.mach.tolist()
+        self._by_cell = np.ascontiguousarray(np.moveaxis(self.values, 0, -1))
+        self._lift_drag = self.values[[_CL, _CD]]
+
+    @classmethod
+    def load(cls, directory=None):
+        """Database from a directory of CSV files (None: the shipped WIRES#015 database)."""
+        directory = pathlib.Path(directory) if directory is not None else DEFAULT_DIRECTORY
+        tables = []
+        alpha_deg = mach = None
+        for name in COEFFICIENT_NAMES:
+            path = directory / f"{name}.csv"
+            if not path.is_file():
+                raise ValueError(f"aero database {directory}: missing {name}.csv")
+            a, m, v = _read_table(path)
+            if alpha_deg is None:
+                alpha_deg, mach = a, m
+            elif not (np.array_equal(a, alpha_deg) and np.array_equal(m, mach)):
+                raise ValueError(f"{path}: breakpoints differ from {COEFFICIENT_NAMES[0]}.csv")
+            tables.append(v)
+        return cls(np.radians(alpha_deg), mach, np.array(tables), name=directory.name)
+
+    @classmethod
+    def chapter4(cls, path=None):
+        """Mach-independent thesis table 4.4-4 fit (chapter-4 analysis), sampled finely in alpha.
+
+        Only the longitudinal coefficients of table 4.4-4 are non-zero: CL_de, CD_de, CL_q and
+        all lateral-directional derivatives are zero (the chapter-4 model has none).
+        """
+        config = yaml.safe_load(pathlib.Path(path or CHAPTER4_FILE).read_text())["aerodynamics"]
+        low, high = config["table_alpha_range_deg"]
+        step = config["table_alpha_step_deg"]
+        alpha_deg = np.linspace(low, high, int(round((high - low) / step)) + 1)
+        values = np.zeros((len(COEFFICIENT_NAMES), alpha_deg.size, 1))
+        columns = {
+            "CL": npoly.polyval(alpha_deg, config["CL_poly_deg"]),
+            "CD": npoly.polyval(alpha_deg, config["CD_poly_deg"]),
+            "Cm": npoly.polyval(alpha_deg, config["Cm0_poly_deg"]),
+            "Cm_de": config["Cm_delta_e_per_deg"] * np.degrees(1.0),
+            "Cm_q": config["Cm_q"],
+            "Cm_alphadot": config["Cm_alpha_dot"],
+        }
+        for name, column in columns.items():
+            values[COEFFICIENT_NAMES.index(name), :, 0] = column
+        return cls(np.radians(alpha_deg), [0.7], values, name="chapter4")
+
+    def _weights(self, grid, x, low_key, high_key):
+        """Cell index and fraction of x on grid, clamped; counts clamps."""
+        if grid.size == 1:
+            return np.zeros(np.shape(x), dtype=int), np.zeros(np.shape(x))
+        below, above = x < grid[0], x > grid[-1]
+        n_below, n_above = int(np.count_nonzero(below)), int(np.count_nonzero(above))
+        if n_below or n_above:
+            self.clamp_counts[low_key] += n_below
+            self.clamp_counts[high_key] += n_above
+            x = np.clip(x, grid[0], grid[-1])
+        index = np.clip(np.searchsorted(grid, x, side="right") - 1, 0, grid.size - 2)
+        fraction = (x - grid[index]) / (grid[index + 1] - grid[index])
+        return index, fraction
+
+    def _check_inputs(self, alpha_rad, mach):
+        alpha = np.asarray(alpha_rad, dtype=float)
+        mach = np.asarray(mach, dtype=float)
+        if not np.all(np.isfinite(alpha)):
+            raise ValueError("alpha_rad must be finite")
+        if not (np.all(np.isfinite(mach)) and np.all(mach >= 0.0)):
+            raise ValueError("mach must be finite and >= 0")
+        return alpha, mach
+
+    def coefficients(self, alpha_rad, mach):
+        """AeroCoefficients at a scalar (alpha [rad], Mach)."""
+        alpha, mach = self._check_inputs(alpha_rad, mach)
+        if alpha.ndim or mach.ndim:
+            raise ValueError("coefficients takes scalar alpha_rad and mach (use lift_drag for arrays)")
+        return AeroCoefficients(*self.coefficient_vector(float(alpha), float(mach)).tolist())
+
+    def _scalar_weights(self, grid, x, low_key, high_key):
+        """Cell index and fraction of a float x on a breakpoint list, clamped; counts clamps."""
+        if x <= grid[0]:
+            if x < grid[0]:
+                self.clamp_counts[low_key] += 1
+            return 0, 0.0
+        if x >= grid[-1]:
+            if x > grid[-1]:
+                self.clamp_counts[high_key] += 1
+            return len(grid) - 2, 1.0
+        i = bisect.bisect_right(grid, x) - 1
+        return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+
+    def coefficient_vector(self, alpha_rad, mach):
+        """All coefficients at a float (alpha [rad], Mach) as an array in COEFFICIENT_NAMES order.
+
+        Fast path for the integrators (inputs are not validated)."""
+        i, fa = self._scalar_weights(self._alpha_list, alpha_rad, "alpha_low", "alpha_high")
+        cell = self._by_cell
+        if len(self._mach_list) == 1:
+            row0, row1 = cell[i, 0], cell[i + 1, 0]
+        else:
+            j, fm = self._scalar_weights(self._mach_list, mach, "mach_low", "mach_high")
+            row0 = cell[i, j] + fm * (cell[i, j + 1] - cell[i, j])
+            row1 = cell[i + 1, j] + fm * (cell[i + 1, j + 1] - cell[i + 1, j])
+        return row0 + fa * (row1 - row0)
+
+    def lift_drag(self, alpha_rad, mach):
+        """(CL, CD) static coefficients, vectorised over broadcastable alpha [rad] and Mach arrays."""
+        alpha, mach = self._check_inputs(alpha_rad, mach)
+        alpha, mach = np.broadcast_arrays(alpha, mach)
+        i, fa = self._weights(self.alpha_rad, alpha, "alpha_low", "alpha_high")
+        j, fm = self._weights(self.mach, mach, "mach_low", "mach_high")
+        table = self._lift_drag
+        if self.mach.size == 1:
+            result = (1.0 - fa) * table[:, i, 0] + fa * table[:, i + 1, 0]
+        else:
+            result = ((1.0 - fa) * ((1.0 - fm) * table[:, i, j] + fm * table[:, i, j + 1])
+                      + fa * ((1.0 - fm) * table[:, i + 1, j] + fm * table[:, i + 1, j + 1]))
+        if result.ndim == 1:
+            return float(result[0]), float(result[1])
+        return result[0], result[1]

@@ -1,0 +1,72 @@
+"""Aerodynamic forces and moments in body axes, thesis (A-43)..(A-51).
+
+Coefficients (A-47): CL = CL0 + CL_de de + CL_q cbar Q/2V; CD = CD0 + CD_de sign(de) de (= |de|);
+Cy, Cl, Cn linear in beta, da, dr, b P/2V, b R/2V; Cm = Cm0 + Cm_de de + Cm_q cbar Q/2V
++ Cm_alphadot cbar alpha_dot/2V (A-47-e; (A-46-e) prints b for cbar, REFERENCE.md B.1).
+Lift and drag act along -Z and -X of the stability axes, side force along body Y (A-45).
+CG offset (A-49): moment about the flight CG = database moment + d x F_aero with
+d = (dx, 0, dz) the moment-reference point relative to the CG; this is (A-51) term by term
+((A-51-d) as printed lacks the 1/cbar of (A-51-b, c)).
+`c` below is the list of a database's coefficients in COEFFICIENT_NAMES order
+(`db.coefficient_vector(alpha, mach).tolist()`): plain floats keep the integrators cheap.
+"""
+import math
+
+from wires_plant.aero_database import COEFFICIENT_NAMES
+
+NEGLECTABLE_TERMS = frozenset({"CL_de", "CD_de", "CL_q"})   # the inversion model's omissions (A-2-2 end)
+_ORDER = ("CL", "CD", "Cm", "CL_de", "CD_de", "Cm_de", "CL_q", "Cm_q", "Cm_alphadot",
+          "Cy_beta", "Cy_da", "Cy_dr", "Cy_p", "Cy_r", "Cl_beta", "Cl_da", "Cl_dr", "Cl_p", "Cl_r",
+          "Cn_beta", "Cn_da", "Cn_dr", "Cn_p", "Cn_r")
+if COEFFICIENT_NAMES != _ORDER:   # the unpacking below relies on this order
+    raise ImportError("aero_database.COEFFICIENT_NAMES changed order")
+
+
+def check_neglect(neglect):
+    """Validated frozenset of neglected terms."""
+    neglect = frozenset(neglect)
+    unknown = neglect - NEGLECTABLE_TERMS
+    if unknown:
+        raise ValueError(f"neglect: unknown terms {sorted(unknown)}; allowed {sorted(NEGLECTABLE_TERMS)}")
+    return neglect
+
+
+def force_coefficients(c, beta, airspeed, rates, controls_ade, vehicle, neglect=frozenset()):
+    """(CL, CD, Cy) of (A-47-a..c)."""
+    p, q, r = rates
+    da, de, dr = controls_ade
+    cl = c[0]
+    if "CL_de" not in neglect:
+        cl += c[3] * de
+    if "CL_q" not in neglect:
+        cl += c[6] * vehicle.mean_chord_m * q / (2.0 * airspeed)
+    cd = c[1] if "CD_de" in neglect else c[1] + c[4] * abs(de)        # sign(de) de = |de| (A-48)
+    half_span_rate = vehicle.span_m / (2.0 * airspeed)
+    cy = (c[9] * beta + c[10] * da + c[11] * dr
+          + (c[12] * p + c[13] * r) * half_span_rate)
+    return cl, cd, cy
+
+
+def body_force(cl, cd, cy, alpha, dynamic_pressure, vehicle):
+    """(X, Y, Z) aerodynamic force [N] in body axes (A-43-a, A-45)."""
+    qs = dynamic_pressure * vehicle.wing_area_m2
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    return (qs * (-cd * ca + cl * sa), qs * cy, qs * (-cd * sa - cl * ca))
+
+
+def body_moment(c, beta, airspeed, rates, controls_ade, alpha_dot, force, dynamic_pressure, vehicle):
+    """(l, M, N) aerodynamic moment [N m] about the flight CG (A-43-b, A-47-d..f, A-49)."""
+    p, q, r = rates
+    da, de, dr = controls_ade
+    b, cbar = vehicle.span_m, vehicle.mean_chord_m
+    half_span_rate = b / (2.0 * airspeed)
+    half_chord_rate = cbar / (2.0 * airspeed)
+    coef_l = (c[14] * beta + c[15] * da + c[16] * dr + (c[17] * p + c[18] * r) * half_span_rate)
+    coef_m = c[2] + c[5] * de + (c[7] * q + c[8] * alpha_dot) * half_chord_rate
+    coef_n = (c[19] * beta + c[20] * da + c[21] * dr + (c[22] * p + c[23] * r) * half_span_rate)
+    qs = dynamic_pressure * vehicle.wing_area_m2
+    dx, dz = vehicle.cg_offset_m
+    x, y, z = force
+    return (qs * b * coef_l - dz * y,                 # (A-49): d x F, d = (dx, 0, dz)
+            qs * cbar * coef_m + dz * x - dx * z,
+            qs * b * coef_n + dx * y)

@@ -1,0 +1,173 @@
+"""Rotations, quaternions, ZYX Euler angles and WGS84 geodesy (thesis A-1..A-13).
+
+Conventions (docs/DESIGN.md section 2): quaternions are scalar first [w, x, y, z] and rotate body
+vectors into NED, v_ned = R(q) v_body, i.e. R(q) = (B_H R)^T of (A-6). Frame-rotation matrices of
+(A-1) map a vector's components into the rotated frame.
+"""
+import math
+
+import numpy as np
+
+WGS84_A = 6378137.0                        # equatorial radius [m], table A-1
+WGS84_F = 1.0 / 298.257223563              # flattening, table A-1
+WGS84_B = WGS84_A * (1.0 - WGS84_F)        # polar radius [m]
+WGS84_E2 = (WGS84_A**2 - WGS84_B**2) / WGS84_A**2    # (A-3-c)
+WGS84_EP2 = (WGS84_A**2 - WGS84_B**2) / WGS84_B**2   # (A-3-d)
+
+
+def rot_x(angle):
+    """Frame rotation about x (A-1-a)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
+
+
+def rot_y(angle):
+    """Frame rotation about y (A-1-b)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def rot_z(angle):
+    """Frame rotation about z (A-1-c)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def dcm_ned_to_body(roll, pitch, yaw):
+    """B_H R = R_x(roll) R_y(pitch) R_z(yaw) (A-6): v_body = B_H R v_ned."""
+    return rot_x(roll) @ rot_y(pitch) @ rot_z(yaw)
+
+
+def dcm_body_to_wind(alpha, beta):
+    """W_B R = R_z(beta) R_y(-alpha) (A-13): v_wind = W_B R v_body."""
+    return rot_z(beta) @ rot_y(-alpha)
+
+
+def quat_multiply(p, q):
+    """Hamilton product p * q (scalar first)."""
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return np.array([pw * qw - px * qx - py * qy - pz * qz,
+                     pw * qx + px * qw + py * qz - pz * qy,
+                     pw * qy - px * qz + py * qw + pz * qx,
+                     pw * qz + px * qy - py * qx + pz * qw])
+
+
+def quat_normalize(q):
+    """Unit quaternion with a non-negative scalar part."""
+    q = np.asarray(q, dtype=float)
+    norm = math.sqrt(float(q @ q))
+    if not (math.isfinite(norm) and norm > 0.0):
+        raise ValueError("quaternion must be finite and non-zero")
+    return q / norm if q[0] >= 0.0 else -q / norm
+
+
+def quat_to_dcm_rows(q):
+    """R(q) body -> NED as a tuple of row tuples (plain floats, for the integrators)."""
+    w, x, y, z = q
+    return ((1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)),
+            (2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)),
+            (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)))
+
+
+def quat_to_dcm(q):
+    """R(q): body -> NED (v_ned = R v_body), = (B_H R)^T of (A-6)."""
+    return np.array(quat_to_dcm_rows(q))
+
+
+def quat_from_euler(roll, pitch, yaw):
+    """Quaternion of ZYX Euler angles (yaw, then pitch, then roll), body -> NED."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return np.array([cr * cp * cy + sr * sp * sy,
+                     sr * cp * cy - cr * sp * sy,
+                     cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy])
+
+
+def quat_to_euler(q):
+    """(roll, pitch, yaw) ZYX Euler angles of a unit quaternion; pitch clipped to [-pi/2, pi/2]."""
+    w, x, y, z = q
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - x * z))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def quat_rate(q, rates_body):
+    """q_dot = q * [0, omega] / 2 for body rates omega = (P, Q, R), as a tuple of floats."""
+    w, x, y, z = q
+    p, r_q, r = rates_body
+    return (0.5 * (-x * p - y * r_q - z * r), 0.5 * (w * p + y * r - z * r_q),
+            0.5 * (w * r_q - x * r + z * p), 0.5 * (w * r + x * r_q - y * p))
+
+
+def euler_rates(roll, pitch, rates_body):
+    """(roll_dot, pitch_dot, yaw_dot) from body rates (A-58-c)."""
+    p, q, r = rates_body
+    sr, cr = math.sin(roll), math.cos(roll)
+    tp = math.tan(pitch)
+    return (p + (q * sr + r * cr) * tp, q * cr - r * sr, (q * sr + r * cr) / math.cos(pitch))
+
+
+def air_angles(velocity_air_body):
+    """(airspeed, alpha, beta) of the air-relative body velocity (A-9, A-10)."""
+    u, v, w = velocity_air_body
+    airspeed = math.sqrt(u * u + v * v + w * w)
+    if airspeed <= 0.0:
+        raise ValueError("air-relative velocity must be non-zero")
+    return airspeed, math.atan2(w, u), math.asin(v / airspeed)
+
+
+def velocity_from_air_angles(airspeed, alpha, beta):
+    """Body-axis velocity [U, V, W] of (airspeed, alpha, beta) (A-65)."""
+    cb = math.cos(beta)
+    return np.array([airspeed * math.cos(alpha) * cb, airspeed * math.sin(beta),
+                     airspeed * math.sin(alpha) * cb])
+
+
+def flight_path_and_course(velocity_ned):
+    """(flight-path angle, climb positive; course from north, east positive) (A-7, A-8).
+
+    (A-7-b) as printed lacks the minus sign of the NED down component; (A-7-a)'s arccos loses the
+    sign of the course: atan2 is used."""
+    vn, ve, vd = velocity_ned
+    return math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn)
+
+
+def geodetic_to_ecef(latitude, longitude, height):
+    """ECEF position [m] of WGS84 geodetic coordinates."""
+    sl, cl = math.sin(latitude), math.cos(latitude)
+    n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * sl * sl)
+    return np.array([(n + height) * cl * math.cos(longitude), (n + height) * cl * math.sin(longitude),
+                     (n * (1.0 - WGS84_E2) + height) * sl])
+
+
+def ecef_to_geodetic(position_ecef):
+    """(latitude, longitude, height) of an ECEF position, Bowring's formula (A-2, A-3)."""
+    x, y, z = position_ecef
+    p = math.hypot(x, y)                                               # (A-3-a)
+    theta = math.atan2(z * WGS84_A, p * WGS84_B)                       # (A-3-b)
+    latitude = math.atan2(z + WGS84_EP2 * WGS84_B * math.sin(theta) ** 3,
+                          p - WGS84_E2 * WGS84_A * math.cos(theta) ** 3)   # (A-2-a)
+    longitude = math.atan2(y, x)                                       # (A-2-b)
+    n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * math.sin(latitude) ** 2)
+    return latitude, longitude, p / math.cos(latitude) - n             # (A-2-c)
+
+
+def dcm_ecef_to_ned(latitude, longitude):
+    """H_G R (A-4-b): v_ned = H_G R v_ecef."""
+    sl, cl = math.sin(latitude), math.cos(latitude)
+    so, co = math.sin(longitude), math.cos(longitude)
+    return np.array([[-sl * co, -sl * so, cl], [-so, co, 0.0], [-cl * co, -cl * so, -sl]])
+
+
+def geodetic_rates(latitude, height, velocity_ned):
+    """(latitude_dot, longitude_dot, height_dot) of a ground velocity NED over the WGS84 ellipsoid."""
+    sl = math.sin(latitude)
+    den = 1.0 - WGS84_E2 * sl * sl
+    prime_vertical = WGS84_A / math.sqrt(den)
+    meridian = WGS84_A * (1.0 - WGS84_E2) / (den * math.sqrt(den))
+    vn, ve, vd = velocity_ned
+    return (vn / (meridian + height), ve / ((prime_vertical + height) * math.cos(latitude)), -vd)

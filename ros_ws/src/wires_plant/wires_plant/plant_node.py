@@ -1,0 +1,262 @@
+"""Plant node: owns simulation time, steps the 6-DOF plant (wires_plant.sixdof) and publishes
+clock, odometry, navsat, accel, air data and wind; consumes the surface state.
+
+Lockstep (docs/DESIGN.md section 4): publish step k stamped t_k, wait for the surface state
+stamped t_k, integrate to t_{k+1}, publish step k+1. The first step starts once the graph is
+wired (`expected_endpoints`: every contract topic has the publishers and subscribers the
+harness expects) and is re-sent every RETRANSMIT_S until answered (a lost start-up message
+cannot stall the run); a step left unanswered for simulation.input_timeout_s of wall time ends
+the run with an error naming the input. Real time: steps on a wall timer at
+loop_rate_hz x realtime_factor, with the latest surface state held.
+
+The run ends at simulation.terminal_altitude_m, simulation.duration_s or a plant error; the node
+publishes the final state, a final diagnostics (terminated_reason) and sets `finished`
+(standalone: the process exits, code 0 for a normal end, 1 for an error).
+"""
+import functools
+import math
+import time
+
+import numpy as np
+
+from wires_msgs.contract import (AccelData, NavSatData, OdometryData, TOPICS, decode_named_values,
+                                 encode_accel, encode_clock, encode_named_values, encode_navsat,
+                                 encode_odometry, encode_wind)
+from wires_msgs.node_base import WiresNode, run_standalone
+from wires_msgs.timebase import seconds_to_ns
+from wires_plant.aero_database import AeroDatabase
+from wires_plant.sixdof import InitialCondition, SixDofPlant
+from wires_plant.vehicle import VehicleParameters
+from wires_plant.wind import WindProfile
+
+POLL_S = 0.02              # wall period of the start / timeout / retransmit checks
+RETRANSMIT_S = 0.5         # re-send the first step while unanswered
+STARTUP_TIMEOUT_S = 30.0   # wall time allowed for the graph to wire up
+
+
+def initial_condition(scenario) -> InitialCondition:
+    i = scenario.plant.initial
+    return InitialCondition(
+        latitude_rad=math.radians(i.latitude_deg), longitude_rad=math.radians(i.longitude_deg),
+        height_m=i.altitude_m, airspeed_mps=i.airspeed_mps, alpha_rad=math.radians(i.alpha_deg),
+        beta_rad=math.radians(i.beta_deg), roll_rad=math.radians(i.roll_deg),
+        pitch_rad=math.radians(i.pitch_deg), yaw_rad=math.radians(i.yaw_deg),
+        rates_body=tuple(math.radians(v) for v in (i.roll_rate_dps, i.pitch_rate_dps,
+                                                   i.yaw_rate_dps)))
+
+
+def steady_wind(scenario):
+    """wind_ned(t, position_ned) of the scenario's steady wind profile."""
+    w = scenario.environment.wind
+    profile = WindProfile.preset(w.profile, w.direction_from_deg)
+    scale = w.scale
+
+    def wind_ned(_t, position_ned):
+        return scale * np.asarray(profile.wind_ned(-position_ned[2]))
+    return wind_ned
+
+
+def build_plant(scenario):
+    """The plant model of a scenario (its `plant` and `environment` sections)."""
+    p = scenario.plant
+    if p.model != "sixdof":
+        raise ValueError(f"plant.model: '{p.model}' has no stepping core yet (use sixdof)")
+    if scenario.environment.gusts or scenario.environment.turbulence.enabled:
+        raise ValueError("environment: gusts and turbulence are not wired into the plant yet")
+    vehicle = VehicleParameters.load(scenario.resolve_path(p.vehicle_file))
+    db = AeroDatabase.load(scenario.resolve_path(p.aero_database_dir))
+    return SixDofPlant(vehicle, db, initial_condition(scenario), substeps=p.integrator_substeps,
+                       wind_ned=steady_wind(scenario))
+
+
+def parse_endpoints(entries) -> dict:
+    """['/topic:publishers:subscribers', ...] -> {topic: (publishers, subscribers)}."""
+    result = {}
+    for entry in entries:
+        name, pubs, subs = entry.rsplit(":", 2)
+        result[name] = (int(pubs), int(subs))
+    return result
+
+
+class PlantNode(WiresNode):
+    NODE_NAME = "plant"
+    DIAGNOSTICS_KEY = "diagnostics_plant"
+    OUTPUT_KEYS = ("clock", "odometry", "navsat", "accel", "air_data", "wind")
+
+    def __init__(self, scenario=None, context=None, expected_endpoints=None, **kwargs):
+        super().__init__(scenario, context, **kwargs)
+        self.declare_parameter("expected_endpoints", [""])
+        if expected_endpoints is None:
+            expected_endpoints = [e for e in self.get_parameter("expected_endpoints").value if e]
+        self.expected = (parse_endpoints(expected_endpoints)
+                         if not isinstance(expected_endpoints, dict) else dict(expected_endpoints))
+        sim = self.scenario.simulation
+        self.model = build_plant(self.scenario)
+        self.k = 0
+        self.stamp_ns = 0
+        self.end_ns = seconds_to_ns(sim.duration_s)
+        self.terminal_altitude = sim.terminal_altitude_m
+        self.finished = False
+        self.terminated_reason = ""
+        self.started = False
+        self.on_progress = None                 # callable(PlantNode) at each diagnostics period
+        self.on_finish = None                   # callable(PlantNode) once at the end
+        self.last_outputs = None
+        self._surface_hold = (np.zeros(3), np.zeros(3))
+        self._answered_once = False
+        self._retransmits = 0
+        self._created_wall = self._sent_wall = time.monotonic()
+        self._timeout_s = sim.input_timeout_s
+        for key in self.OUTPUT_KEYS:
+            self.publisher(key)
+        self.surface = self.subscribe("surface_state",
+                                      functools.partial(decode_named_values, "surface_state"),
+                                      self._on_surface)
+        self._poll_timer = self.create_timer(POLL_S, self._poll)
+        self._step_timer = None
+
+    # ------------------------------------------------------------ start, timeout, real time
+
+    def graph_ready(self) -> bool:
+        """Every expected endpoint is discovered and the plant's own publishers are matched."""
+        for name, (pubs, subs) in self.expected.items():
+            if self.count_publishers(name) < pubs or self.count_subscribers(name) < subs:
+                return False
+        for key in self.OUTPUT_KEYS:
+            subs = self.expected.get(TOPICS[key].name, (0, 0))[1]
+            if self.publisher(key).get_subscription_count() < subs:
+                return False
+        return True
+
+    def start(self):
+        """Publish step 0 (lockstep) or start the wall timer (real time)."""
+        self.started = True
+        self._publish_step()
+        if not self.lockstep:
+            period = self.dt / self.scenario.simulation.realtime_factor
+            self._step_timer = self.create_timer(period, self._realtime_step)
+
+    def _poll(self):
+        if self.finished:
+            return
+        now = time.monotonic()
+        if not self.started:
+            if self.graph_ready():
+                self.start()
+            elif now - self._created_wall > STARTUP_TIMEOUT_S:
+                self.finish(f"error: graph not wired after {STARTUP_TIMEOUT_S} s "
+                            f"(expected {self.expected})")
+            return
+        if not self.lockstep:
+            return
+        waited = now - self._sent_wall
+        if waited > self._timeout_s:
+            self.finish(f"error: no surface_state stamped {self.stamp_ns * 1e-9:.6f} s "
+                        f"within {self._timeout_s} s")
+        elif not self._answered_once and waited > RETRANSMIT_S * (1 + self._retransmits):
+            self._retransmits += 1
+            self._publish_messages(self.last_outputs)
+
+    def _realtime_step(self):
+        if not self.finished:
+            self._step(self._surface_hold)
+
+    # ------------------------------------------------------------ lockstep
+
+    def _on_surface(self, value):
+        self._surface_hold = (value.position, value.velocity)
+        if self.lockstep and self.started and not self.finished \
+                and value.stamp_ns == self.stamp_ns:
+            self._answered_once = True
+            self._step(self._surface_hold)
+
+    def _step(self, surface_state):
+        try:
+            self.model.step(self.dt, surface_state)
+        except ValueError as error:
+            self.finish(f"error: plant: {error}")
+            return
+        self.k += 1
+        self.stamp_ns = self.k * self.step_ns
+        self._publish_step()
+
+    def _publish_step(self):
+        try:
+            out = self.model.outputs()
+        except ValueError as error:
+            self.finish(f"error: plant outputs: {error}")
+            return
+        self.last_outputs = out
+        self._publish_messages(out)
+        if out.altitude <= self.terminal_altitude:
+            self.finish("terminal_altitude")
+        elif self.stamp_ns >= self.end_ns:
+            self.finish("duration")
+        else:
+            self.advance(self.stamp_ns)
+
+    def _publish_messages(self, out):
+        stamp = self.stamp_ns
+        self.publish("clock", encode_clock(stamp))
+        self.publish("odometry", encode_odometry(OdometryData(
+            stamp, out.position_ned, out.quaternion_wxyz, out.velocity_body, out.rates_body)))
+        self.publish("navsat", encode_navsat(NavSatData(
+            stamp, out.latitude_rad, out.longitude_rad, out.height_m)))
+        self.publish("accel", encode_accel(AccelData(
+            stamp, out.specific_force_body, out.angular_accel_body)))
+        self.publish("air_data", encode_named_values("air_data", stamp, (
+            out.airspeed, out.alpha, out.beta, out.mach, out.dynamic_pressure, out.density,
+            out.altitude, out.flight_path_angle, out.course)))
+        self.publish("wind", encode_wind(stamp, out.wind_ned))
+        self._sent_wall = time.monotonic()
+
+    def advance(self, now_ns):
+        due = self.DIAGNOSTICS_KEY and now_ns >= self._next_diag_ns
+        super().advance(now_ns)
+        if due and self.on_progress is not None:
+            self.on_progress(self)
+
+    # ------------------------------------------------------------ end and diagnostics
+
+    def finish(self, reason: str):
+        if self.finished:
+            return
+        self.finished = True
+        self.terminated_reason = reason
+        self.now_ns = self.stamp_ns
+        if self._step_timer is not None:
+            self._step_timer.cancel()
+        self._poll_timer.cancel()
+        self.publish_diagnostics(f"finished: {reason}")
+        log = self.get_logger().error if reason.startswith("error") else self.get_logger().info
+        log(f"plant finished at t = {self.stamp_ns * 1e-9:.3f} s: {reason}")
+        if self.on_finish is not None:
+            self.on_finish(self)
+
+    def diagnostic_values(self) -> dict:
+        out = self.last_outputs
+        values = {"time_s": self.stamp_ns * 1e-9, "step": self.k,
+                  "finished": self.finished, "terminated_reason": self.terminated_reason}
+        if out is not None:
+            values.update({
+                "altitude_m": out.altitude, "airspeed_mps": out.airspeed, "mach": out.mach,
+                "alpha_deg": math.degrees(out.alpha), "beta_deg": math.degrees(out.beta),
+                "roll_deg": math.degrees(out.euler[0]), "pitch_deg": math.degrees(out.euler[1]),
+                "yaw_deg": math.degrees(out.euler[2]),
+                "latitude_deg": math.degrees(out.latitude_rad),
+                "longitude_deg": math.degrees(out.longitude_rad),
+                "north_m": float(out.position_ned[0]), "east_m": float(out.position_ned[1]),
+                "atmosphere_clamped": out.atmosphere_clamped})
+        values.update({f"aero_clamped.{k}": v for k, v in self.model.db.clamp_counts.items()})
+        return values
+
+    def result_code(self) -> int:
+        return 1 if self.terminated_reason.startswith("error") or self.fault else 0
+
+
+def main(args=None):
+    return run_standalone(PlantNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

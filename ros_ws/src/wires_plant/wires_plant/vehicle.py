@@ -1,0 +1,101 @@
+"""Vehicle mass, inertia and reference geometry (thesis tables 4.4-2, 5.4-2), validated on load."""
+import dataclasses
+import math
+import pathlib
+
+import numpy as np
+import yaml
+
+DATA_DIR = pathlib.Path(__file__).resolve().parent / "data"
+DEFAULT_FILE = DATA_DIR / "vehicle_wires015.yaml"
+CHAPTER4_FILE = DATA_DIR / "chapter4.yaml"
+
+
+def _positive(name, value):
+    value = float(value)
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value}")
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleParameters:
+    """SI units, body axes about the flight CG.
+
+    cg_offset_m = (dx, dz) of (A-49): position of the database moment-reference point relative to
+    the flight CG in body axes (dx > 0: reference ahead of the CG; lift then pitches nose up).
+    """
+    mass_kg: float
+    inertia_kgm2: np.ndarray          # 3x3, [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]]
+    wing_area_m2: float
+    span_m: float
+    mean_chord_m: float
+    body_length_m: float
+    cg_offset_m: tuple = (0.0, 0.0)
+
+    def __post_init__(self):
+        for name in ("mass_kg", "wing_area_m2", "span_m", "mean_chord_m", "body_length_m"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+        inertia = np.array(self.inertia_kgm2, dtype=float)
+        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
+            raise ValueError("inertia_kgm2 must be a finite 3x3 matrix")
+        if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-12 * np.abs(inertia).max()):
+            raise ValueError("inertia_kgm2 must be symmetric")
+        eigen = np.linalg.eigvalsh(inertia)
+        if eigen[0] <= 0.0:   # (no triangle-inequality check: chapter 4's Iyy = 1138 violates it)
+            raise ValueError("inertia_kgm2 must be positive definite")
+        inertia.setflags(write=False)
+        object.__setattr__(self, "inertia_kgm2", inertia)
+        # float rows for the integrators' scalar arithmetic (not dataclass fields)
+        object.__setattr__(self, "_inertia_rows", tuple(map(tuple, inertia.tolist())))
+        object.__setattr__(self, "_inverse_rows", tuple(map(tuple, np.linalg.inv(inertia).tolist())))
+        offset = tuple(float(v) for v in self.cg_offset_m)
+        if len(offset) != 2 or not all(math.isfinite(v) for v in offset):
+            raise ValueError("cg_offset_m must be two finite numbers (dx, dz) [m]")
+        if max(abs(v) for v in offset) > self.body_length_m:
+            raise ValueError("cg_offset_m must be within +-body_length_m")
+        object.__setattr__(self, "cg_offset_m", offset)
+
+    def angular_acceleration(self, rates, moment):
+        """omega_dot = I^-1 (G - omega x I omega), (A-39-b) / (A-75-a), full inertia tensor."""
+        p, q, r = rates
+        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = self._inertia_rows
+        hx, hy, hz = a00 * p + a01 * q + a02 * r, a10 * p + a11 * q + a12 * r, a20 * p + a21 * q + a22 * r
+        gx = moment[0] - (q * hz - r * hy)
+        gy = moment[1] - (r * hx - p * hz)
+        gz = moment[2] - (p * hy - q * hx)
+        (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = self._inverse_rows
+        return (b00 * gx + b01 * gy + b02 * gz, b10 * gx + b11 * gy + b12 * gz,
+                b20 * gx + b21 * gy + b22 * gz)
+
+    @classmethod
+    def load(cls, path=None):
+        """Parameters from a YAML file (None: data/vehicle_wires015.yaml)."""
+        data = yaml.safe_load(pathlib.Path(path or DEFAULT_FILE).read_text())
+        if not isinstance(data, dict):
+            raise ValueError("vehicle file must hold a mapping")
+        try:
+            moments = data["inertia_kgm2"]
+            ixx, iyy, izz = (float(moments[k]) for k in ("ixx", "iyy", "izz"))
+            ixz = float(moments.get("ixz", 0.0))
+            inertia = [[ixx, 0.0, -ixz], [0.0, iyy, 0.0], [-ixz, 0.0, izz]]   # (A-36), (A-74)
+            return cls(
+                mass_kg=data["mass_kg"], inertia_kgm2=inertia, wing_area_m2=data["wing_area_m2"],
+                span_m=data["span_m"], mean_chord_m=data["mean_chord_m"],
+                body_length_m=data["body_length_m"], cg_offset_m=data.get("cg_offset_m", (0.0, 0.0)))
+        except KeyError as error:
+            raise ValueError(f"vehicle file lacks field {error.args[0]}") from None
+        except (TypeError, AttributeError) as error:
+            raise ValueError(f"vehicle file malformed: {error}") from None
+
+    @classmethod
+    def chapter4(cls, path=None):
+        """Chapter-4 vehicle: mass, S, cbar, l_b and Iyy = 1138 of table 4.4-2 (`data/chapter4.yaml`);
+        Ixx, Izz, b (unused by the longitudinal analysis) from the WIRES#015 file."""
+        base = cls.load()
+        data = yaml.safe_load(pathlib.Path(path or CHAPTER4_FILE).read_text())["vehicle"]
+        inertia = np.array(base.inertia_kgm2)
+        inertia[1, 1] = _positive("inertia_yy_kgm2", data["inertia_yy_kgm2"])
+        return cls(mass_kg=data["mass_kg"], inertia_kgm2=inertia, wing_area_m2=data["wing_area_m2"],
+                   span_m=base.span_m, mean_chord_m=data["mean_chord_m"],
+                   body_length_m=data["body_length_m"], cg_offset_m=(0.0, 0.0))

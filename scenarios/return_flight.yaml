@@ -1,0 +1,110 @@
+# WIRES#015 return flight, thesis section 5.4 (tables 5.4-1 .. 5.4-3), attitude 1.0 Hz case.
+# Every field is required (or inherited with `extends: <file>`); unknown fields are errors.
+# Units are in the field names; ranges are checked by wires_msgs.scenario (SCHEMA).
+# Override any field on the command line: --set control.omega_hz=0.8
+
+simulation:
+  loop_rate_hz: 100.0          # [Hz] plant/control step rate, 1..10000; 1 s / rate must be whole ns
+  duration_s: 900.0            # [s] stop after this much simulation time, > 0
+  mode: lockstep               # lockstep (deterministic handshake) | realtime (wall-clock timer)
+  realtime_factor: 1.0         # [-] realtime mode only: sim seconds per wall second, > 0
+  terminal_altitude_m: 0.0     # [m] stop when the altitude falls below this
+  input_timeout_s: 10.0        # [s] wall time a lockstep node waits for an input before failing
+  stale_after_s: 0.5           # [s] sim time after which a held input counts as stale
+  diagnostics_period_s: 1.0    # [s] sim-time period of every node's diagnostics
+  seed: 1                      # [-] master seed, 0..2^32-1
+
+plant:
+  model: sixdof                # sixdof (thesis appendix A) | short_period (TM-600 airframe)
+  vehicle_file: ""             # vehicle YAML ("" = shipped WIRES#015, table 5.4-3)
+  aero_database_dir: ""        # aero CSV directory ("" = shipped representative database)
+  integrator_substeps: 1       # [-] RK4 sub-steps per loop step, 1..1000
+  initial:                     # table 5.4-1
+    latitude_deg: 35.3474722   # [deg] 35 deg 20' 50.9" N
+    longitude_deg: -117.8091944  # [deg] 117 deg 48' 33.1" W
+    altitude_m: 20000.0        # [m] geometric altitude
+    airspeed_mps: 80.0         # [m/s] initial airspeed
+    alpha_deg: 5.0             # [deg] angle of attack
+    beta_deg: 0.0              # [deg] sideslip
+    roll_deg: 0.0              # [deg] ZYX Euler roll (NED)
+    pitch_deg: 0.0             # [deg] ZYX Euler pitch
+    yaw_deg: -90.0             # [deg] ZYX Euler yaw (heading west)
+    roll_rate_dps: 0.0         # [deg/s] body rate P
+    pitch_rate_dps: 0.0        # [deg/s] body rate Q
+    yaw_rate_dps: 0.0          # [deg/s] body rate R
+
+environment:
+  wind:                        # steady horizontal wind (table 5.4-1: steady wind only)
+    profile: moderate          # calm | moderate | strong (shared/aero AERO.md 5.2 profiles)
+    direction_from_deg: 270.0  # [deg] direction the wind blows from, 0..360 (270 = westerly)
+    scale: 1.0                 # [-] multiplies the profile speed, 0..10
+  gusts: []                    # 1-cosine gusts, TM-600 (2.6); entries:
+                               #   {start_s: [s], amplitude_mps: [m/s], length_m: [m],
+                               #    axis: north|east|down|body_x|body_y|body_z}
+  turbulence:                  # Dryden (TM-600 2.10-2.13, MIL-F-8785C)
+    enabled: false
+    intensity: light           # light | moderate | severe (MIL-F-8785C fig. 7 sigma vs altitude)
+    sigma_scale: 1.0           # [-] multiplies the sigma of the table, 0..10
+    scale_length_m: 533.0      # [m] Dryden scale length above 2000 ft (1750 ft)
+    seed: 2                    # [-] turbulence noise seed
+
+control:
+  law: hdi                     # hdi (hierarchical dynamic inversion) | sas (TM-600 pitch SAS)
+  pseudo_input: pd             # pd (5.2-19) | pid (appendix D, with anti-windup)
+  omega_hz: 1.0                # [Hz] attitude natural frequency of alpha, beta, bank (table 5.4-2)
+  zeta: 0.7071067811865476     # [-] attitude damping, 1/sqrt(2) (table 5.4-2)
+  axes:                        # per-axis values; null = use omega_hz / zeta above
+    alpha: {omega_hz: null, zeta: null}
+    beta: {omega_hz: null, zeta: null}
+    bank: {omega_hz: null, zeta: null}
+  pid_integrator_limit_deg_s: 5.0  # [deg s] PID integrator clamp (anti-windup), 0..1000
+  command_limit_deg: 20.0      # [deg] elevon and rudder command limit (table 5.4-1)
+  neglect: [CL_de, CD_de, CL_q]  # terms the inversion model neglects (thesis 5.2)
+  singularity_condition_max: 1.0e+4  # [-] condition number of L_G L_f h (5.2-14) above which
+                               #   the inversion falls back to damped least squares
+  safe_bank_deg: 0.0           # [deg] bank held when the guidance command is stale (wings level)
+  safe_alpha_deg: 5.0          # [deg] alpha held when the guidance command is stale
+  sas:                         # TM-600 pitch SAS u = K_q (q + T_q q_dot) (law: sas)
+    gain_kq: 0.6               # [rad/(rad/s)] K_q
+    lead_tq_s: 0.0             # [s] T_q
+
+actuators:
+  model: second_order          # second_order (A-83) | first_order (TM-600 2.4)
+  omega_hz: 4.0                # [Hz] servo natural frequency (table 5.4-2)
+  zeta: 0.7071067811865476     # [-] servo damping, 1/sqrt(2) (table 5.4-2)
+  time_constant_s: 0.1         # [s] first-order servo time constant T_a (model: first_order)
+  elevon_travel_deg: 20.0      # [deg] +- travel of each elevon (thesis: the 20 deg limit)
+  rudder_travel_deg: 20.0      # [deg] +- rudder travel
+  rate_limit_dps: 1000.0       # [deg/s] rate limit; 1000 = none, as the thesis
+                               #   (AERO.md 7 suggests 60 deg/s for a physical actuator)
+  failures: []                 # entries: {surface: elevon_left|elevon_right|rudder, time_s: [s],
+                               #   mode: stuck|hard_over|zero, direction: 1|-1 (hard_over side)}
+
+guidance:
+  law: ga                      # ga (appendix C genetic algorithm) | hold (constant command)
+  target:                      # same point as wires_guidance/data/default_target.yaml
+    latitude_deg: 35.3474722   # [deg]
+    longitude_deg: -117.48     # [deg]
+    altitude_m: 0.0            # [m]
+    heading_deg: 90.0          # [deg] final heading
+  population: 50               # [-] individuals (table C-1), 2..10000
+  generations: 200             # [-] generations per plan (table C-1)
+  harmonics: 3                 # [-] Fourier harmonics of the bank schedule (C-2-b)
+  mutation_rate: 0.3           # [-] uniform mutation probability (table C-1)
+  blend_alpha: 0.5             # [-] blend-crossover extent
+  seed: 3                      # [-] GA seed
+  replan_period_s: 20.0        # [s] re-plan every 20 s of glide
+  prediction_step_s: 1.0       # [s] point-mass prediction step
+  terminal_altitude_m: 0.0     # [m] prediction ends at this altitude
+  weights: {range: 1.0, distance: 1.0, azimuth: 1000.0}   # fitness weights (C-3)
+  alpha_schedule:              # alpha command vs altitude
+    high_alpha_deg: 20.0       # [deg] above switch_altitude_m
+    low_alpha_deg: 12.0        # [deg] below
+    switch_altitude_m: 12000.0 # [m]
+  filter_time_constant_s: 0.4  # [s] first-order command filter (section 5.4); 0 = none
+  hold_bank_deg: 0.0           # [deg] bank command of law: hold
+
+recording:
+  enabled: true
+  compression: zstd            # zstd | lz4 | none
+  chunk_size_bytes: 1048576    # [B] MCAP chunk size

@@ -1,0 +1,111 @@
+"""The node graph in lockstep: plant + actuators + controller (+ recorder) in one process and as
+separate processes; every step is answered at its own stamp and runs are reproducible."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wires_bringup.graph import run_graph
+from wires_control.actuators_node import servo_bank
+from wires_msgs.contract import TOPICS
+from wires_msgs.recorder import read_messages_tolerant
+from wires_msgs.scenario import load_scenario
+from wires_msgs.timebase import NS_PER_S
+
+from rclpy.serialization import deserialize_message
+
+LOOP = ("plant", "actuators", "controller")
+DATA_TOPICS = [t.name for key, t in TOPICS.items() if not key.startswith("diagnostics")]
+
+
+def _scenario(duration_s, *overrides):
+    return load_scenario(None, [f"simulation.duration_s={duration_s}", *overrides])
+
+
+def _bag(result):
+    bag = Path(result.bag_dir)
+    _, channels, messages, _, _ = read_messages_tolerant(bag / f"{bag.name}_0.mcap")
+    by_topic = {}
+    for message in messages:
+        by_topic.setdefault(channels[message.channel_id].topic, []).append(
+            (message.log_time, bytes(message.data)))
+    return by_topic
+
+
+def _stamps(records):
+    return np.array([t for t, _ in records], dtype=np.int64)
+
+
+@pytest.fixture(scope="module")
+def two_recorded_runs(tmp_path_factory):
+    scenario = _scenario(3.0)
+    return [run_graph(scenario, nodes=LOOP + ("recorder",),
+                      out_dir=tmp_path_factory.mktemp(f"run{i}")) for i in range(2)]
+
+
+def test_every_step_is_answered_at_its_own_stamp(two_recorded_runs):
+    result = two_recorded_runs[0]
+    assert result.ok and result.terminated_reason == "duration"
+    steps = 300                                        # 3 s at 100 Hz
+    assert result.steps == steps and result.final_time_s == pytest.approx(3.0, abs=1e-12)
+    bag = _bag(result)
+    expected = np.arange(steps + 1, dtype=np.int64) * (NS_PER_S // 100)
+    for topic in DATA_TOPICS:
+        if topic.startswith("/wires/guidance"):
+            continue
+        assert np.array_equal(_stamps(bag[topic]), expected), topic
+    for name in ("/clock", "/wires/plant/odometry", "/wires/control/surface_command",
+                 "/wires/actuators/surface_state"):
+        assert result.message_counts[name] == steps + 1
+    plant = result.diagnostics["plant"]
+    assert plant["surface_state.rejected"] == 0 and plant["surface_state.duplicates"] == 0
+    controller = result.diagnostics["controller"]
+    # no guidance node: the controller holds the safe command (wings level, trim alpha) every step
+    assert controller["safe_command_steps"] == controller["steps"] == steps + 1
+
+
+def test_surface_state_answers_the_command_of_the_step_before(two_recorded_runs):
+    """Zero-order hold: the state at t_k+1 is the servo model driven by the command of t_k."""
+    bag = _bag(two_recorded_runs[0])
+    ss_type = TOPICS["surface_state"].msg_type
+    cmd_type = TOPICS["surface_command"].msg_type
+    states = [deserialize_message(d, ss_type) for _, d in bag["/wires/actuators/surface_state"]]
+    commands = [deserialize_message(d, cmd_type) for _, d in bag["/wires/control/surface_command"]]
+    servos = servo_bank(_scenario(3.0))
+    for state, command in zip(states, commands):
+        reference = servos.state
+        assert np.allclose(state.position, reference.position, rtol=0, atol=1e-15)
+        assert np.allclose(state.velocity, reference.rate, rtol=0, atol=1e-12)
+        servos.step(0.01, np.array(command.position))
+    position = np.array([s.position for s in states])
+    assert np.ptp(position[:, 0]) > np.radians(5.0)       # the surfaces did move
+
+
+def test_two_runs_give_identical_payloads(two_recorded_runs):
+    first, second = (_bag(r) for r in two_recorded_runs)
+    topics = [t for t in first if t != TOPICS["diagnostics_recorder"].name]
+    assert set(DATA_TOPICS) - {"/wires/guidance/attitude_command", "/wires/guidance/plan"} \
+        <= set(topics)
+    for topic in topics:
+        assert first[topic] == second[topic], topic
+
+
+def test_separate_processes_match_the_in_process_run(tmp_path):
+    """Plant, actuators and controller as three processes exchange every step and fly the same
+    trajectory, bit for bit, as the in-process graph."""
+    scenario = _scenario(1.0)
+    progress = []
+    separate = run_graph(scenario, nodes=LOOP, processes=True, out_dir=tmp_path,
+                         progress=lambda t, h, v: progress.append((t, h)))
+    assert separate.ok, separate.terminated_reason
+    assert separate.mode == "processes" and separate.steps == 100
+    for name in ("/wires/plant/odometry", "/wires/control/surface_command",
+                 "/wires/actuators/surface_state"):
+        assert separate.message_counts[name] == 101, name
+    together = run_graph(scenario, nodes=LOOP)
+    final_separate = separate.diagnostics["plant"]
+    final_together = together.diagnostics["plant"]
+    for key in ("altitude_m", "airspeed_mps", "alpha_deg", "pitch_deg", "east_m"):
+        assert float(final_separate[key]) == pytest.approx(final_together[key], rel=1e-15), key
+    assert progress and progress[-1][0] == pytest.approx(1.0)
+    assert (tmp_path / "logs" / "plant.log").exists()
