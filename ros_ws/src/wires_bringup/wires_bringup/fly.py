@@ -16,7 +16,7 @@ import time
 from tqdm import tqdm
 
 from wires_bringup.graph import NODE_NAMES, run_graph
-from wires_bringup.recording import load_recording
+from wires_msgs.recording import load_recording
 from wires_bringup.run_context import RunContext
 from wires_bringup.summary import summarize
 from wires_msgs.scenario import DEFAULT_SCENARIO, ScenarioError, load_scenario, scenario_text

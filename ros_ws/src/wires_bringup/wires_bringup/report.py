@@ -17,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from wires_bringup.recording import load_recording  # noqa: E402
+from wires_msgs.recording import load_recording  # noqa: E402
 from wires_plant.frames import quat_to_euler  # noqa: E402
 
 ZOOM_WINDOW_S = 30.0

@@ -46,9 +46,9 @@ def test_lie_derivatives_against_closed_forms(model, law, x):
     drift, gain = model.drift_and_gain(x)
     assert lf_h == drift[1]                                                     # (4.2-14)
     assert lg_lf_h == pytest.approx(gain, rel=1e-12)                            # (4.2-16): d f12/dQ = 1
+    np.testing.assert_allclose(model.alpha_dot_gradient(x), model.jacobian(x)[1], rtol=1e-15)
     h = 1e-6                                      # L_f^2 h = derivative of f12 along the flow of f1
-    directional = (model.alpha_dot(x + h * drift) - model.alpha_dot(x - h * drift)) / (2 * h) \
-        if hasattr(model, "alpha_dot") else (model.drift(x + h * drift)[1] - model.drift(x - h * drift)[1]) / (2 * h)
+    directional = (model.drift(x + h * drift)[1] - model.drift(x - h * drift)[1]) / (2 * h)
     assert lf2_h == pytest.approx(directional, rel=1e-6)                        # (4.2-20)
 
 
@@ -71,17 +71,19 @@ def test_command_limit_and_trim_command(law):
     assert delta_e == -20 * DEG and achieved < v
 
 
-def test_1_to_1_does_not_converge_and_diverges_without_the_limit(model, runs):
-    metrics = step_metrics(Experiment(omega_act_hz=1), runs[1])
-    assert not metrics["stable"] and metrics["oscillation_growth"] > 0.5     # saturated limit cycle
-    free = Experiment(omega_act_hz=1, command_limit_deg=80.0)
-    run = simulate_continuous(free, model)
-    assert run.diverged and run.t[-1] < free.duration_s                       # alpha beyond 60 deg
+def test_1_to_1_diverges_and_oscillates_under_the_20_deg_limit(model, runs):
+    assert runs[1].diverged and runs[1].t[-1] < 10.0                            # alpha beyond 60 deg
+    assert not step_metrics(Experiment(omega_act_hz=1), runs[1])["stable"]
+    limited = Experiment(omega_act_hz=1, command_limit_deg=20.0, duration_s=8.0)
+    run = simulate_continuous(limited, model)
+    metrics = step_metrics(limited, run)
+    assert not run.diverged and not metrics["stable"]
+    assert metrics["oscillation_growth"] > 0.5                                 # sustained limit cycle
 
 
 def test_2_to_1_converges_although_the_atf_is_marginal(runs):
     metrics = step_metrics(Experiment(omega_act_hz=2), runs[2])
-    assert metrics["stable"] and metrics["settling_time_s"] < 4.0             # measured 2.97 s
+    assert metrics["stable"] and metrics["settling_time_s"] < 4.0             # measured 2.97 s, 23.7 %
     assert metrics["oscillation_growth"] < 0.01
     assert np.max(np.roots(chapter4_atf(W, 2 * W)[1]).real) > -1e-9
 
@@ -89,7 +91,7 @@ def test_2_to_1_converges_although_the_atf_is_marginal(runs):
 @pytest.mark.parametrize("ratio, overshoot_tol, settling_tol", [(4, 2.0, 0.3), (10, 1.0, 0.1)])
 def test_4_to_1_and_above_close_to_the_ideal_second_order(runs, ratio, overshoot_tol, settling_tol):
     metrics = step_metrics(Experiment(omega_act_hz=ratio), runs[ratio])
-    # measured: 4:1 2.55 % / 0.675 s; 10:1 3.72 % / 0.880 s (ideal 4.32 % / 0.949 s)
+    # measured: 4:1 2.63 % / 0.668 s; 10:1 3.74 % / 0.875 s (ideal 4.32 % / 0.949 s)
     assert metrics["stable"]
     assert metrics["overshoot_pct"] == pytest.approx(IDEAL_OVERSHOOT, abs=overshoot_tol)
     assert metrics["settling_time_s"] == pytest.approx(IDEAL_SETTLING, abs=settling_tol)
@@ -123,6 +125,8 @@ def test_pid_experiment_with_integrator(model):
     result, run = analyse(experiment, model, eigenvalues=False)
     assert result["stable"] and 10.0 < result["overshoot_pct"] < 25.0          # measured 16.7 %
     assert np.all(np.abs(run.states[:, 6]) <= 0.5 + 1e-9)
+    wound = simulate_continuous(Experiment(omega_act_hz=4, pid=True, duration_s=6.0, anti_windup=False), model)
+    assert step_metrics(experiment, wound)["overshoot_pct"] > result["overshoot_pct"] + 2.0   # 21.7 %
 
 
 def test_cli_json_keys_and_trims():

@@ -93,6 +93,8 @@ def test_validation_names_the_field():
         SurfaceConfig(name="e", order=3)
     with pytest.raises(ValueError, match="rate_limit_deg_s|unknown field 'rate'"):
         SurfaceConfig.from_mapping("e", {"rate": 60})
+    with pytest.raises(ValueError, match="rate_limit_deg_s must be > 0"):
+        SurfaceConfig.from_mapping("e", {"rate_limit_deg_s": -5})
     config = SurfaceConfig.from_mapping("e", {"rate_limit_deg_s": 60, "frequency_hz": 6})
     assert config.rate_limit_rps == pytest.approx(60 * DEG) and config.frequency_hz == 6
     bank = ServoBank.default()
@@ -104,3 +106,15 @@ def test_validation_names_the_field():
         bank.set_failure("rudder", "melted")
     with pytest.raises(ValueError, match="surface"):
         bank.set_failure("aileron", "stuck")
+
+
+def test_bank_from_scenario_mapping():
+    bank = ServoBank.from_mapping(
+        {"elevon_left": {"rate_limit_deg_s": 60}, "elevon_right": None, "rudder": {"order": 1}},
+        failures=[{"surface": "rudder", "mode": "stuck", "start_time_s": 0.0}])
+    assert bank.names == ("elevon_left", "elevon_right", "rudder")
+    assert bank.configs[0].rate_limit_rps == pytest.approx(60 * DEG) and bank.configs[2].order == 1
+    position, rate = bank.step(0.01, [0.1, 0.1, 0.1])
+    assert position[2] == 0.0 and rate[2] == 0.0 and position[1] > 0.0
+    with pytest.raises(ValueError, match="failure entry"):
+        ServoBank.from_mapping({"rudder": {}}, failures=[{"surface": "rudder", "mode": "zero", "at": 1}])

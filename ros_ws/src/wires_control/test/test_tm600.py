@@ -41,7 +41,8 @@ def test_open_loop_against_paper(result):
 def test_open_loop_poles_match_python_control(case):
     d = case.derivatives
     system = control.tf(d.elevator_numerator(), d.characteristic_polynomial())
-    assert np.sort_complex(control.poles(system)) == pytest.approx(np.sort_complex(np.roots(d.characteristic_polynomial())), abs=1e-12)
+    expected = np.sort_complex(np.roots(d.characteristic_polynomial()))
+    assert np.sort_complex(control.poles(system)) == pytest.approx(expected, abs=1e-12)
     A1, B1 = d.state_matrices()
     assert np.sort_complex(np.linalg.eigvals(A1)) == pytest.approx(np.sort_complex(control.poles(system)), abs=1e-12)
 
@@ -100,7 +101,8 @@ def test_gust_peak_ratios(result):
     assert abs(ratios["Ta0.5"] - 1.24) <= 0.01
     assert abs(ratios["Ta0.5_Tq0.5"] - 1.0) <= 1e-6
     assert 1.0 < ratios["Ta0.5_Tq0.2"] < ratios["Ta0.5"]          # figure 12: lead reduces the peak
-    assert result["gust_Tq_equals_Ta_max_deviation_rad_s"] <= 1e-6 * math.radians(result["gust_peak_q_deg_s"]["no_servo"])
+    peak = math.radians(result["gust_peak_q_deg_s"]["no_servo"])
+    assert result["gust_Tq_equals_Ta_max_deviation_rad_s"] <= 1e-6 * peak
 
 
 def test_open_loop_gust_response_matches_corrected_gust_numerator(case):
@@ -194,3 +196,31 @@ def test_sas_law_and_validation():
         PitchSAS(float("nan"))
     with pytest.raises(ValueError, match="q_dot"):
         sas.command(0.0, float("inf"))
+
+
+@pytest.mark.parametrize("t_a, t_q", [(0.5, 0.0), (0.5, 0.2)])
+def test_discrete_lockstep_loop_reproduces_continuous_gust_response(case, t_a, t_q):
+    """ShortPeriodPlant + first-order ServoBank + PitchSAS stepped at 1 kHz as in the lockstep
+    protocol (docs/DESIGN.md 4) follow the continuous closed loop (4.6) within 1 % of the peak."""
+    from wires_control.servo import ServoBank, SurfaceConfig
+    from wires_plant.environment import Environment
+    from wires_plant.gusts import OneMinusCosineGust
+    from wires_plant.short_period import ShortPeriodPlant
+
+    d = case.derivatives
+    env = Environment(gusts=[OneMinusCosineGust(case.gust_amplitude_mps, case.gust_length_m)], airspeed_mps=d.airspeed)
+    plant = ShortPeriodPlant(d, wind_ned=env.wind_ned, wind_rate_ned=env.wind_rate_ned)
+    servos = ServoBank([SurfaceConfig(name=n, order=1, time_constant_s=t_a) for n in ("eL", "eR", "rudder")])
+    sas = PitchSAS(tm600.GUST_GAIN, t_q)
+    dt, steps = 1e-3, 6000
+    state = servos.state
+    position, rate = state.position, state.rate
+    q = []
+    for _ in range(steps):
+        out = plant.outputs()
+        q.append(out.rates_body[1])
+        u = sas.command(out.rates_body[1], out.angular_accel_body[1])
+        plant.step(dt, (position, rate))
+        position, rate = servos.step(dt, [u, u, 0.0])
+    t_ref, q_ref, _ = tm600.gust_response(case, sas, t_a, duration_s=(steps - 1) * dt, dt=dt)
+    assert np.max(np.abs(np.array(q) - q_ref)) < 0.003 * np.max(np.abs(q_ref))

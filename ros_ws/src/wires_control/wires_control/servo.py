@@ -59,8 +59,17 @@ class SurfaceConfig:
                 raise ValueError(f"servo '{name}': unknown field '{key}' "
                                  f"(allowed: {', '.join(cls._MAPPING_KEYS)})")
             target, factor = cls._MAPPING_KEYS[key]
-            values[target] = value if factor is None else float(value) * factor
-        return cls(name=name, **values)
+            try:
+                values[target] = value if factor is None else float(value) * factor
+            except (TypeError, ValueError):
+                raise ValueError(f"servo '{name}': {key} must be a number, got {value!r}") from None
+        try:
+            return cls(name=name, **values)
+        except ValueError as error:       # name the scenario's field, not the SI one
+            message = str(error)
+            for key, (target, _) in cls._MAPPING_KEYS.items():
+                message = message.replace(f": {target} ", f": {key} ")
+            raise ValueError(message) from None
 
     def validate(self):
         where = f"servo '{self.name}'"
@@ -141,6 +150,20 @@ class ServoBank:
     @classmethod
     def default(cls, names=("elevon_left", "elevon_right", "rudder")):
         return cls([SurfaceConfig(name=name) for name in names])
+
+    @classmethod
+    def from_mapping(cls, surfaces, failures=()):
+        """From scenario data: surfaces = {name: SurfaceConfig.from_mapping fields} (wire order),
+        failures = [{"surface", "mode", "start_time_s" (default 0), "direction" (default +1)}]."""
+        bank = cls([SurfaceConfig.from_mapping(name, fields or {}) for name, fields in surfaces.items()])
+        for entry in failures:
+            unknown = set(entry) - {"surface", "mode", "start_time_s", "direction"}
+            if unknown or "surface" not in entry or "mode" not in entry:
+                raise ValueError(f"failure entry {entry!r}: needs surface and mode, optional "
+                                 f"start_time_s and direction (unknown: {sorted(unknown)})")
+            bank.set_failure(entry["surface"], entry["mode"], float(entry.get("start_time_s", 0.0)),
+                             entry.get("direction", 1.0))
+        return bank
 
     @property
     def state(self):

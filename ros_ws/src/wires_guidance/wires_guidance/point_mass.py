@@ -169,12 +169,15 @@ class PointMassModel:
 
     wind_ned: callable altitude [m] -> (north, east, down) steady wind [m/s] (down is ignored:
     the steady wind is horizontal), or None for calm air. Tables span
-    [min_altitude_m, max_altitude_m]; outside they are held constant.
+    [min_altitude_m, max_altitude_m]; outside they are held constant. The sampled wind is
+    averaged over wind_smoothing_m of altitude (a piecewise-linear profile's kinks and its
+    gradient's jumps would reduce the fixed-step RK4 to low order; the average moves the wind by
+    at most (slope change) * width / 8, a few cm/s for the shipped profiles).
     """
 
     def __init__(self, vehicle=None, aero=None, wind_ned=None, gravity_mps2=G0,
                  min_altitude_m=-1000.0, max_altitude_m=30000.0, table_step_m=10.0,
-                 wind_shear=True):
+                 wind_shear=True, wind_smoothing_m=200.0):
         self.vehicle = vehicle if vehicle is not None else VehicleParameters.load()
         self.aero = aero if aero is not None else AeroDatabase.load()
         self.gravity = _finite("gravity_mps2", gravity_mps2)
@@ -183,6 +186,8 @@ class PointMassModel:
         if not MIN_ALTITUDE_M <= min_altitude_m < max_altitude_m <= MAX_ALTITUDE_M:
             raise ValueError(f"min_altitude_m < max_altitude_m must lie within "
                              f"[{MIN_ALTITUDE_M}, {MAX_ALTITUDE_M}] m")
+        if not (math.isfinite(wind_smoothing_m) and wind_smoothing_m >= 0.0):
+            raise ValueError("wind_smoothing_m must be finite and >= 0")
         if not 0.0 < table_step_m <= 0.1 * (max_altitude_m - min_altitude_m):
             raise ValueError("table_step_m must be > 0 and at most a tenth of the altitude span")
         count = int(math.ceil((max_altitude_m - min_altitude_m) / table_step_m)) + 1
@@ -198,8 +203,13 @@ class PointMassModel:
                              for h in self.altitude_grid])
             if not np.all(np.isfinite(wind)):
                 raise ValueError("wind_ned returned a non-finite value")
-            self._wind_table = wind[:, 0] + 1j * wind[:, 1]
-            self._shear_table = np.gradient(self._wind_table, self.altitude_grid)
+            horizontal = wind[:, 0] + 1j * wind[:, 1]
+            cells = max(1, int(round(wind_smoothing_m / table_step_m)))
+            if cells > 1:   # moving average: removes the profile's kinks, which cost RK4 its order
+                padded = np.pad(horizontal, (cells // 2, cells - 1 - cells // 2), mode="edge")
+                horizontal = np.convolve(padded, np.full(cells, 1.0 / cells), mode="valid")
+            self._wind_table = horizontal
+            self._shear_table = np.gradient(horizontal, self.altitude_grid)
         self._schedules = {}
 
     def wind(self, altitude_m):
@@ -481,3 +491,30 @@ def _hermite(theta, p0, m0, p1, m1, derivative=False):
     slope = (6 * t2 - 6 * theta) * p0 + (3 * t2 - 4 * theta + 1) * m0 \
         + (6 * theta - 6 * t2) * p1 + (3 * t2 - 2 * theta) * m1
     return value, slope
+
+
+def predict_trajectory(model, initial, times_s, alpha_rad, bank_rad, step_s=0.5,
+                       terminal_altitude_m=0.0, max_time_s=3000.0, bank_lag_s=0.0):
+    """Prediction (recorded, one individual) for given alpha and bank time histories.
+
+    times_s (K,) [s since `initial`], increasing; alpha_rad, bank_rad (K,) interpolated linearly
+    and held beyond the ends. For comparing the point-mass model with a recorded 6-DOF flight.
+    """
+    times = np.asarray(times_s, dtype=float)
+    alpha = np.asarray(alpha_rad, dtype=float)
+    bank = np.asarray(bank_rad, dtype=float)
+    if times.ndim != 1 or times.size < 1 or np.any(np.diff(times) <= 0.0) or not np.all(np.isfinite(times)):
+        raise ValueError("times_s must be a finite, strictly increasing 1-D array")
+    for name, values in (("alpha_rad", alpha), ("bank_rad", bank)):
+        if values.shape != times.shape or not np.all(np.isfinite(values)):
+            raise ValueError(f"{name} must be finite with the shape of times_s")
+
+    def alpha_of(time_s, altitude_m):
+        return np.interp(time_s, times, alpha) + np.zeros(np.shape(altitude_m))
+
+    def bank_of_time(at):
+        values = np.interp(at, times, bank)
+        return values[:, None] if values.ndim == 1 else values
+
+    return model.predict(initial, bank_of_time, alpha_of, step_s, terminal_altitude_m=terminal_altitude_m,
+                         max_time_s=max_time_s, bank_lag_s=bank_lag_s, record=True)

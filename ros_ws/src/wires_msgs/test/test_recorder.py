@@ -7,6 +7,7 @@ import math
 import os
 import shutil
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -15,6 +16,7 @@ import numpy as np
 import pytest
 import rclpy
 import yaml
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message, serialize_message
@@ -244,6 +246,10 @@ def test_metadata_and_mcap_summary(recorded_bag):
 def test_every_contract_type_carries_its_stamp_at_byte_4():
     for key, message in make_messages(3).items():
         assert stamp_from_cdr(serialize_message(message)) == 3 * ROUND_STEP_NS, key
+    big_endian = b"\x00\x00\x00\x00" + struct.pack(">iI", 3, 5)     # CDR_BE encapsulation
+    assert stamp_from_cdr(big_endian) == 3_000_000_005
+    with pytest.raises(ValueError, match="at least 12"):
+        stamp_from_cdr(b"\x00\x01\x00\x00\x01")
 
 
 # ---------------------------------------------------------------- chunk / flush policy
@@ -253,8 +259,10 @@ def _write_clock(writer, steps, step_ns=KILL_STEP_NS):
         writer.write("/clock", serialize_message(c.encode_clock(k * step_ns)), k * step_ns)
 
 
-def test_chunks_span_at_most_the_chunk_duration(tmp_path):
-    with BagWriter(tmp_path / "bag", [TopicSpec("/clock", "rosgraph_msgs/msg/Clock")]) as writer:
+@pytest.mark.parametrize("compression", ["zstd", "lz4"])
+def test_chunks_span_at_most_the_chunk_duration(tmp_path, compression):
+    with BagWriter(tmp_path / "bag", [TopicSpec("/clock", "rosgraph_msgs/msg/Clock")],
+                   compression=compression) as writer:
         _write_clock(writer, 350)                       # 0 .. 3.49 s
         # chunks close when a stamp reaches 1 s past the chunk start: [0,1), [1,2), [2,3)
         assert (writer.chunk_count, writer.flushed_count) == (3, 300)
@@ -263,6 +271,9 @@ def test_chunks_span_at_most_the_chunk_duration(tmp_path):
     spans = [(ci.message_start_time, ci.message_end_time) for ci in chunks]
     assert spans == [(s * 10**9, s * 10**9 + 990_000_000) for s in range(3)] + [
         (3 * 10**9, 3_490_000_000)]
+    assert {ci.compression for ci in chunks} == {compression}
+    with Reader(writer.bag_dir) as reader:
+        assert [t for _, t, _ in reader.messages()] == [k * KILL_STEP_NS for k in range(350)]
 
 
 def test_chunks_close_on_size(tmp_path):
@@ -387,8 +398,8 @@ def test_killed_recorder_leaves_every_flushed_message(context, tmp_path, scenari
         recorder.close()
     assert not (bag_dir / "metadata.yaml").exists()         # never closed
     mcap_path = bag_dir / "killed_0.mcap"
-    with open(mcap_path, "rb") as stream, pytest.raises(Exception):
-        make_reader(stream).get_summary()                   # no footer / summary
+    with open(mcap_path, "rb") as stream, pytest.raises(McapError):
+        make_reader(stream).get_summary()                   # no footer: seeking readers fail
     _, channels, messages, attachments, _ = read_messages_tolerant(mcap_path)
     clock = [m for m in messages if channels[m.channel_id].topic == "/clock"]
     assert len(messages) >= reported_flushed

@@ -3,9 +3,10 @@
 A bag is a directory holding `metadata.yaml` and one `<name>_0.mcap` written with the MCAP `ros2`
 profile, as rosbag2 (Jazzy, metadata version 9) writes it: one `ros2msg` schema per type holding
 the full message definition (dependencies appended after `=====...` / `MSG: pkg/Type` lines),
-`cdr` channels with `offered_qos_profiles` and `topic_type_hash` metadata, zstd-compressed
-chunks with message indexes and a summary section. The scenario text is an attachment and the
-software version a metadata record, both written at open so they survive a crash.
+`cdr` channels with `offered_qos_profiles` and `topic_type_hash` metadata, zstd (or lz4)
+compressed chunks with message indexes and a summary section. The scenario text is an
+attachment and the software version a metadata record, both written at open so they survive a
+crash.
 
 Crash safety (chunk/flush policy): a chunk is closed and the file flushed to the OS when a
 message arrives whose stamp is `chunk_duration_ns` (default 1 s of simulation time) past the
@@ -13,7 +14,6 @@ chunk's first stamp, or when the chunk holds `chunk_bytes` (default 1 MiB) of pa
 writer therefore leaves every message of the closed chunks readable by a streaming MCAP reader
 (`read_messages_tolerant`); `recover()` rewrites such a file into a complete bag.
 """
-from collections import defaultdict
 from dataclasses import dataclass
 from importlib import metadata as importlib_metadata
 from io import BytesIO
@@ -26,7 +26,6 @@ import sys
 
 import yaml
 from mcap.exceptions import EndOfFile
-
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC, CompressionType, Writer
@@ -412,10 +411,3 @@ def recover(bag_dir, mcap_name: str = None) -> Path:
             writer.write(channels[message.channel_id].topic, message.data, message.log_time)
     return target
 
-
-def counts_by_topic(messages, channels) -> dict:
-    """{topic: message count} of messages read with read_messages_tolerant."""
-    counts = defaultdict(int)
-    for message in messages:
-        counts[channels[message.channel_id].topic] += 1
-    return dict(counts)

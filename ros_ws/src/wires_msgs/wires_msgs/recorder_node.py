@@ -12,7 +12,6 @@ SIGINT or SIGTERM.
 from datetime import datetime, timezone
 from pathlib import Path
 import signal
-import sys
 import threading
 
 import rclpy
@@ -23,7 +22,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from wires_msgs.contract import TOPICS, encode_diagnostics
+from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
 from wires_msgs.recorder import BagWriter, TopicSpec, stamp_from_cdr
 from wires_msgs.timebase import seconds_to_ns
 
@@ -54,7 +53,7 @@ class RecorderNode(Node):
     def __init__(self, output_dir: str = None, scenario_text: str = None,
                  scenario_file: str = None, context=None, use_sim_time: bool = None,
                  diagnostics_period_s: float = None, chunk_duration_s: float = None):
-        overrides = {"output_dir": output_dir, "scenario_file": scenario_file,
+        overrides = {"output_dir": _text(output_dir), "scenario_file": _text(scenario_file),
                      "use_sim_time": use_sim_time, "diagnostics_period_s": diagnostics_period_s,
                      "chunk_duration_s": chunk_duration_s}
         super().__init__(NODE_NAME, context=context, parameter_overrides=[
@@ -78,14 +77,16 @@ class RecorderNode(Node):
 
         self._lock = threading.RLock()
         self.dropped_after_close = 0
+        self.rejected = 0                 # messages too short to hold a stamp
         self.writer = BagWriter(
             bag_dir, [TopicSpec(t.name, t.type_name, t.depth) for t in TOPICS.values()],
             scenario_text=scenario_text,
             scenario_name=Path(scenario_path).name if scenario_path else "scenario.yaml",
             chunk_duration_ns=seconds_to_ns(chunk_duration_s))
         self.context.on_shutdown(self.close)
-        self._diagnostics = self.create_publisher(
-            TOPICS["diagnostics_recorder"].msg_type, TOPICS["diagnostics_recorder"].name, 10)
+        diagnostics = TOPICS["diagnostics_recorder"]
+        self._diagnostics = self.create_publisher(diagnostics.msg_type, diagnostics.name,
+                                                  qos_profile(diagnostics))
         self.recorder_subscriptions = {
             topic.name: self.create_subscription(
                 topic.msg_type, topic.name, self._make_callback(topic), _recorder_qos(),
@@ -109,7 +110,12 @@ class RecorderNode(Node):
                 if self.writer.closed:
                     self.dropped_after_close += 1
                     return
-                self.writer.write(name, data, stamp(data))
+                try:
+                    self.writer.write(name, data, stamp(data))
+                except ValueError as error:
+                    self.rejected += 1
+                    self.get_logger().warning(f"{name}: not recorded ({error})",
+                                              throttle_duration_sec=5.0)
         return record
 
     @property
@@ -124,6 +130,7 @@ class RecorderNode(Node):
                       "flushed_messages": self.writer.flushed_count,
                       "chunks": self.writer.chunk_count,
                       "dropped_after_close": self.dropped_after_close,
+                      "rejected": self.rejected,
                       "bag": str(self.writer.bag_dir)}
             values.update(self.writer.message_counts)
             stamp_ns = self.writer.end_ns or 0
@@ -146,6 +153,11 @@ class RecorderNode(Node):
         return super().destroy_node()
 
 
+def _text(path):
+    """A path argument as the string parameter it overrides (None stays None)."""
+    return None if path is None else str(path)
+
+
 def _read_scenario(path: str) -> str:
     if not path:
         return ""
@@ -164,8 +176,7 @@ def main(args=None):
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    rclpy.init(args=sys.argv if args is None else args,
-               signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = RecorderNode()

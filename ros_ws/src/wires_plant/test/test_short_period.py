@@ -57,7 +57,8 @@ def test_one_minus_cosine_gust_response_matches_gust_numerator():
     assert np.max(np.abs(q - q_ref)) < 1e-3 * np.max(np.abs(q_ref))
     # steady state under the constant gust V_m: the air-relative alpha returns to zero
     out = plant.outputs()
-    assert abs(out.alpha) < 0.01 * CASE.gust_amplitude_mps / D.airspeed and out.wind_ned[2] == pytest.approx(CASE.gust_amplitude_mps)
+    assert abs(out.alpha) < 0.01 * CASE.gust_amplitude_mps / D.airspeed
+    assert out.wind_ned[2] == pytest.approx(CASE.gust_amplitude_mps)
 
 
 def test_outputs_consistent_with_state_derivative():
@@ -74,7 +75,8 @@ def test_outputs_consistent_with_state_derivative():
     assert out.angular_accel_body[1] == pytest.approx((plant.state[1] - q0) / dt, rel=2e-3)
     w, q, _ = plant.state
     assert out.rates_body[1] == q0 and out.airspeed == D.airspeed
-    assert out.specific_force_body[2] == pytest.approx(D.Z_w * (out.velocity_body[2] - out.wind_ned[2]) + D.Z_delta_e * 0.01)
+    normal = D.Z_w * (out.velocity_body[2] - out.wind_ned[2]) + D.Z_delta_e * 0.01
+    assert out.specific_force_body[2] == pytest.approx(normal)
     assert out.density == pytest.approx(1.1117, rel=1e-4) and out.altitude == 1000.0
     assert out.surfaces == pytest.approx([0.01, 0.01, 0.0])
 
@@ -87,3 +89,27 @@ def test_validation():
         plant.step(0.01, ((0.0, 0.0), (0.0, 0.0)))
     with pytest.raises(ValueError, match="surface_state"):
         plant.step(0.01, ((0.0, float("nan"), 0.0), (0.0, 0.0, 0.0)))
+
+
+def test_dryden_turbulence_through_environment_gives_frequency_domain_sigma_q():
+    """Open loop in TM-600 table-1 turbulence: sample sigma_q vs the integral of |N_wg/Delta|^2
+    times the one-sided Dryden spectrum (2.10); 4000 s of data (standard error ~0.7 %)."""
+    from scipy import integrate
+
+    from wires_plant.environment import Environment
+    from wires_plant.turbulence import DrydenParameters, DrydenTurbulence
+
+    L, sigma, U0 = CASE.dryden_scale_length_m, CASE.dryden_sigma_mps, D.airspeed
+    dt = 0.05
+    env = Environment(turbulence=DrydenTurbulence(9, DrydenParameters((0.0, 0.0, sigma), (L, L, L))),
+                      airspeed_mps=U0, sample_time_s=dt)
+    plant = ShortPeriodPlant(D, wind_ned=env.wind_ned)
+    _, _, q = run(plant, lambda t: ZERO, dt, 80_000)
+
+    def integrand(omega):
+        x = L * omega / U0
+        phi = sigma ** 2 * L / (np.pi * U0) * (1 + 3 * x * x) / (1 + x * x) ** 2
+        h = np.polyval(D.gust_numerator(), 1j * omega) / np.polyval(D.characteristic_polynomial(), 1j * omega)
+        return abs(h) ** 2 * phi
+    expected = math.sqrt(integrate.quad(integrand, 0.0, np.inf, limit=400)[0])
+    assert np.std(q[200:]) == pytest.approx(expected, rel=0.03)

@@ -95,7 +95,8 @@ def test_mil_f_8785c_parameters():
     assert at_1000.scale_length_m == pytest.approx((1000 * FT,) * 3)
     assert at_1000.sigma_mps == pytest.approx((0.1 * w20,) * 3)
     high = mil_f_8785c_parameters(4572.0, "severe")
-    assert high.sigma_mps == pytest.approx((6.74,) * 3) and high.scale_length_m == pytest.approx((HIGH_ALTITUDE_SCALE_M,) * 3)
+    assert high.sigma_mps == pytest.approx((6.74,) * 3)
+    assert high.scale_length_m == pytest.approx((HIGH_ALTITUDE_SCALE_M,) * 3)
     # continuous across the 1000-2000 ft blend
     for h_ft in (1000.0, 2000.0):
         below, above = (mil_f_8785c_parameters(h * FT, "light") for h in (h_ft - 1e-6, h_ft + 1e-6))

@@ -3,7 +3,8 @@
     x1_dot = f1(x1) + g1(x1) delta_e                                  (4.2-5), (4.2-6-a)
 
 with the f/g terms of (4.2-7), the vehicle of table 4.4-2, the environment of table 4.4-3 and the
-Mach-0.7 fit of table 4.4-4 (`data/chapter4.yaml`, the fit through `AeroDatabase.chapter4()`). Constant altitude, gravity and density, as the thesis's simulation.
+Mach-0.7 fit of table 4.4-4 (`data/chapter4.yaml`, the fit through `AeroDatabase.chapter4()`).
+Constant altitude, gravity and density, as the thesis's simulation.
 Corrections (shared REFERENCE.md B.1): f13 carries c-bar as (4.2-3) does (4.2-7-c omits it);
 Cm_q and Cm_alpha_dot are per rad of cbar Q/(2V) and cbar alpha_dot/(2V); alpha_dot = f12
 contains Q, not Q_dot or delta_e (C_L,de = C_D,de = 0), so the Cm_alpha_dot term is substituted
@@ -46,6 +47,7 @@ class LongitudinalModel:
         self.gravity = float(gravity)
         self.mean_chord = v.mean_chord_m
         self._speed_of_sound = float(us1976(altitude).speed_of_sound_mps)
+        self._mach_independent = np.size(getattr(self.aero, "mach", ())) == 1
         self._force = density * v.wing_area_m2 / (2.0 * v.mass_kg)                  # rho S / (2 m)
         self._moment = (density * v.wing_area_m2 * v.mean_chord_m
                         / (2.0 * v.inertia_kgm2[1, 1]))                            # rho S cbar / (2 Iyy)
@@ -87,6 +89,19 @@ class LongitudinalModel:
         xdot[2] += gain * delta_e
         return xdot
 
+    def alpha_dot_gradient(self, x):
+        """d f12 / d x1 = [J21, J22, J23, J24] (4.3-25-21..24), row 2 of `jacobian`."""
+        airspeed, alpha, q, pitch = (float(v) for v in x)
+        self._check_airspeed(airspeed)
+        g, gamma = self.gravity, pitch - alpha
+        cl = self.coefficients(alpha, airspeed)[0]
+        (dcl, *_), (dcl_v, *_) = self._all_slopes(alpha, airspeed, (_CL,))
+        return np.array([-g / airspeed ** 2 * math.cos(gamma) - self._force * cl
+                         - self._force * airspeed * dcl_v,
+                         g / airspeed * math.sin(gamma) - self._force * airspeed * dcl,
+                         1.0,
+                         -g / airspeed * math.sin(gamma)])
+
     def jacobian(self, x, delta_e=0.0):
         """d(f1 + g1 delta_e)/dx1 (4.3-24/25; J34 without the spurious minus, REFERENCE B.1)."""
         airspeed, alpha, q, pitch = (float(v) for v in x)
@@ -121,13 +136,16 @@ class LongitudinalModel:
         jac[3, 2] = 1.0
         return jac
 
-    def _all_slopes(self, alpha, airspeed):
-        """d/dalpha and d/dVc of (CL, CD, Cm0, Cm_de, Cm_q, Cm_alphadot), central differences."""
-        idx = [_CL, _CD, _CM, _CM_DE, _CM_Q, _CM_AD]
+    def _all_slopes(self, alpha, airspeed, idx=(_CL, _CD, _CM, _CM_DE, _CM_Q, _CM_AD)):
+        """d/dalpha and d/dVc of the coefficients idx (default: CL, CD, Cm0, Cm_de, Cm_q,
+        Cm_alphadot) by central differences; no Mach slope for a single-Mach database."""
+        idx = list(idx)
         mach = self.mach(airspeed)
         table = self.aero.coefficient_vector
         d_alpha = (table(alpha + _SLOPE_STEP_RAD, mach)[idx]
                    - table(alpha - _SLOPE_STEP_RAD, mach)[idx]) / (2.0 * _SLOPE_STEP_RAD)
+        if self._mach_independent:
+            return d_alpha, np.zeros(len(idx))
         low = max(mach - _SLOPE_STEP_MACH, 0.0)
         d_mach = ((table(alpha, mach + _SLOPE_STEP_MACH)[idx] - table(alpha, low)[idx])
                   / (mach + _SLOPE_STEP_MACH - low))

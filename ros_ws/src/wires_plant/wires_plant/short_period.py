@@ -135,9 +135,8 @@ class ShortPeriodPlant:
             raise ValueError("w, q, pitch and time must be finite")
         self.time = float(time)
         self._gust, self._gust_slope = self._vertical_gust(self.time), 0.0
-        self._x = np.array([w, q + self.derivatives.M_w_double_prime * self._gust, pitch], dtype=float)
-        self._surfaces = np.zeros(3)
-        self._elevator_rate = 0.0
+        self._x = [float(w), q + self.derivatives.M_w_double_prime * self._gust, float(pitch)]
+        self._surfaces = (0.0, 0.0, 0.0)
 
     def _position(self, t):
         return np.array([self.derivatives.airspeed * t, 0.0, -self.altitude_m])
@@ -146,34 +145,33 @@ class ShortPeriodPlant:
         return 0.0 if self.wind_ned is None else float(self.wind_ned(t, self._position(t))[2])
 
     def _transition(self, dt):
-        if dt not in self._transitions:
+        """Rows [Phi | Gamma0 | Gamma1] (3 x 7) of the exact first-order-hold step over dt."""
+        rows = self._transitions.get(dt)
+        if rows is None:
             n, m = self._A.shape[0], self._B.shape[1]
             M = np.zeros((n + 2 * m, n + 2 * m))
             M[:n, :n], M[:n, n:n + m], M[n:n + m, n + m:] = self._A, self._B, np.eye(m)
-            E = expm(M * dt)
-            self._transitions[dt] = (E[:n, :n], E[:n, n:n + m], E[:n, n + m:])
-        return self._transitions[dt]
+            rows = self._transitions[dt] = expm(M * dt)[:n]
+        return rows
 
     def step(self, dt, surface_state):
         """Advance by dt [s]; surface_state = (positions[3], rates[3]) [rad, rad/s] at the current time."""
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError("dt must be finite and > 0 s")
-        positions, rates = (np.asarray(v, dtype=float) for v in surface_state)
-        if positions.shape != (3,) or rates.shape != (3,) or not (np.all(np.isfinite(positions))
-                                                                   and np.all(np.isfinite(rates))):
+        positions, rates = surface_state
+        positions, rates = tuple(map(float, positions)), tuple(map(float, rates))
+        if len(positions) != 3 or len(rates) != 3 or not all(map(math.isfinite, positions + rates)):
             raise ValueError("surface_state must be (positions[3], rates[3]), finite")
         elevator, elevator_rate = 0.5 * (positions[0] + positions[1]), 0.5 * (rates[0] + rates[1])
         gust_end = self._vertical_gust(self.time + dt)
         gust_slope = (gust_end - self._gust) / dt
-        phi, gamma0, gamma1 = self._transition(dt)
-        self._x = (phi @ self._x + gamma0 @ np.array([elevator, self._gust])
-                   + gamma1 @ np.array([elevator_rate, gust_slope]))
+        x = self._transition(dt) @ np.array((*self._x, elevator, self._gust, elevator_rate, gust_slope))
+        if not math.isfinite(x.sum()):
+            raise ValueError(f"short-period state became non-finite at t = {self.time + dt} s")
+        self._x = x.tolist()
         self.time += dt
         self._gust, self._gust_slope = gust_end, gust_slope
-        self._surfaces = positions + rates * dt
-        self._elevator_rate = elevator_rate
-        if not np.all(np.isfinite(self._x)):
-            raise ValueError(f"short-period state became non-finite at t = {self.time} s")
+        self._surfaces = tuple(p + r * dt for p, r in zip(positions, rates))
 
     @property
     def state(self):
@@ -211,4 +209,4 @@ class ShortPeriodPlant:
             density=atm.density_kgm3, altitude=self.altitude_m,
             flight_path_angle=math.atan2(-velocity_ned[2], velocity_ned[0]), course=0.0, wind_ned=wind,
             aero_force_body=np.zeros(3), aero_moment_body=np.zeros(3), load_factor_body=specific_force / G0,
-            surfaces=self._surfaces.copy(), atmosphere_clamped=bool(clamped))
+            surfaces=np.array(self._surfaces), atmosphere_clamped=bool(clamped))

@@ -76,7 +76,9 @@ def mil_f_8785c_parameters(altitude_m, severity="moderate", high_altitude_scale_
         return _high_altitude(h_ft * FT, severity, high_altitude_scale_m)
     low = _low_altitude(LOW_ALTITUDE_FT, severity)
     f = (h_ft - LOW_ALTITUDE_FT) / (HIGH_ALTITUDE_FT - LOW_ALTITUDE_FT)
-    blend = lambda lo, hi: tuple((1.0 - f) * x + f * y for x, y in zip(lo, hi))  # noqa: E731
+
+    def blend(lo, hi):
+        return tuple((1.0 - f) * x + f * y for x, y in zip(lo, hi))
     return DrydenParameters(blend(low.sigma_mps, high.sigma_mps), blend(low.scale_length_m, high.scale_length_m))
 
 

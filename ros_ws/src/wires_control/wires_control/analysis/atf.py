@@ -50,7 +50,7 @@ def pole_summary(den, tolerance=1e-9):
     poles = np.roots(den)
     poles = poles[np.lexsort((poles.imag, np.abs(poles)))]
     magnitude = np.abs(poles)
-    damping = np.where(magnitude > 0.0, -poles.real / np.where(magnitude > 0.0, magnitude, 1.0), -1.0)
+    damping = -poles.real / np.where(magnitude > 0.0, magnitude, 1.0)      # 0 for a pole at the origin
     return {
         "poles": [[float(p.real), float(p.imag)] for p in poles],
         "natural_frequency_hz": [float(w / (2.0 * math.pi)) for w in magnitude],

@@ -7,7 +7,8 @@ from wires_control.analysis.cli import add_common_options
 
 def register(subparsers):
     parser = subparsers.add_parser("atf", help="poles of the approximate transfer function (4.3-6 / D-50)")
-    parser.add_argument("--omega-att-hz", type=float, required=True, help="attitude (alpha) natural frequency [Hz]")
+    parser.add_argument("--omega-att-hz", type=float, required=True,
+                        help="attitude (alpha) natural frequency [Hz]")
     parser.add_argument("--omega-act-hz", type=float, required=True, help="actuator natural frequency [Hz]")
     parser.add_argument("--zeta-att", type=float, default=ZETA_DEFAULT, help="attitude damping ratio")
     parser.add_argument("--zeta-act", type=float, default=ZETA_DEFAULT, help="actuator damping ratio")

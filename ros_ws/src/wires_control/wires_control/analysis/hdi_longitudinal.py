@@ -42,8 +42,9 @@ class Experiment:
     alpha_start_deg: float = 5.0
     alpha_end_deg: float = 12.0
     duration_s: float = 10.0
-    command_limit_deg: float = 20.0
+    command_limit_deg: float = math.inf   # table 4.4-1 has none; chapter 5 uses 20 deg
     integrator_limit_rad_s: float = math.inf
+    anti_windup: bool = True              # PID back-calculation from the limited command
     output_interval_s: float = 0.001      # response samples (metrics)
     sample_interval_s: float = 0.05       # instants of the eigenvalue analysis
 
@@ -58,21 +59,21 @@ class Experiment:
     def servo_config(self):
         """The elevator servo (A-83-a); travel and rate limits wide open (the thesis has none)."""
         return SurfaceConfig(name="elevator", order=2, frequency_hz=self.omega_act_hz,
-                             damping=self.zeta_act, command_limit_rad=self.command_limit_deg * DEG,
+                             damping=self.zeta_act, command_limit_rad=math.pi / 2,
                              travel_limit_rad=math.pi / 2, rate_limit_rps=1e6)
 
     def law(self, model):
         omega = 2.0 * math.pi * self.omega_att_hz
         pseudo = (PIDPseudoInput(omega, self.zeta_att, integrator_limit=self.integrator_limit_rad_s)
                   if self.pid else PDPseudoInput(omega, self.zeta_att))
-        return LongitudinalHDI(model, pseudo, self.command_limit_deg * DEG)
+        return LongitudinalHDI(model, pseudo, self.command_limit_deg * DEG, self.anti_windup)
 
 
 @dataclass
 class Run:
     t: np.ndarray              # [s]
     states: np.ndarray         # rows: V, alpha, Q, Theta, delta_e, delta_e_dot (, z) per sample
-    delta_e_com: np.ndarray    # [rad]
+    delta_e_com: np.ndarray    # [rad] (discrete runs; None for continuous ones: see command_history)
     diverged: bool
 
 
@@ -91,12 +92,14 @@ def closed_loop_rhs(experiment, model, law, servo_a, servo_b):
     def rhs(_t, state):
         x1 = state[:4]
         integral = state[6] if experiment.pid else None
-        delta_e_com, v, v_achieved = law.command(x1, alpha_com, integral)
+        delta_e_com, v, v_achieved, drift, gain = law.evaluate(x1, alpha_com, integral)
         derivative = np.empty_like(state)
-        derivative[:4] = model.derivative(x1, state[4])
+        derivative[:4] = drift
+        derivative[2] += gain * state[4]                                           # (4.2-5)
         derivative[4:6] = servo_a @ state[4:6] + servo_b * delta_e_com            # (A-83-a)
         if experiment.pid:
-            derivative[6] = law.pseudo_input.integral_derivative(x1[1], alpha_com, integral, v, v_achieved)
+            derivative[6] = law.pseudo_input.integral_derivative(
+                x1[1], alpha_com, integral, v, v_achieved if law.anti_windup else None)
         return derivative
     return rhs
 
@@ -119,11 +122,15 @@ def simulate_continuous(experiment, model=None):
     solution = integrate.solve_ivp(rhs, (0.0, experiment.duration_s), initial_state(experiment),
                                    method="DOP853", t_eval=samples, rtol=1e-10, atol=1e-12,
                                    events=_diverged)
-    states = solution.y.T
+    return Run(solution.t, solution.y.T, None, diverged=solution.status == 1 or not solution.success)
+
+
+def command_history(experiment, model, run):
+    """The limited elevator command at each sample of a continuous run."""
+    law = experiment.law(model)
     alpha_com = experiment.alpha_end_deg * DEG
-    commands = np.array([law.command(s[:4], alpha_com, s[6] if experiment.pid else None)[0]
-                         for s in states])
-    return Run(solution.t, states, commands, diverged=solution.status == 1 or not solution.success)
+    return np.array([law.command(s[:4], alpha_com, s[6] if experiment.pid else None)[0]
+                     for s in run.states])
 
 
 def simulate_discrete(experiment, loop_rate_hz=100.0, model=None, substeps=4):
@@ -303,10 +310,13 @@ def analyse(experiment, model=None, eigenvalues=True):
         "trim_end": _trim_json(experiment.alpha_end_deg),
         **metrics,
         "diverged": run.diverged,
+        "command_limit_deg": (experiment.command_limit_deg if math.isfinite(experiment.command_limit_deg)
+                              else None),
         "atf_poles": atf["poles"],
         "atf_stable": atf["stable"],
         "ideal_poles": pole_summary(ideal_den)["poles"],
-        "atf_step": linear_step_metrics(atf_num, atf_den, experiment.duration_s, experiment.output_interval_s),
+        "atf_step": linear_step_metrics(atf_num, atf_den, experiment.duration_s,
+                                        experiment.output_interval_s),
         "ideal_step": linear_step_metrics(ideal_num, ideal_den, experiment.duration_s,
                                           experiment.output_interval_s),
     }
@@ -352,8 +362,11 @@ def register(subparsers):
     parser.add_argument("--pid", action="store_true", help="PID pseudo-input (appendix D)")
     parser.add_argument("--integrator-limit", type=float, default=math.inf,
                         help="PID integrator clamp [rad s] (default none)")
+    parser.add_argument("--no-anti-windup", action="store_true",
+                        help="PID without back-calculation (the thesis's diverging run)")
     parser.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
-    parser.add_argument("--command-limit-deg", type=float, default=20.0)
+    parser.add_argument("--command-limit-deg", type=float, default=math.inf,
+                        help="elevator command limit [deg] (default none, as table 4.4-1; chapter 5: 20)")
     parser.add_argument("--sweep", action="store_true",
                         help="also sweep the actuator frequency 2..10 Hz in 0.1 Hz steps")
     add_common_options(parser)
@@ -363,7 +376,8 @@ def register(subparsers):
 def run_cli(args):
     experiment = Experiment(omega_act_hz=args.omega_act_hz, omega_att_hz=args.omega_att_hz,
                             zeta_att=args.zeta_att, zeta_act=args.zeta_act, pid=args.pid,
-                            integrator_limit_rad_s=args.integrator_limit, duration_s=args.duration,
+                            integrator_limit_rad_s=args.integrator_limit,
+                            anti_windup=not args.no_anti_windup, duration_s=args.duration,
                             command_limit_deg=args.command_limit_deg)
     model = LongitudinalModel()
     result, run = analyse(experiment, model)
@@ -383,7 +397,8 @@ def write_plots(directory, experiment, model, run, result, sweep_rows=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     os.makedirs(directory, exist_ok=True)
-    tag = f"act{experiment.omega_act_hz:g}hz_att{experiment.omega_att_hz:g}hz" + ("_pid" if experiment.pid else "")
+    tag = (f"act{experiment.omega_act_hz:g}hz_att{experiment.omega_att_hz:g}hz"
+           + ("_pid" if experiment.pid else ""))
     start, end = experiment.alpha_start_deg, experiment.alpha_end_deg
     atf = chapter4_atf(2.0 * math.pi * experiment.omega_att_hz, 2.0 * math.pi * experiment.omega_act_hz,
                        experiment.zeta_att, experiment.zeta_act, experiment.pid)
@@ -402,7 +417,9 @@ def write_plots(directory, experiment, model, run, result, sweep_rows=None):
                 ax.plot(run.t, values, "--", label=name)
             ax.legend(fontsize=8)
         if column == 4:
-            ax.plot(run.t, run.delta_e_com / DEG, ":", label="command")
+            commands = (run.delta_e_com if run.delta_e_com is not None
+                        else command_history(experiment, model, run))
+            ax.plot(run.t, commands / DEG, ":", label="command")
             ax.legend(fontsize=8)
         ax.set_ylabel(label)
         ax.grid(True)
@@ -427,7 +444,8 @@ def write_plots(directory, experiment, model, run, result, sweep_rows=None):
             data = result[key]
             ax.plot(np.ravel(data["re"]), np.ravel(data["im"]), marker, markersize=4, fillstyle="none",
                     linestyle="none", label=label, alpha=0.6)
-        for poles, marker, label in ((result["atf_poles"], "x", "ATF"), (result["ideal_poles"], "+", "ideal")):
+        for poles, marker, label in ((result["atf_poles"], "x", "ATF"),
+                                     (result["ideal_poles"], "+", "ideal")):
             poles = np.array(poles)
             ax.plot(poles[:, 0], poles[:, 1], marker, markersize=11, label=label)
         ax.axvline(0.0, color="k", linewidth=0.5)

@@ -49,7 +49,8 @@ def closed_loop_poles(derivatives, sas, servo_time_constant):
 
 def gain_crossovers(num, den, omega_min=1e-3, omega_max=1e3):
     """All omega [rad/s] with |num/den (j omega)| = 1 (log-grid bracketing, Brent refinement)."""
-    log_gain = lambda w: math.log(abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w)))  # noqa: E731
+    def log_gain(w):
+        return math.log(abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w)))
     grid = np.logspace(math.log10(omega_min), math.log10(omega_max), 4001)
     values = np.array([log_gain(w) for w in grid])
     brackets = np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)[0]
@@ -79,7 +80,8 @@ def short_period_damping(poles):
 
 def max_short_period_damping(derivatives, servo_time_constant, gain_max=100.0):
     """Largest short-period damping over K_q in [0, gain_max] with rate feedback only."""
-    damping = lambda k: short_period_damping(closed_loop_poles(derivatives, PitchSAS(k), servo_time_constant))  # noqa: E731
+    def damping(gain):
+        return short_period_damping(closed_loop_poles(derivatives, PitchSAS(gain), servo_time_constant))
     gains = np.concatenate([[0.0], np.logspace(-3, math.log10(gain_max), 600)])
     values = np.array([damping(k) for k in gains])
     i = int(np.argmax(values))
@@ -264,6 +266,7 @@ def analyze(case=None, monte_carlo=True):
         dryden[name] = entry
     dryden["noise_intensity_convention"] = NOISE_CONVENTION
     dryden["noise_intensity_m2_s"] = noise_intensity(d.airspeed, case.dryden_scale_length_m, case.dryden_sigma_mps)
+    dryden["sigma_factor_to_paper_convention"] = 1.0 / math.sqrt(math.pi)   # multiply to compare with figs 8, 13
     if mc is not None:
         dryden["mc_max_relative_error"] = worst
     result["dryden"] = dryden
@@ -293,7 +296,8 @@ def asymptotic_bode(derivatives, omega, servo_time_constant=0.0, lead_time_s=0.0
     tangent = math.degrees(0.5)          # d(phase)/d(ln omega) of a first-order factor at its corner
     omega_z, omega_sp = abs(numerator[1] / numerator[0]), math.sqrt(delta[2])
     zeta = delta[1] / (2.0 * omega_sp)
-    log_ratio = lambda corner: np.log(omega / corner)  # noqa: E731
+    def log_ratio(corner):
+        return np.log(omega / corner)
     gain = (20 * np.log10(abs(numerator[1])) + 20 * np.log10(np.maximum(1.0, omega / omega_z))
             - 20 * np.log10(delta[2]) - 40 * np.log10(np.maximum(1.0, omega / omega_sp)))
     phase = (np.clip(45 + tangent * log_ratio(omega_z), 0, 90)
@@ -325,7 +329,7 @@ def write_plots(directory, case, result):
         paths.append(str(out / name))
 
     gains = np.concatenate([[0.0], np.logspace(-3, 1.7, 400)])
-    loci = {"fig4_root_locus_q": [("no servo", 0.0, 0.0), ("Ta 0.1", 0.1, 0.0), ("Ta 0.2", 0.2, 0.0), ("Ta 0.5", 0.5, 0.0)],
+    loci = {"fig4_root_locus_q": [("no servo", 0.0, 0.0)] + [(f"Ta {ta}", ta, 0.0) for ta in (0.1, 0.2, 0.5)],
             "fig10a_root_locus_Ta0.2": [(f"Tq {tq}", 0.2, tq) for tq in (0.0, 0.1, 0.2, 0.5)],
             "fig10b_root_locus_Tq0.2": [(f"Ta {ta}", ta, 0.2) for ta in (0.1, 0.2, 0.5)]}
     for name, cases in loci.items():

@@ -1,0 +1,86 @@
+"""The harness: wiring table, command lines, termination reasons, executors and real-time mode."""
+import pytest
+
+from wires_bringup.graph import (WIRING, choose_domain_id, expected_endpoints, node_command,
+                                 run_graph)
+from wires_msgs.contract import TOPICS
+from wires_msgs.scenario import load_scenario
+
+LOOP = ("plant", "actuators", "controller")
+
+
+def _scenario(*overrides):
+    return load_scenario(None, list(overrides))
+
+
+def test_expected_endpoints_count_every_publisher_and_subscriber():
+    endpoints = expected_endpoints(LOOP + ("guidance", "recorder"))
+    assert endpoints[TOPICS["odometry"].name] == (1, 3)        # controller, guidance, recorder
+    assert endpoints[TOPICS["surface_state"].name] == (1, 2)   # plant, recorder
+    assert endpoints[TOPICS["attitude_command"].name] == (1, 2)
+    assert expected_endpoints(("plant",)) == {
+        TOPICS[k].name: (1, 0) for k in WIRING["plant"][0]} | {
+        TOPICS["surface_state"].name: (0, 1)}
+    # every topic a node subscribes to is published by some node of the full graph
+    full = expected_endpoints(tuple(WIRING))
+    assert all(pubs >= 1 for pubs, _ in full.values())
+
+
+def test_node_command_lines_carry_the_scenario():
+    scenario = _scenario("control.omega_hz=0.8")
+    plant = node_command("plant", scenario, LOOP, None)
+    assert plant[1:4] == ["--ros-args", "-p", f"scenario_file:={scenario.source}"]
+    assert "overrides:=['control.omega_hz=0.8']" in plant
+    assert any(arg.startswith("expected_endpoints:=['/clock:1:") for arg in plant)
+    controller = node_command("controller", scenario, LOOP, None)
+    assert "wait_for_guidance:=false" in controller
+    assert plant[0].endswith("lib/wires_plant/plant_node")
+
+
+def test_bad_node_sets_are_rejected():
+    with pytest.raises(ValueError, match="include 'plant'"):
+        run_graph(_scenario(), nodes=("actuators",))
+    with pytest.raises(ValueError, match="distinct names"):
+        run_graph(_scenario(), nodes=("plant", "autopilot"))
+    with pytest.raises(ValueError, match="executor"):
+        run_graph(_scenario("simulation.duration_s=0.1"), nodes=("plant",), executor="fast")
+
+
+def test_domain_ids_differ_between_runs():
+    ids = {choose_domain_id() for _ in range(20)}
+    assert len(ids) == 20 and all(1 <= i <= 101 for i in ids)
+
+
+def test_missing_input_stops_the_run_naming_it():
+    result = run_graph(_scenario("simulation.input_timeout_s=0.3"), nodes=("plant",))
+    assert not result.ok
+    assert result.terminated_reason.startswith("error: no surface_state stamped 0.000000 s")
+    assert result.final_time_s == 0.0 and result.steps == 0
+
+
+def test_terminal_altitude_until_and_the_single_threaded_executor():
+    # the vehicle sinks about 12 m in the first second (20000 m start)
+    low = run_graph(_scenario("simulation.terminal_altitude_m=19995"), nodes=LOOP,
+                    executor="single")
+    assert low.terminated_reason == "terminal_altitude"
+    assert low.mode == "in-process (SingleThreadedExecutor)"
+    assert low.diagnostics["plant"]["altitude_m"] <= 19995.0 < 20000.0
+    assert 0.1 < low.final_time_s < 2.0
+    seen = []
+    stopped = run_graph(_scenario(), nodes=LOOP, until=lambda t, values: t >= 2.0,
+                        progress=lambda t, h, values: seen.append((t, h)))
+    assert stopped.terminated_reason == "until" and stopped.final_time_s == pytest.approx(2.0)
+    assert [t for t, _ in seen] == [0.0, 1.0, 2.0]
+    assert seen[0][1] == 20000.0 and seen[-1][1] < seen[0][1]
+    timed = run_graph(_scenario(), nodes=LOOP, until=0.5)
+    assert timed.terminated_reason == "duration" and timed.steps == 50
+
+
+def test_real_time_mode_runs_on_the_wall_clock():
+    result = run_graph(_scenario("simulation.mode=realtime", "simulation.realtime_factor=4",
+                                 "simulation.duration_s=1.0"), nodes=LOOP)
+    assert result.ok and result.steps == 100
+    # 1 s of flight at 4x real time takes about 0.25 s of wall time, never less
+    assert result.wall_time_s >= 0.2
+    actuators = result.diagnostics["actuators"]
+    assert actuators["surface_command.received"] > 50         # the loop kept up most steps
