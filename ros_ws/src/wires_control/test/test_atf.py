@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from wires_control.analysis import cli
-from wires_control.analysis.atf import (chapter4_atf, ideal_pid_step_response, layered_transfer,
+from wires_control.analysis.atf import (axis_atfs, chapter4_atf, ideal_pid_step_response, layered_transfer,
                                         marginal_ratio, pole_summary, spectral_abscissa, step_overshoot)
 from wires_control.pseudo_inputs import PDPseudoInput, PIDPseudoInput
 
@@ -121,3 +121,15 @@ def test_cli_json():
     assert pid == 0
     with pytest.raises(ValueError, match="omega"):
         cli.main(["atf", "--omega-att-hz", "0", "--omega-act-hz", "2"])
+
+
+def test_axis_atfs_equal_the_single_axis_atf_per_axis():
+    omegas = 2 * math.pi * np.array([1.0, 0.8, 0.4])              # alpha, beta, bank (chapter 5)
+    servo = 2 * math.pi * np.array([4.0, 4.0, 4.0])
+    atfs = axis_atfs(PDPseudoInput(omegas, ZETA), PDPseudoInput(servo, ZETA))
+    for (num, den), omega, omega_servo in zip(atfs, omegas, servo):
+        expected_num, expected_den = chapter4_atf(omega, omega_servo)
+        np.testing.assert_allclose(den, expected_den, rtol=1e-14)
+        np.testing.assert_allclose(num, expected_num, rtol=1e-14)
+    with pytest.raises(ValueError, match="axes"):
+        axis_atfs(PDPseudoInput(omegas, ZETA), PDPseudoInput(4.0, ZETA))

@@ -120,12 +120,14 @@ def test_discrete_loop_converges_to_the_continuous_reference(model, runs):
     assert errors[1] < 0.35 * errors[0]                    # first order in dt (measured 0.25)
 
 
-def test_pid_experiment_with_integrator(model):
-    experiment = Experiment(omega_act_hz=4, pid=True, duration_s=6.0, integrator_limit_rad_s=0.5)
+def test_pid_experiment_with_integrator_and_anti_windup(model):
+    """PID (D-47) at 4:1 with the 20 deg limit: the step saturates the elevator for a moment."""
+    common = dict(omega_act_hz=4, pid=True, duration_s=6.0, command_limit_deg=20.0)
+    experiment = Experiment(**common, integrator_limit_rad_s=0.5)
     result, run = analyse(experiment, model, eigenvalues=False)
     assert result["stable"] and 10.0 < result["overshoot_pct"] < 25.0          # measured 16.7 %
     assert np.all(np.abs(run.states[:, 6]) <= 0.5 + 1e-9)
-    wound = simulate_continuous(Experiment(omega_act_hz=4, pid=True, duration_s=6.0, anti_windup=False), model)
+    wound = simulate_continuous(Experiment(**common, anti_windup=False), model)
     assert step_metrics(experiment, wound)["overshoot_pct"] > result["overshoot_pct"] + 2.0   # 21.7 %
 
 

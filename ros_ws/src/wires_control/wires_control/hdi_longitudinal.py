@@ -2,7 +2,7 @@
 
     delta_e,com = (v - L_f^2 h) / (L_g L_f h),   h = alpha                  (4.2-22)
 
-with L_f h = f12 = alpha_dot (4.2-14), L_f^2 h = sum_i (d f12/d x_i) f1i (4.2-20) and
+with L_f h = f12 = alpha_dot (4.2-14; (4.2-12) prints L_g1 h1 for L_f1 h1, REFERENCE B.1), L_f^2 h = sum_i (d f12/d x_i) f1i (4.2-20) and
 L_g L_f h = (d f12/dQ) g13 = g13 (4.2-16); the gradient of f12 is the model's
 `alpha_dot_gradient` (row 2 of its Jacobian (4.3-25)). The command is clipped to
 +-command_limit (thesis 5.4: 20 deg).

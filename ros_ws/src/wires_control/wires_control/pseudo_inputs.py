@@ -116,8 +116,9 @@ class PIDPseudoInput:
         self.integral = np.clip(self.integral + dt * rate, -self.integrator_limit, self.integrator_limit)
 
     def step(self, dt, y, y_dot, y_com, v_achieved=None):
-        """Discrete loop: v from the held state, then advance z. v_achieved (the pseudo-input the
-        limited command realises, from the previous step if not known yet) drives the anti-windup."""
+        """Discrete loop: v from the held state, then advance z. v_achieved is what the limited
+        command realises for this v (None: no back-calculation); a controller that learns it only
+        after the inversion calls compute(), inverts, then advance(dt, y, y_com, v, v_achieved)."""
         v = self.compute(y, y_dot, y_com)
         self.advance(dt, y, y_com, v, v_achieved)
         return v

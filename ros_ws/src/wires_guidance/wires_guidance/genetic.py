@@ -63,7 +63,8 @@ class BankSeries:
     def shift(self, genes, delay_s):
         """Genes of the same bank history started `delay_s` later: Phi_new(t) = Phi(t + delay).
 
-        Each harmonic (a_n, b_n) rotates by n omega delay, so the genes stay in range."""
+        Each harmonic (a_n, b_n) rotates by n omega delay: its magnitude, hence the bound
+        |Phi| <= Phi_lim, is kept, but a component may leave [-1, 1] (the planner clips)."""
         genes = np.array(genes, dtype=float, copy=True)
         z = self.harmonics
         angle = genes[-1] * delay_s * np.arange(1, z + 1)

@@ -470,7 +470,7 @@ class _BankTable:
         return np.cos(bank), np.sin(bank)
 
 
-def _hermite_crossing(y0, f0, y1, f1, step, terminal, iterations=4):
+def _hermite_crossing(y0, f0, y1, f1, step, terminal, iterations=3):
     """(theta, state) where the cubic Hermite interpolant of one step reaches the terminal altitude."""
     h0, h1 = y0[H], y1[H]
     theta = np.clip((h0 - terminal) / np.maximum(h0 - h1, 1e-12), 0.0, 1.0)

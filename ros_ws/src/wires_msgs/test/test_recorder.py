@@ -11,6 +11,7 @@ import struct
 import subprocess
 import sys
 import time
+import zlib
 
 import numpy as np
 import pytest
@@ -216,8 +217,13 @@ def test_metadata_and_mcap_summary(recorded_bag):
             for t in info["topics_with_message_count"]} == counts
     mcap_path = bag_dir / info["relative_file_paths"][0]
     assert mcap_path.is_file() and len(info["relative_file_paths"]) == 1
+    data = mcap_path.read_bytes()
+    # footer: opcode, length, summary_start, summary_offset_start, summary_crc, then the magic
+    footer = data[-8 - 29:-8]
+    _, _, summary_start, _, summary_crc = struct.unpack("<BQQQI", footer)
+    assert summary_crc == zlib.crc32(footer[:-4], zlib.crc32(data[summary_start:-8 - 29]))
     with open(mcap_path, "rb") as stream:
-        reader = make_reader(stream)
+        reader = make_reader(stream, validate_crcs=True)        # chunk CRCs checked on read
         assert reader.get_header().profile == "ros2"
         summary = reader.get_summary()
         assert summary.statistics.message_count == info["message_count"]

@@ -6,7 +6,8 @@ the full message definition (dependencies appended after `=====...` / `MSG: pkg/
 `cdr` channels with `offered_qos_profiles` and `topic_type_hash` metadata, zstd (or lz4)
 compressed chunks with message indexes and a summary section. The scenario text is an
 attachment and the software version a metadata record, both written at open so they survive a
-crash.
+crash. The file itself is written by McapFile (~4 us per message, against ~25 us through the
+mcap package's Writer): its own chunk builder on the mcap package's record classes.
 
 Crash safety (chunk/flush policy): a chunk is closed and the file flushed to the OS when a
 message arrives whose stamp is `chunk_duration_ns` (default 1 s of simulation time) past the
@@ -23,12 +24,19 @@ from pathlib import Path
 import re
 import struct
 import sys
+import zlib
 
+import lz4.frame
 import yaml
+import zstandard
+from mcap.data_stream import RecordBuilder
 from mcap.exceptions import EndOfFile
-from mcap.records import Attachment, Channel, Message, Metadata, Schema
+from mcap.opcode import Opcode
+from mcap.records import (Attachment, AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd,
+                          Footer, Header, Message, MessageIndex, Metadata, MetadataIndex, Schema,
+                          Statistics, SummaryOffset)
 from mcap.stream_reader import StreamReader
-from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC, CompressionType, Writer
+from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC
 
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9                      # rosbag2 Jazzy metadata.yaml version
@@ -39,8 +47,7 @@ PRIMITIVE_TYPES = frozenset((
 # A field line's type (rosbag2 message_definition_cache's MSG_FIELD_TYPE_REGEX).
 _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _INFINITE = {"sec": 9223372036, "nsec": 854775807}   # RMW_DURATION_INFINITE as rosbag2 stores it
-COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
-                "none": CompressionType.NONE}
+COMPRESSIONS = {"zstd": zstandard.compress, "lz4": lz4.frame.compress, "none": bytes}
 
 
 # ---------------------------------------------------------------- message definitions
@@ -174,6 +181,152 @@ def _git_commit(start: Path) -> str:
     return ""
 
 
+# ---------------------------------------------------------------- MCAP file
+
+# Message record: opcode u8, record length u64, channel id u16, sequence u32, log and publish
+# time u64 (MCAP spec), then the payload.
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_MESSAGE_FIXED = _MESSAGE_HEAD.size - 9
+
+
+def _serialized(record) -> bytes:
+    builder = RecordBuilder()
+    record.write(builder)
+    return builder.end()
+
+
+class McapFile:
+    """Chunked, indexed MCAP file with a fast message path: a message is appended to the open
+    chunk with one struct.pack (the mcap package's Writer spends ~25 us per message); every
+    other record is serialized by the mcap package's record classes. Schemas, channels,
+    attachments and metadata go into the data section outside chunks, so a truncated file
+    still declares its channels before any chunk."""
+
+    def __init__(self, path, compression: str, profile: str, library: str):
+        self._compress = COMPRESSIONS[compression]
+        self._compression = "" if compression == "none" else compression
+        self._stream = open(path, "wb")
+        self._stream.write(MCAP_MAGIC)
+        self._schemas, self._channels = [], []
+        self._chunk_indexes, self._attachment_indexes, self._metadata_indexes = [], [], []
+        self._channel_counts = {}
+        self._start = self._end = None
+        self._chunk = bytearray()
+        self._chunk_index = {}
+        self._chunk_start = self._chunk_end = 0
+        self._write(Header(profile=profile, library=library))
+
+    def _write(self, record) -> tuple:
+        """(offset, length) of a record written to the data section."""
+        data = _serialized(record)
+        offset = self._stream.tell()
+        self._stream.write(data)
+        return offset, len(data)
+
+    def add_schema(self, name: str, encoding: str, data: bytes) -> int:
+        schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
+        self._write(schema)
+        self._schemas.append(schema)
+        return schema.id
+
+    def add_channel(self, topic: str, message_encoding: str, schema_id: int,
+                    metadata: dict) -> int:
+        channel = Channel(id=len(self._channels) + 1, topic=topic, schema_id=schema_id,
+                          message_encoding=message_encoding, metadata=metadata)
+        self._write(channel)
+        self._channels.append(channel)
+        self._channel_counts[channel.id] = 0
+        return channel.id
+
+    def add_attachment(self, name: str, media_type: str, data: bytes):
+        offset, length = self._write(Attachment(create_time=0, log_time=0, name=name,
+                                                media_type=media_type, data=data))
+        self._attachment_indexes.append(AttachmentIndex(
+            offset=offset, length=length, create_time=0, log_time=0, data_size=len(data),
+            name=name, media_type=media_type))
+
+    def add_metadata(self, name: str, metadata: dict):
+        offset, length = self._write(Metadata(name=name, metadata=metadata))
+        self._metadata_indexes.append(MetadataIndex(offset=offset, length=length, name=name))
+
+    def add_message(self, channel_id: int, sequence: int, time_ns: int, data: bytes):
+        """Append a message (log_time = publish_time = time_ns) to the open chunk."""
+        chunk = self._chunk
+        if chunk:
+            self._chunk_start = min(self._chunk_start, time_ns)
+            self._chunk_end = max(self._chunk_end, time_ns)
+        else:
+            self._chunk_start = self._chunk_end = time_ns
+        self._chunk_index.setdefault(channel_id, []).append((time_ns, len(chunk)))
+        chunk += _MESSAGE_HEAD.pack(Opcode.MESSAGE, _MESSAGE_FIXED + len(data), channel_id,
+                                    sequence, time_ns, time_ns)
+        chunk += data
+        self._channel_counts[channel_id] += 1
+
+    def close_chunk(self):
+        """Write the open chunk (compressed) and its message indexes; flush to the OS."""
+        if self._chunk:
+            records = bytes(self._chunk)
+            compressed = self._compress(records)
+            start, end = self._chunk_start, self._chunk_end
+            offset, length = self._write(Chunk(
+                compression=self._compression, data=compressed, message_start_time=start,
+                message_end_time=end, uncompressed_crc=zlib.crc32(records),
+                uncompressed_size=len(records)))
+            index_start = self._stream.tell()
+            builder, index_offsets = RecordBuilder(), {}
+            for channel_id, entries in self._chunk_index.items():
+                index_offsets[channel_id] = index_start + builder.count
+                MessageIndex(channel_id=channel_id, records=entries).write(builder)
+            index_data = builder.end()
+            self._stream.write(index_data)
+            self._chunk_indexes.append(ChunkIndex(
+                message_start_time=start, message_end_time=end, chunk_start_offset=offset,
+                chunk_length=length, message_index_offsets=index_offsets,
+                message_index_length=len(index_data), compression=self._compression,
+                compressed_size=len(compressed), uncompressed_size=len(records)))
+            self._start = start if self._start is None else min(self._start, start)
+            self._end = end if self._end is None else max(self._end, end)
+            self._chunk = bytearray()
+            self._chunk_index = {}
+        self._stream.flush()
+
+    def finish(self):
+        """Close the chunk, write data end, the summary (repeated schemas and channels,
+        statistics, chunk/attachment/metadata indexes, summary offsets), footer and magic."""
+        self.close_chunk()
+        self._write(DataEnd(data_section_crc=0))
+        summary_start = self._stream.tell()
+        statistics = Statistics(
+            message_count=sum(self._channel_counts.values()), schema_count=len(self._schemas),
+            channel_count=len(self._channels), attachment_count=len(self._attachment_indexes),
+            metadata_count=len(self._metadata_indexes), chunk_count=len(self._chunk_indexes),
+            message_start_time=self._start or 0, message_end_time=self._end or 0,
+            channel_message_counts=dict(self._channel_counts))
+        groups = [(Opcode.SCHEMA, self._schemas), (Opcode.CHANNEL, self._channels),
+                  (Opcode.STATISTICS, [statistics]), (Opcode.CHUNK_INDEX, self._chunk_indexes),
+                  (Opcode.ATTACHMENT_INDEX, self._attachment_indexes),
+                  (Opcode.METADATA_INDEX, self._metadata_indexes)]
+        summary, offsets = bytearray(), []
+        for opcode, records in groups:
+            group = b"".join(_serialized(record) for record in records)
+            if group:
+                offsets.append(SummaryOffset(group_opcode=opcode,
+                                             group_start=summary_start + len(summary),
+                                             group_length=len(group)))
+                summary += group
+        summary_offset_start = summary_start + len(summary)
+        summary += b"".join(_serialized(offset) for offset in offsets)
+        # the footer CRC covers the summary and the footer up to the CRC field (MCAP spec)
+        footer_head = struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, summary_offset_start)
+        self._stream.write(summary)
+        self._stream.write(_serialized(Footer(
+            summary_start=summary_start, summary_offset_start=summary_offset_start,
+            summary_crc=zlib.crc32(footer_head, zlib.crc32(summary)))))
+        self._stream.write(MCAP_MAGIC)
+        self._stream.close()
+
+
 # ---------------------------------------------------------------- writer
 
 @dataclass(frozen=True)
@@ -223,36 +376,32 @@ class BagWriter:
         self._chunk_payload = 0
         self._chunk_messages = 0
         self._closed = False
-        self._stream = open(self.mcap_path, "wb")
-        # the mcap Writer never closes a chunk by itself: the boundaries are this class's
-        self._writer = Writer(self._stream, chunk_size=1 << 62,
-                              compression=COMPRESSIONS[compression])
-        self._writer.start(profile="ros2", library=f"wires_msgs.recorder ({self.version})")
+        self._file = McapFile(self.mcap_path, compression, profile="ros2",
+                              library=f"wires_msgs.recorder ({self.version})")
         self._write_provenance(scenario_text)
         schema_ids = {}
         for topic in topics:
             self._add_topic(topic, schema_ids)
-        self._writer.flush()
+        self._file.close_chunk()
 
     def _write_provenance(self, scenario_text: str):
-        self._writer.add_metadata("wires", {"software_version": self.version,
-                                            "scenario_file": self.scenario_name,
-                                            "ros_distro": ROS_DISTRO})
-        self._writer.add_attachment(create_time=0, log_time=0, name=self.scenario_name,
-                                    media_type="application/yaml",
-                                    data=scenario_text.encode("utf-8"))
+        self._file.add_metadata("wires", {"software_version": self.version,
+                                          "scenario_file": self.scenario_name,
+                                          "ros_distro": ROS_DISTRO})
+        self._file.add_attachment(self.scenario_name, "application/yaml",
+                                  scenario_text.encode("utf-8"))
 
     def _add_topic(self, topic: TopicSpec, schema_ids: dict):
         if topic.name in self._topics:
             raise ValueError(f"topics: '{topic.name}' listed twice")
         if topic.type_name not in schema_ids:
-            schema_ids[topic.type_name] = self._writer.register_schema(
+            schema_ids[topic.type_name] = self._file.add_schema(
                 name=topic.type_name, encoding="ros2msg",
                 data=message_definition(topic.type_name).encode("utf-8"))
         entry = {"name": topic.name, "type": topic.type_name, "serialization_format": "cdr",
                  "offered_qos_profiles": qos_profiles(topic.depth),
                  "type_description_hash": type_hash(topic.type_name)}
-        self._channel[topic.name] = self._writer.register_channel(
+        self._channel[topic.name] = self._file.add_channel(
             topic=topic.name, message_encoding="cdr", schema_id=schema_ids[topic.type_name],
             metadata={"offered_qos_profiles": _yaml_text(entry["offered_qos_profiles"]),
                       "topic_type_hash": entry["type_description_hash"]})
@@ -268,25 +417,30 @@ class BagWriter:
         """Record one serialized message of a registered topic at simulation time stamp_ns."""
         if self._closed:
             raise ValueError(f"write({topic!r}): the bag '{self.bag_dir}' is closed")
-        if topic not in self._channel:
+        channel_id = self._channel.get(topic)
+        if channel_id is None:
             raise ValueError(f"topic '{topic}' is not registered (known: {sorted(self._channel)})")
-        stamp_ns = int(stamp_ns)
         if stamp_ns < 0:
             raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
-        if self._chunk_messages and (stamp_ns - self._chunk_start_ns >= self.chunk_duration_ns
-                                     or self._chunk_payload >= self.chunk_bytes):
-            self.flush()
-        if not self._chunk_messages:
+        if self._chunk_messages:
+            if (stamp_ns - self._chunk_start_ns >= self.chunk_duration_ns
+                    or self._chunk_payload >= self.chunk_bytes):
+                self.flush()
+                self._chunk_start_ns = stamp_ns
+        else:
             self._chunk_start_ns = stamp_ns
         sequence = self._sequence[topic]
-        self._writer.add_message(channel_id=self._channel[topic], log_time=stamp_ns,
-                                 data=bytes(data), publish_time=stamp_ns, sequence=sequence)
+        self._file.add_message(channel_id, sequence, stamp_ns, data)
         self._sequence[topic] = (sequence + 1) & 0xFFFFFFFF
         self.message_counts[topic] += 1
         self._chunk_payload += len(data)
         self._chunk_messages += 1
-        self.start_ns = stamp_ns if self.start_ns is None else min(self.start_ns, stamp_ns)
-        self.end_ns = stamp_ns if self.end_ns is None else max(self.end_ns, stamp_ns)
+        if self.end_ns is None:
+            self.start_ns = self.end_ns = stamp_ns
+        elif stamp_ns > self.end_ns:
+            self.end_ns = stamp_ns
+        elif stamp_ns < self.start_ns:
+            self.start_ns = stamp_ns
 
     def flush(self):
         """Close the open chunk (if it holds messages) and hand the file to the OS."""
@@ -294,7 +448,7 @@ class BagWriter:
             return
         if self._chunk_messages:
             self.chunk_count += 1
-        self._writer.flush()
+        self._file.close_chunk()
         self.flushed_count += self._chunk_messages
         self._chunk_messages = 0
         self._chunk_payload = 0
@@ -331,10 +485,9 @@ class BagWriter:
         self.flush()
         info = self.metadata()
         # the MCAP copy holds the inner mapping, as rosbag2's update_metadata writes it
-        self._writer.add_metadata("rosbag2", {"serialized_metadata": _yaml_text(
+        self._file.add_metadata("rosbag2", {"serialized_metadata": _yaml_text(
             info["rosbag2_bagfile_information"])})
-        self._writer.finish()
-        self._stream.close()
+        self._file.finish()
         self._closed = True
         (self.bag_dir / "metadata.yaml").write_text(_yaml_text(info) + "\n")
 

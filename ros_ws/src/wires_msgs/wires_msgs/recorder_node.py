@@ -5,7 +5,8 @@ its own simulation stamp (header stamp, or the clock message's time for /clock).
 message counts on TOPICS['diagnostics_recorder'] every `diagnostics_period_s` of steady time.
 
 Parameters: output_dir (bag directory; default `recording_<UTC date-time>`), scenario_file (its
-text is stored in the bag), use_sim_time, diagnostics_period_s, chunk_duration_s.
+text is stored in the bag), diagnostics_period_s, chunk_duration_s (sim time per chunk), and
+use_sim_time (accepted; the recording's times come from the messages either way).
 The bag is closed (summary + metadata.yaml) by close(), destroy_node(), the context's shutdown,
 SIGINT or SIGTERM.
 """
@@ -75,6 +76,10 @@ class RecorderNode(Node):
         if not chunk_duration_s > 0:
             raise ValueError(f"chunk_duration_s must be > 0, got {chunk_duration_s}")
 
+        for topic in TOPICS.values():
+            if not _stamped_first(topic.msg_type):
+                raise ValueError(f"topic {topic.name}: {topic.type_name} does not start with a "
+                                 "header or a Time, the recorder cannot read its stamp")
         self._lock = threading.RLock()
         self.dropped_after_close = 0
         self.rejected = 0                 # messages too short to hold a stamp
@@ -98,12 +103,6 @@ class RecorderNode(Node):
 
     def _make_callback(self, topic):
         name = topic.name
-        if _stamped_first(topic.msg_type):
-            def stamp(data):
-                return stamp_from_cdr(data)
-        else:
-            def stamp(_data):
-                return self.get_clock().now().nanoseconds
 
         def record(data: bytes):
             with self._lock:
@@ -111,7 +110,7 @@ class RecorderNode(Node):
                     self.dropped_after_close += 1
                     return
                 try:
-                    self.writer.write(name, data, stamp(data))
+                    self.writer.write(name, data, stamp_from_cdr(data))
                 except ValueError as error:
                     self.rejected += 1
                     self.get_logger().warning(f"{name}: not recorded ({error})",

@@ -36,7 +36,7 @@ def test_reference_trims_are_equilibria(model, alpha_deg, airspeed, pitch_deg, e
     np.testing.assert_allclose(model.derivative(x, trim.elevator_rad), 0.0, atol=1e-12)
     # the REFERENCE numbers themselves, rounded, leave only rounding-size residuals
     rounded = np.array([airspeed, alpha_deg * DEG, 0.0, pitch_deg * DEG])
-    assert np.max(np.abs(model.derivative(rounded, elevator_deg * DEG))) < 2e-3
+    assert np.max(np.abs(model.derivative(rounded, elevator_deg * DEG))) < 5e-4   # measured 1.4e-4
 
 
 @pytest.mark.parametrize("x, delta_e", [([161.0, 5 * DEG, 0.0, -16.8 * DEG], -0.01),

@@ -35,6 +35,15 @@ def layered_transfer(layers):
     return np.trim_zeros(num, "f"), np.trim_zeros(den, "f")
 
 
+def axis_atfs(attitude_law, servo_laws):
+    """Per-axis ATFs (3.2-51) of a vectorised attitude law (relative degree 2, e.g. alpha, beta,
+    bank of 5.2-19) over per-axis second-order servos (servo_laws: a vectorised PD law)."""
+    attitude, servo = attitude_law.polynomials(), servo_laws.polynomials()
+    if not (isinstance(attitude, list) and isinstance(servo, list) and len(attitude) == len(servo)):
+        raise ValueError("attitude_law and servo_laws must be vectorised over the same number of axes")
+    return [layered_transfer([(a, 2), (b, 2)]) for a, b in zip(attitude, servo)]
+
+
 def chapter4_atf(omega_att, omega_act, zeta_att=ZETA_DEFAULT, zeta_act=ZETA_DEFAULT, pid=False,
                  pole_ratio=PID_POLE_RATIO):
     """alpha/alpha_com of (4.3-6) (PD) or (D-50) (PID); omegas in rad/s."""

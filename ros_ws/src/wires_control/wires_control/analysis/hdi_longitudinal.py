@@ -5,9 +5,11 @@ or PID (D-47) pseudo-input and the servo (A-83-a) are integrated together in con
 (solve_ivp, tight tolerances), from the glide trim at the start angle of attack (4.4-1..4.4-6,
 wires_plant.trim.chapter4_trim; the models share data/chapter4.yaml).
 At each sampled instant the closed loop is linearised two ways:
-  * the thesis's form (4.3-41/42, D-51/52; errata of REFERENCE B.1: K_P in the alpha column,
-    P_de realised as the servo's own states instead of a scalar), whose poles are those of
-    G_lon = C (sI - A)^-1 B;
+  * the thesis's form (4.3-41/42, D-51/52) with the errata of REFERENCE B.1 (K_P, not K_I, in
+    the alpha column (4.3-39); J24' = d(L_f^2 h)/dTheta (4.3-26-d); J34 without the minus;
+    z_dot = alpha - alpha_com for "K_I/s alpha0" (D-51-f)) and P_de realised by the servo's own
+    states; like the thesis it takes delta_e0 = P delta_e,com0 (4.3-19/20), exact only at an
+    equilibrium. Its poles are those of G_lon = C (sI - A)^-1 B;
   * the exact (numerical, central-difference) Jacobian of the whole loop's right-hand side.
 `simulate_discrete` flies the same law objects in a sampled loop (ServoBank, zero-order-held
 command, airframe integrated between samples with the surface extrapolated by its rate), as the
@@ -33,7 +35,8 @@ _JACOBIAN_STEPS = np.array([1e-4, 1e-6, 1e-5, 1e-6, 1e-7, 1e-5, 1e-7])  # V, alp
 
 @dataclass(frozen=True)
 class Experiment:
-    """Conditions of table 4.4-1 (frequencies in Hz = cycles/s, REFERENCE B.1)."""
+    """Conditions of table 4.4-1 (frequencies in Hz = cycles/s; the section 4.4 text swaps
+    omega_alpha and omega_de, REFERENCE B.1)."""
     omega_act_hz: float = 4.0
     omega_att_hz: float = 1.0
     zeta_att: float = ZETA_DEFAULT

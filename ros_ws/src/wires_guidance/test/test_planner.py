@@ -1,0 +1,123 @@
+"""GA planner (appendix C) and command filter: reachable and unreachable targets, determinism,
+warm start, re-plan schedule, configuration validation, exact first-order filter."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from wires_guidance.command_filter import CommandFilter
+from wires_guidance.genetic import fitness_terms, fitness_value
+from wires_guidance.planner import GuidanceConfig, Planner
+from wires_guidance.point_mass import EAST, NORTH, GlideState
+
+# 8 km, 140 m/s, northbound: a ~200 s glide (fast tests). Target 14 km north, 3 km east, landing
+# eastbound. The heading weight is raised from the thesis's 1000 (P_azi in rad^2, P_range in m:
+# with 1000 a 20 deg heading error costs as much as a 20 m miss, and the GA trades heading for
+# range); 1e5 makes 5 deg cost ~400 m.
+START = GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, 0.0)
+CONFIG = GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0,
+                        target_heading_rad=math.radians(90.0), weight_azimuth=1.0e5, seed=11)
+
+
+@pytest.fixture(scope="module")
+def reachable_plan():
+    planner = Planner(CONFIG)
+    return planner, planner.replan(START, 100.0)
+
+
+def test_reachable_target_is_hit(reachable_plan):
+    """Thesis settings (50 x 200): miss < 200 m and heading error < 5 deg, confirmed by a
+    fine-step prediction of the planned commands."""
+    planner, plan = reachable_plan
+    assert plan.reachable, plan.message
+    assert plan.predicted_miss_m < 200.0
+    assert abs(plan.heading_error_rad) < math.radians(5.0)
+    fine = planner.predict(START, plan.genes, step_s=0.25)
+    miss = math.hypot(fine.landing_state[NORTH, 0] - CONFIG.target_north_m,
+                      fine.landing_state[EAST, 0] - CONFIG.target_east_m)
+    assert miss < 200.0
+    assert plan.terms["range"] == pytest.approx(plan.predicted_miss_m)
+
+
+def test_plan_commands_and_path(reachable_plan):
+    _, plan = reachable_plan
+    alpha, bank = plan.command(100.0, altitude_m=8000.0)
+    assert alpha == pytest.approx(math.radians(12.0))
+    assert alpha == pytest.approx(plan.command(100.0, altitude_m=13000.0)[0] - math.radians(8.0))
+    assert abs(bank) <= CONFIG.bank_limit_rad
+    assert bank == pytest.approx(plan.bank_series.bank(plan.genes[None], [0.0])[0, 0])
+    times, positions = plan.predicted_path
+    assert times[0] == 100.0 and positions.shape == (times.size, 3)
+    assert positions[0, 2] == pytest.approx(-8000.0)
+    assert positions[-1, 2] == pytest.approx(-CONFIG.terminal_altitude_m)
+    assert times[-1] == pytest.approx(plan.landing_time_s)
+    with pytest.raises(ValueError, match="plan start"):
+        plan.command(50.0)
+
+
+def test_target_out_of_reach_gives_best_effort_and_diagnostic():
+    config = dataclasses.replace(CONFIG, target_north_m=200000.0, target_east_m=0.0,
+                                 generations=30)
+    plan = Planner(config).replan(START, 0.0)
+    assert not plan.reachable
+    assert "out of reach" in plan.message
+    assert plan.landed and plan.predicted_miss_m > 150000.0
+    # best effort: flies toward the target, i.e. farther north than a wings-level glide would
+    assert plan.north_m[-1] > 20000.0
+
+
+def test_same_seed_same_plan_and_warm_start():
+    config = dataclasses.replace(CONFIG, generations=15, population=20)
+    first, second = Planner(config), Planner(config)
+    a, b = first.replan(START, 0.0), second.replan(START, 0.0)
+    assert np.array_equal(a.genes, b.genes) and a.fitness == b.fitness
+    assert first.due(19.9) is False and first.due(20.0) is True
+    # warm start: the previous plan, shifted to the new start, is in the initial population,
+    # so the new plan is at least as good as continuing the old one
+    later = GlideState(*(float(v) for v in (a.north_m[3], a.east_m[3], a.altitude_m[3])),
+                       airspeed_mps=140.0, flight_path_angle_rad=-0.1, heading_rad=a.heading_rad[3])
+    t = float(a.times_s[3])
+    lower, upper = first.series.bounds()
+    continued = first.predict(later, np.clip(first.series.shift(a.genes, t), lower, upper))
+    plan = first.replan(later, t)
+    old_value = fitness_value(fitness_terms(continued, later, config.target, 0.0), config.weights,
+                              continued)[0]
+    assert plan.fitness <= old_value + 1e-9
+    assert plan.start_time_s == t
+
+
+def test_config_validation_names_the_field():
+    with pytest.raises(ValueError, match="mutation_rate"):
+        GuidanceConfig(mutation_rate=1.5)
+    with pytest.raises(ValueError, match="population"):
+        GuidanceConfig(population=1)
+    with pytest.raises(ValueError, match="prediction_step_s"):
+        GuidanceConfig(prediction_step_s=0.0)
+    with pytest.raises(ValueError, match="omega_min_radps"):
+        GuidanceConfig(omega_min_radps=0.1, omega_max_radps=0.05)
+    with pytest.raises(ValueError, match="unknown guidance field"):
+        GuidanceConfig.from_mapping({"populaton": 50})
+    default = GuidanceConfig.load()
+    assert (default.population, default.generations, default.mutation_rate) == (50, 200, 0.3)
+    assert default.target_heading_rad == pytest.approx(math.radians(90.0))
+    assert (default.weight_range, default.weight_distance, default.weight_azimuth) == (1.0, 1.0, 1000.0)
+
+
+def test_command_filter_step_response_is_exact():
+    tau, dt = 0.4, 0.01
+    filt = CommandFilter(tau, initial=[0.0, 0.0])
+    command = np.array([math.radians(12.0), math.radians(-30.0)])
+    outputs = np.array([filt.update(command, dt) for _ in range(200)])
+    t = dt * np.arange(1, 201)
+    expected = command[None, :] * (1.0 - np.exp(-t / tau))[:, None]
+    assert np.allclose(outputs, expected, rtol=0.0, atol=1e-14)
+    # a varying step length stays exact
+    other = CommandFilter(tau, initial=[0.0])
+    other.update([1.0], 0.3)
+    assert other.update([1.0], 0.1)[0] == pytest.approx(1.0 - math.exp(-0.4 / tau), abs=1e-15)
+    assert CommandFilter(0.0, initial=[5.0]).update([1.0], dt)[0] == 1.0
+    with pytest.raises(ValueError, match="time_constant_s"):
+        CommandFilter(-1.0)
+    with pytest.raises(ValueError, match="dt"):
+        filt.update(command, 0.0)
