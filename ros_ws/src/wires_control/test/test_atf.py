@@ -7,6 +7,7 @@ from contextlib import redirect_stdout
 import control
 import numpy as np
 import pytest
+from scipy import optimize
 
 from wires_control.analysis import cli
 from wires_control.analysis.atf import (axis_atfs, chapter4_atf, ideal_pid_step_response, layered_transfer,
@@ -58,9 +59,21 @@ def test_stable_iff_ratio_exceeds_routh_hurwitz_bound(zeta_att, zeta_act):
         assert pole_summary(den)["stable"] is stable
 
 
+def _pid_hurwitz_delta4(ratio, pole_ratio=0.161):
+    """Hurwitz minor Delta_4 of the D-50 quintic, coefficients written out from (D-49), omega_att = 1."""
+    t = pole_ratio
+    kp, ki, kd = 1 + 2 * ZETA * t, t, 2 * ZETA + t
+    a0, a1, a2, a3, a4, a5 = 1, 2 * ZETA * ratio, ratio ** 2, ratio ** 2 * kd, ratio ** 2 * kp, ratio ** 2 * ki
+    return np.linalg.det([[a1, a3, a5, 0], [a0, a2, a4, 0], [0, a1, a3, a5], [0, a0, a2, a4]])
+
+
 def test_pid_marginal_ratio():
     ratio = marginal_ratio(pid=True)
-    assert ratio == pytest.approx(2.2, abs=0.02)    # measured 2.2177 (thesis: ~2.3 on a 0.25 Hz grid)
+    # Independent: Delta_4 = 0 (imaginary-axis pair) of the hand-written (D-49/D-50) quintic: 2.21770.
+    assert ratio == pytest.approx(optimize.brentq(_pid_hurwitz_delta4, 1.5, 5.0, xtol=1e-14), rel=1e-9)
+    # REFERENCE B.2 "~2.2 (0.01)" is a rounding: with the 20 % +-0.1 % overshoot row (T/omega in
+    # 0.1593..0.1626) the D-50 margin is 2.2156..2.2197; 2.2 +-0.01 would need <= 19.63 % overshoot.
+    assert ratio == pytest.approx(2.2, abs=0.02)
     grid = np.arange(1.0, 5.01, 0.25)
     first_stable = grid[[spectral_abscissa(chapter4_atf(W, r * W, pid=True)[1]) < 0 for r in grid]][0]
     assert first_stable == 2.25

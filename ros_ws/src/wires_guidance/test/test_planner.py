@@ -30,7 +30,7 @@ def test_reachable_target_is_hit(reachable_plan):
     """Thesis settings (50 x 200): miss < 200 m and heading error < 5 deg, confirmed by a
     fine-step prediction of the planned commands."""
     planner, plan = reachable_plan
-    assert plan.reachable, plan.message
+    assert plan.reachable and plan.heading_met and plan.status == "ok", plan.message
     assert plan.predicted_miss_m < 200.0
     assert abs(plan.heading_error_rad) < math.radians(5.0)
     fine = planner.predict(START, plan.genes, step_s=0.25)
@@ -60,8 +60,8 @@ def test_target_out_of_reach_gives_best_effort_and_diagnostic():
     config = dataclasses.replace(CONFIG, target_north_m=200000.0, target_east_m=0.0,
                                  generations=30)
     plan = Planner(config).replan(START, 0.0)
-    assert not plan.reachable
-    assert "out of reach" in plan.message
+    assert not plan.reachable and plan.status == "out_of_reach"
+    assert "out of reach" in plan.message and "best effort" in plan.message
     assert plan.landed and plan.predicted_miss_m > 150000.0
     # best effort: flies toward the target, i.e. farther north than a wings-level glide would
     assert plan.north_m[-1] > 20000.0
@@ -121,3 +121,14 @@ def test_command_filter_step_response_is_exact():
         CommandFilter(-1.0)
     with pytest.raises(ValueError, match="dt"):
         filt.update(command, 0.0)
+
+
+def test_benchmark_reports_every_replan():
+    from wires_guidance.bench import run_benchmark
+    config = dataclasses.replace(GuidanceConfig.load(), population=6, generations=2)
+    result = run_benchmark(n_replans=3, config=config)
+    times = result["replan_each_s"]
+    assert len(times) == len(result["predicted_miss_m"]) == len(result["altitude_m"]) == 3
+    assert result["replan_s"]["min"] <= result["replan_s"]["median"] <= result["replan_s"]["max"]
+    assert result["altitude_m"][0] == 20000.0 and np.all(np.diff(result["altitude_m"]) < 0.0)
+    assert result["settings"]["generations"] == 2

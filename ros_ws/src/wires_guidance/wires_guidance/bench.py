@@ -36,11 +36,24 @@ def follow(planner, plan, state, duration_s):
                       plan.bank(plan.start_time_s + prediction.landing_time_s[0]))
 
 
+def numpy_call_cost_us(repeats=20000):
+    """Median-of-5 cost [us] of one small numpy multiply (50 elements): the machine-load yardstick
+    (the re-plan time is dominated by ~10^6 such calls)."""
+    a = np.linspace(0.0, 1.0, 50)
+    costs = []
+    for _ in range(5):
+        clock = time.perf_counter()
+        for _ in range(repeats):
+            a * a
+        costs.append((time.perf_counter() - clock) / repeats * 1e6)
+    return float(np.median(costs))
+
+
 def run_benchmark(n_replans=10, config=None, wind_ned="default"):
     """Time n_replans re-plans along the default return flight.
 
     Returns {"replan_s": {"median", "min", "max"}, "predicted_miss_m": [...], "replan_each_s",
-    "altitude_m", "time_s", "heading_error_deg", "reachable", "settings"}.
+    "altitude_m", "time_s", "heading_error_deg", "status", "settings", "numpy_call_us"}.
     """
     if not isinstance(n_replans, int) or n_replans < 1:
         raise ValueError("n_replans must be an integer >= 1")
@@ -54,7 +67,7 @@ def run_benchmark(n_replans=10, config=None, wind_ned="default"):
         plan = planner.replan(state, t)
         elapsed = time.perf_counter() - clock
         rows.append((elapsed, plan.predicted_miss_m, state.altitude_m, t,
-                     math.degrees(plan.heading_error_rad), plan.reachable))
+                     math.degrees(plan.heading_error_rad), plan.status))
         if interval is None:   # spread the re-plans over 90 % of the first predicted glide
             glide = plan.landing_time_s - t
             interval = FOLLOW_STEP_S * max(1, math.floor(0.9 * glide / n_replans / FOLLOW_STEP_S))
@@ -71,9 +84,10 @@ def run_benchmark(n_replans=10, config=None, wind_ned="default"):
         "altitude_m": [float(r[2]) for r in rows],
         "time_s": [float(r[3]) for r in rows],
         "heading_error_deg": [float(r[4]) for r in rows],
-        "reachable": [bool(r[5]) for r in rows],
+        "status": [r[5] for r in rows],
         "settings": {"population": c.population, "generations": c.generations,
                      "prediction_step_s": c.prediction_step_s, "seed": c.seed},
+        "numpy_call_us": numpy_call_cost_us(),
     }
 
 

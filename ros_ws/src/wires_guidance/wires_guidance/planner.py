@@ -41,7 +41,7 @@ def _check_int(name, value, low, high):
 class GuidanceConfig:
     """Every guidance parameter, SI units and radians (the YAML uses degrees, see `from_mapping`)."""
     target_north_m: float = 0.0
-    target_east_m: float = 29923.0
+    target_east_m: float = 29924.0
     target_heading_rad: float = math.radians(90.0)
     population: int = 50
     generations: int = 200
@@ -169,8 +169,9 @@ class Plan:
     heading_error_rad: float    # predicted landing heading minus target heading, wrapped
     landing_time_s: float
     landed: bool
-    reachable: bool
-    message: str
+    reachable: bool             # landed within reach_tolerance_m of the target
+    heading_met: bool           # landing heading within heading_tolerance_rad
+    message: str                # human-readable diagnostic ("on target: ..." or the problems)
     times_s: np.ndarray         # predicted path of the plan (step resolution)
     north_m: np.ndarray
     east_m: np.ndarray
@@ -197,6 +198,13 @@ class Plan:
         if altitude_m is None:
             altitude_m = np.interp(tau + self.start_time_s, self.times_s, self.altitude_m)
         return float(self.alpha_schedule.alpha(altitude_m)), self.bank(t)
+
+    @property
+    def status(self):
+        """'ok', 'heading_missed' or 'out_of_reach' (the diagnostic level of the plan)."""
+        if not self.reachable:
+            return "out_of_reach"
+        return "ok" if self.heading_met else "heading_missed"
 
     @property
     def predicted_path(self):
@@ -251,7 +259,7 @@ class Planner:
         clock = time.perf_counter()
         target = c.target
         if state.altitude_m <= c.terminal_altitude_m:
-            return self._keep_plan(t, "altitude at or below the terminal altitude: plan kept")
+            return self._keep_plan("altitude at or below the terminal altitude: plan kept")
 
         def fitness(genes):
             prediction = self.predict(state, genes)
@@ -266,13 +274,15 @@ class Planner:
                                                                     c.terminal_altitude_m))
         heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))
         landed = bool(path.landed[0])
+        reachable = landed and p_range <= c.reach_tolerance_m
+        heading_met = abs(heading_error) <= c.heading_tolerance_rad
         problems = []
         if not landed:
             problems.append(f"still airborne after {c.max_prediction_time_s} s of prediction")
         if p_range > c.reach_tolerance_m:
             problems.append(f"target out of reach: predicted miss {p_range:.0f} m "
                             f"> {c.reach_tolerance_m:.0f} m")
-        if abs(heading_error) > c.heading_tolerance_rad:
+        if not heading_met:
             problems.append(f"target heading missed by {math.degrees(heading_error):.1f} deg "
                             f"> {math.degrees(c.heading_tolerance_rad):.1f} deg")
         if problems:
@@ -285,15 +295,15 @@ class Planner:
             start_time_s=t, genes=best.copy(), bank_series=self.series, alpha_schedule=self.schedule,
             fitness=float(evolution.fitness[0]), terms={"range": p_range, "distance": p_dis, "azimuth": p_azi},
             predicted_miss_m=p_range, heading_error_rad=heading_error,
-            landing_time_s=t + float(path.landing_time_s[0]), landed=landed, reachable=not problems,
-            message=message, times_s=t + path.times, north_m=states[:, NORTH], east_m=states[:, EAST],
+            landing_time_s=t + float(path.landing_time_s[0]), landed=landed, reachable=reachable,
+            heading_met=heading_met, message=message, times_s=t + path.times, north_m=states[:, NORTH], east_m=states[:, EAST],
             altitude_m=states[:, H], heading_rad=states[:, CHI],
             ned_origin_altitude_m=c.ned_origin_altitude_m,
             compute_time_s=time.perf_counter() - clock, best_history=evolution.best_history)
         return self.plan
 
-    def _keep_plan(self, t, message):
+    def _keep_plan(self, message):
         if self.plan is None:
             raise ValueError("state altitude must be above terminal_altitude_m for the first plan")
-        self.plan = dataclasses.replace(self.plan, message=message, reachable=False)
+        self.plan = dataclasses.replace(self.plan, message=message)
         return self.plan

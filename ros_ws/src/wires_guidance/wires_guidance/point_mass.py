@@ -291,12 +291,12 @@ class PointMassModel:
         return y + k2
 
     def _resolve_transient(self, y, k1, step, bank_source, lift_drag, band):
-        """First step in geometrically growing sub-steps (lag/4, lag/2, lag, ...) that resolve the
+        """First step in geometrically growing sub-steps (lag/2, lag, 2 lag, ...) that resolve the
         exponential bank transient, which a coarse RK4 step would smear."""
         lag = bank_source.transient[1]
         bounds = [0.0]
         while bounds[-1] < step:
-            bounds.append(min(step, 0.25 * lag * (2.0 ** len(bounds) - 1.0)))
+            bounds.append(min(step, 0.5 * lag * (2.0 ** len(bounds) - 1.0)))
         bounds = np.array(bounds)
         mids = 0.5 * (bounds[:-1] + bounds[1:])
         cos_b, sin_b = bank_source.cos_sin_times(np.concatenate([mids, bounds[1:]]))
@@ -425,7 +425,7 @@ class PointMassModel:
 class _BankTable:
     """cos/sin of the bank at the half-step times k * step / 2 (computed in chunks), or at any times."""
 
-    _CHUNK = 96   # half steps per chunk
+    _CHUNK = 48   # half steps per chunk
 
     def __init__(self, bank_of_time, step, population, initial_bank, lag):
         self.bank_of_time, self.half = bank_of_time, 0.5 * step

@@ -2,12 +2,12 @@
 # The thesis (section 5.4) does not give the target: we return toward the launch area, east of the
 # start 35deg20'50.9"N 117deg48'33.1"W (table 5.4-1), which is the map_ned origin.
 # The point is the one of scenarios/return_flight.yaml (guidance.target):
-#   latitude 35.3474722 deg, longitude -117.48 deg  ->  0 m north, 29 923 m east of the start
+#   latitude 35.3474722 deg, longitude -117.48 deg  ->  0 m north, 29 924 m east of the start
 #   (WGS84 local tangent plane: east = N(lat) cos(lat) dlon, N = prime-vertical radius).
 # Heading 90 deg: the glide starts westbound (yaw -90 deg) and must turn round to land eastbound.
 target:
   north_m: 0.0                 # [m] map_ned north of the target
-  east_m: 29923.0              # [m] map_ned east of the target
+  east_m: 29924.0              # [m] map_ned east of the target
   heading_deg: 90.0            # [deg] final heading (azimuth of the air-relative velocity)
   latitude_deg: 35.3474722     # [deg] same point, for reference
   longitude_deg: -117.48       # [deg]
