@@ -85,6 +85,10 @@ def test_same_seed_same_plan_and_warm_start():
                               continued)[0]
     assert plan.fitness <= old_value + 1e-9
     assert plan.start_time_s == t
+    assert len(plan.best_history) == config.generations + 1
+    short = Planner(dataclasses.replace(config, warm_start_generations=3))
+    short.replan(START, 0.0)
+    assert len(short.replan(later, t).best_history) == 4
 
 
 def test_config_validation_names_the_field():

@@ -47,7 +47,7 @@ def test_equilibrium_glide(model):
     speed, gamma, lift_to_drag = equilibrium_glide(2000.0)
     start = GlideState(0.0, 0.0, 2000.0, speed, gamma, 0.0)
     y = start.vector()[:, None]
-    rate = model.derivative(0.0, y, np.ones(1), np.zeros(1), model._lift_drag_source(CONSTANT_ALPHA))
+    rate = model.derivative(0.0, y, np.ones(1), np.zeros(1), model.lift_drag_source(CONSTANT_ALPHA))
     assert abs(rate[V, 0]) < 1e-9 and abs(rate[GAMMA, 0]) < 1e-11
     assert rate[H, 0] == pytest.approx(speed * math.sin(gamma), rel=1e-12)
     result = model.predict(start, level, CONSTANT_ALPHA, 0.5, terminal_altitude_m=1800.0)

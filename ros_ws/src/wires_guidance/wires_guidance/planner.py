@@ -45,6 +45,7 @@ class GuidanceConfig:
     target_heading_rad: float = math.radians(90.0)
     population: int = 50
     generations: int = 200
+    warm_start_generations: int = 0      # generations of a warm-started re-plan; 0: `generations`
     mutation_rate: float = 0.3
     blend_alpha: float = 0.5
     harmonics: int = 3
@@ -93,6 +94,7 @@ class GuidanceConfig:
         for name, limits in checks.items():
             object.__setattr__(self, name, _check(name, getattr(self, name), *limits))
         for name, low, high in (("population", 2, 10000), ("generations", 0, 100000),
+                                ("warm_start_generations", 0, 100000),
                                 ("harmonics", 0, 20), ("seed", 0, 2 ** 32 - 1)):
             object.__setattr__(self, name, _check_int(name, getattr(self, name), low, high))
         if not self.omega_min_radps < self.omega_max_radps:
@@ -267,7 +269,11 @@ class Planner:
                                  c.weights, prediction)
 
         lower, upper = self.series.bounds()
-        evolution = evolve(fitness, lower, upper, c.genetic, self.rng, self._seeds(t))
+        seeds = self._seeds(t)
+        settings = c.genetic
+        if seeds is not None and c.warm_start_generations:
+            settings = dataclasses.replace(settings, generations=c.warm_start_generations)
+        evolution = evolve(fitness, lower, upper, settings, self.rng, seeds)
         best = evolution.best
         path = self.predict(state, best, record=True)
         p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(path, state, target,
@@ -293,11 +299,13 @@ class Planner:
         states = path.states[:, :, 0]
         self.plan = Plan(
             start_time_s=t, genes=best.copy(), bank_series=self.series, alpha_schedule=self.schedule,
-            fitness=float(evolution.fitness[0]), terms={"range": p_range, "distance": p_dis, "azimuth": p_azi},
+            fitness=float(evolution.fitness[0]),
+            terms={"range": p_range, "distance": p_dis, "azimuth": p_azi},
             predicted_miss_m=p_range, heading_error_rad=heading_error,
             landing_time_s=t + float(path.landing_time_s[0]), landed=landed, reachable=reachable,
-            heading_met=heading_met, message=message, times_s=t + path.times, north_m=states[:, NORTH], east_m=states[:, EAST],
-            altitude_m=states[:, H], heading_rad=states[:, CHI],
+            heading_met=heading_met, message=message, times_s=t + path.times,
+            north_m=states[:, NORTH], east_m=states[:, EAST], altitude_m=states[:, H],
+            heading_rad=states[:, CHI],
             ned_origin_altitude_m=c.ned_origin_altitude_m,
             compute_time_s=time.perf_counter() - clock, best_history=evolution.best_history)
         return self.plan

@@ -212,15 +212,9 @@ class PointMassModel:
             self._shear_table = np.gradient(horizontal, self.altitude_grid)
         self._schedules = {}
 
-    def wind(self, altitude_m):
-        """(north, east) steady wind [m/s] of the table at altitude [m]."""
-        if not self.has_wind:
-            zero = np.zeros(np.shape(altitude_m))
-            return zero, zero
-        wind = np.interp(altitude_m, self.altitude_grid, self._wind_table)
-        return wind.real, wind.imag
-
-    def _lift_drag_source(self, alpha):
+    def lift_drag_source(self, alpha):
+        """CL + i CD provider for `derivative`: an AlphaSchedule (tabulated once) or a callable
+        alpha_of(time_s, altitude_m) -> alpha [rad] (database called at every evaluation)."""
         if isinstance(alpha, AlphaSchedule):
             if alpha not in self._schedules:
                 self._schedules[alpha] = _ScheduledLiftDrag(self.aero, alpha)
@@ -350,11 +344,14 @@ class PointMassModel:
             raise ValueError("bank_lag_s must be >= 0")
         if not isinstance(population, (int, np.integer)) or population < 1:
             raise ValueError("population must be an integer >= 1")
+        if initial.altitude_m > self.altitude_grid[-1]:
+            raise ValueError(f"initial altitude_m must be <= the model's max_altitude_m "
+                             f"{self.altitude_grid[-1]} m")
         if not self.altitude_grid[0] <= terminal < initial.altitude_m:
             raise ValueError(f"terminal_altitude_m must be within [{self.altitude_grid[0]}, "
                              f"initial altitude {initial.altitude_m}) m")
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            return self._integrate(initial, bank_of_time, self._lift_drag_source(alpha), step,
+            return self._integrate(initial, bank_of_time, self.lift_drag_source(alpha), step,
                                    int(population), terminal, max_time, lag, record)
 
     def _integrate(self, initial, bank_of_time, lift_drag, step, n, terminal, max_time, lag, record):

@@ -14,6 +14,7 @@ target:
 guidance:
   population: 50               # [-] individuals (table C-1)
   generations: 200             # [-] generations per plan (table C-1)
+  warm_start_generations: 0    # [-] generations of a warm-started re-plan (0 = generations)
   mutation_rate: 0.3           # [-] uniform mutation probability (table C-1)
   blend_alpha: 0.5             # [-] BLX-alpha extent (thesis: "blend crossover", extent not given)
   harmonics: 3                 # [-] Fourier harmonics of the bank series (C-2-b), 8 genes
