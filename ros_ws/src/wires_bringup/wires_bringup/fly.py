@@ -86,11 +86,8 @@ def fly(scenario, out_dir: Path, processes=False, progress=True, report=True) ->
     finally:
         bar.close()
     wall = result.wall_time_s or (time.perf_counter() - started)
-    recording_complete = (Path(result.bag_dir) / "metadata.yaml").exists()
     recording = load_recording(result.bag_dir)
-    reason = result.terminated_reason if recording_complete else \
-        f"{result.terminated_reason} (recording incomplete)"
-    summary = summarize(recording, context.goal, reason, wall, complete=recording_complete)
+    summary = summarize(recording, context.goal, result.terminated_reason, wall)
     summary["mode"] = result.mode
     summary["ros_domain_id"] = result.domain_id
     summary["scenario"] = str(scenario.source)
@@ -122,6 +119,9 @@ def main(argv=None):
                 "miss_distance_m", "final_heading_error_deg", "max_load_factor"):
         value = summary.get(key)
         print(f"  {key}: {value:.4g}" if isinstance(value, float) else f"  {key}: {value}")
+    if not summary["recording_complete"]:
+        print("fly: the run is INCOMPLETE: the recorder did not close its recording "
+              "(read back from its last flushed chunk)", file=sys.stderr)
     print(f"fly: summary {out_dir / 'summary.json'}")
     return 0 if not summary["terminated_reason"].startswith(("error", "diverged")) else 1
 

@@ -117,14 +117,13 @@ def guidance_figures(recording):
                               "max": float(np.max(times)) if times.size else None}}
 
 
-def summarize(recording, goal: FlightGoal, terminated_reason: str, wall_time_s: float,
-              complete: bool = True) -> dict:
+def summarize(recording, goal: FlightGoal, terminated_reason: str, wall_time_s: float) -> dict:
     odometry = recording.series.get("odometry")
     flight_time = float(odometry.t[-1] - odometry.t[0]) if odometry is not None and len(odometry) else 0.0
     replan_times = [stamp for stamp, _, _ in recording.plans]
     summary = {
         "terminated_reason": terminated_reason,
-        "recording_complete": complete,
+        "recording_complete": recording.complete,
         "flight_time_s": flight_time,
         "wall_time_s": wall_time_s,
         "real_time_factor": flight_time / wall_time_s if wall_time_s > 0 else None,

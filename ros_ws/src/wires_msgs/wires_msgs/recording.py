@@ -11,6 +11,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
 from wires_msgs.contract import TOPICS
+from wires_msgs.recorder import recover
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _KEY_OF_TOPIC = {topic.name: key for key, topic in TOPICS.items()}
@@ -43,6 +44,7 @@ class Recording:
     plans: list                        # [(stamp_s, times_s (N,), positions_ned (N, 3))]
     diagnostics: dict                  # node -> [(t_s, {key: text})]
     counts: dict                       # topic name -> message count
+    complete: bool = True              # False: the recorder never closed (recovered copy read)
     metadata: dict = field(default_factory=dict)   # MCAP metadata records {name: {k: v}}
     attachments: dict = field(default_factory=dict)  # name -> bytes
 
@@ -72,13 +74,13 @@ def _extract(key, msg):
     raise KeyError(key)
 
 
-def _open_reader(run_dir: Path):
+def readable_bag(run_dir: Path) -> tuple:
+    """(bag folder to read, complete?): a recording that never closed is recovered first."""
     if (run_dir / "metadata.yaml").exists():
-        return Reader(run_dir)
-    files = sorted(run_dir.glob("*.mcap"))       # a recorder that never closed
-    if not files:
+        return run_dir, True
+    if not any(run_dir.glob("*.mcap")):
         raise FileNotFoundError(f"no recording (metadata.yaml or *.mcap) in {run_dir}")
-    return Reader(files[0])
+    return recover(run_dir), False
 
 
 def _mcap_records(run_dir: Path):
@@ -86,20 +88,17 @@ def _mcap_records(run_dir: Path):
     for path in sorted(run_dir.glob("*.mcap")):
         with open(path, "rb") as stream:
             reader = make_reader(stream)
-            try:
-                for record in reader.iter_metadata():
-                    metadata[record.name] = dict(record.metadata)
-                for record in reader.iter_attachments():
-                    attachments[record.name] = bytes(record.data)
-            except Exception:          # an unclosed file has no summary to index them
-                pass
+            for record in reader.iter_metadata():
+                metadata[record.name] = dict(record.metadata)
+            for record in reader.iter_attachments():
+                attachments[record.name] = bytes(record.data)
     return metadata, attachments
 
 
 def load_recording(run_dir) -> Recording:
-    run_dir = Path(run_dir)
+    bag_dir, complete = readable_bag(Path(run_dir))
     rows, plans, diagnostics, counts = {}, [], {}, {}
-    with _open_reader(run_dir) as reader:
+    with Reader(bag_dir) as reader:
         for connection, _log_time, raw in reader.messages():
             counts[connection.topic] = counts.get(connection.topic, 0) + 1
             key = _KEY_OF_TOPIC.get(connection.topic)
@@ -126,5 +125,5 @@ def load_recording(run_dir) -> Recording:
         names = entries[0][1].keys()
         series[key] = Series(t, {name: np.array([c.get(name, np.nan) for _, c in entries],
                                                 dtype=float) for name in names})
-    metadata, attachments = _mcap_records(run_dir)
-    return Recording(series, plans, diagnostics, counts, metadata, attachments)
+    metadata, attachments = _mcap_records(bag_dir)
+    return Recording(series, plans, diagnostics, counts, complete, metadata, attachments)
