@@ -40,7 +40,7 @@ environment:
     scale: 1.0                 # [-] multiplies the profile speed, 0..10
   gusts: []                    # 1-cosine gusts, TM-600 (2.6); entries:
                                #   {start_s: [s], amplitude_mps: [m/s], length_m: [m],
-                               #    axis: north|east|down|body_x|body_y|body_z}
+                               #    axis: north|east|down}
   turbulence:                  # Dryden (TM-600 2.10-2.13, MIL-F-8785C)
     enabled: false
     intensity: light           # light | moderate | severe (MIL-F-8785C fig. 7 sigma vs altitude)
@@ -80,29 +80,40 @@ actuators:
   failures: []                 # entries: {surface: elevon_left|elevon_right|rudder, time_s: [s],
                                #   mode: stuck|hard_over|zero, direction: 1|-1 (hard_over side)}
 
-guidance:
+guidance:                      # thesis appendix C (table C-1); see wires_guidance/data/default_target.yaml
   law: ga                      # ga (appendix C genetic algorithm) | hold (constant command)
-  target:                      # same point as wires_guidance/data/default_target.yaml
-    latitude_deg: 35.3474722   # [deg]
+  target:                      # the point of wires_guidance/data/default_target.yaml
+    latitude_deg: 35.3474722   # [deg] (29 924 m east of the start, back toward the launch area)
     longitude_deg: -117.48     # [deg]
-    altitude_m: 0.0            # [m]
-    heading_deg: 90.0          # [deg] final heading
+    heading_deg: 90.0          # [deg] final heading (azimuth of the air-relative velocity)
   population: 50               # [-] individuals (table C-1), 2..10000
   generations: 200             # [-] generations per plan (table C-1)
-  harmonics: 3                 # [-] Fourier harmonics of the bank schedule (C-2-b)
+  warm_start_generations: 0    # [-] generations of a warm-started re-plan (0 = generations)
   mutation_rate: 0.3           # [-] uniform mutation probability (table C-1)
-  blend_alpha: 0.5             # [-] blend-crossover extent
+  blend_alpha: 0.5             # [-] BLX-alpha extent of the blend crossover
+  harmonics: 3                 # [-] Fourier harmonics of the bank series (C-2-b), 8 genes
+  bank_limit_deg: 60.0         # [deg] bank limit Phi_lim of (C-2-b)
+  omega_min_radps: 0.002       # [rad/s] range of the series frequency gene
+  omega_max_radps: 0.05        # [rad/s]
   seed: 3                      # [-] GA seed
-  replan_period_s: 20.0        # [s] re-plan every 20 s of glide
-  prediction_step_s: 1.0       # [s] point-mass prediction step
-  terminal_altitude_m: 0.0     # [m] prediction ends at this altitude
-  weights: {range: 1.0, distance: 1.0, azimuth: 1000.0}   # fitness weights (C-3)
-  alpha_schedule:              # alpha command vs altitude
-    high_alpha_deg: 20.0       # [deg] above switch_altitude_m
+  replan_period_s: 20.0        # [s] re-plan every 20 s of glide (appendix C)
+  prediction_step_s: 6.0       # [s] RK4 step of the point-mass prediction
+  max_prediction_time_s: 3000.0  # [s] an individual still airborne then is penalised
+  terminal_altitude_m: 0.0     # [m] prediction ends at this altitude (table C-1: sea level)
+  weights: {range: 1.0, distance: 1.0, azimuth: 1000.0}   # w_range, w_dis, w_azi of (C-3)
+  azimuth_in_degrees: true     # heading error of P_azi (C-3-d) in degrees
+  alpha_schedule:              # alpha command vs altitude (appendix C)
+    high_alpha_deg: 20.0       # [deg] at and above switch_altitude_m
     low_alpha_deg: 12.0        # [deg] below
     switch_altitude_m: 12000.0 # [m]
+  warm_start_fraction: 0.2     # [-] share of the population seeded from the previous plan
+  warm_start_spread: 0.05      # [-] gene noise of the seeded copies, fraction of the gene range
+  bank_lag_s: 0.4              # [s] bank transient in the prediction (= command filter)
   filter_time_constant_s: 0.4  # [s] first-order command filter (section 5.4); 0 = none
-  hold_bank_deg: 0.0           # [deg] bank command of law: hold
+  reach_tolerance_m: 500.0     # [m] predicted miss above which the target is flagged out of reach
+  heading_tolerance_deg: 5.0   # [deg] predicted heading error above which it is flagged
+  wind_shear: true             # steady-wind gradient terms in the prediction
+  hold_bank_deg: 0.0           # [deg] bank command of law: hold (alpha from the schedule)
 
 recording:
   enabled: true

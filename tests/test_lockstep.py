@@ -15,6 +15,9 @@ from wires_msgs.timebase import NS_PER_S
 from rclpy.serialization import deserialize_message
 
 LOOP = ("plant", "actuators", "controller")
+GRAPH = LOOP + ("guidance", "recorder")
+# diagnostics that carry wall-clock values (replan time, recorder flush state)
+WALL_CLOCK_TOPICS = {TOPICS["diagnostics_recorder"].name, TOPICS["diagnostics_guidance"].name}
 DATA_TOPICS = [t.name for key, t in TOPICS.items() if not key.startswith("diagnostics")]
 
 
@@ -39,7 +42,7 @@ def _stamps(records):
 @pytest.fixture(scope="module")
 def two_recorded_runs(tmp_path_factory):
     scenario = _scenario(3.0)
-    return [run_graph(scenario, nodes=LOOP + ("recorder",),
+    return [run_graph(scenario, nodes=GRAPH,
                       out_dir=tmp_path_factory.mktemp(f"run{i}")) for i in range(2)]
 
 
@@ -51,17 +54,20 @@ def test_every_step_is_answered_at_its_own_stamp(two_recorded_runs):
     bag = _bag(result)
     expected = np.arange(steps + 1, dtype=np.int64) * (NS_PER_S // 100)
     for topic in DATA_TOPICS:
-        if topic.startswith("/wires/guidance"):
+        if topic == TOPICS["plan"].name:                 # one plan at t = 0 (replan every 20 s)
+            assert _stamps(bag[topic]).tolist() == [0], topic
             continue
         assert np.array_equal(_stamps(bag[topic]), expected), topic
-    for name in ("/clock", "/wires/plant/odometry", "/wires/control/surface_command",
-                 "/wires/actuators/surface_state"):
+    for name in ("/clock", "/wires/plant/odometry", "/wires/guidance/attitude_command",
+                 "/wires/control/surface_command", "/wires/actuators/surface_state"):
         assert result.message_counts[name] == steps + 1
-    plant = result.diagnostics["plant"]
-    assert plant["surface_state.rejected"] == 0 and plant["surface_state.duplicates"] == 0
+    for name, diagnostics in result.diagnostics.items():
+        for key, value in diagnostics.items():
+            if key.endswith((".rejected", ".duplicates")):
+                assert value == 0, (name, key)
     controller = result.diagnostics["controller"]
-    # no guidance node: the controller holds the safe command (wings level, trim alpha) every step
-    assert controller["safe_command_steps"] == controller["steps"] == steps + 1
+    assert controller["safe_command_steps"] == 0 and controller["steps"] == steps + 1
+    assert result.diagnostics["guidance"]["replans"] == 1
 
 
 def test_surface_state_answers_the_command_of_the_step_before(two_recorded_runs):
@@ -83,9 +89,8 @@ def test_surface_state_answers_the_command_of_the_step_before(two_recorded_runs)
 
 def test_two_runs_give_identical_payloads(two_recorded_runs):
     first, second = (_bag(r) for r in two_recorded_runs)
-    topics = [t for t in first if t != TOPICS["diagnostics_recorder"].name]
-    assert set(DATA_TOPICS) - {"/wires/guidance/attitude_command", "/wires/guidance/plan"} \
-        <= set(topics)
+    topics = [t for t in first if t not in WALL_CLOCK_TOPICS]
+    assert set(DATA_TOPICS) <= set(topics)
     for topic in topics:
         assert first[topic] == second[topic], topic
 

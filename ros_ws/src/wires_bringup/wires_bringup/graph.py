@@ -12,6 +12,7 @@ scripts from the venv (`<prefix>/lib/<package>/<executable> --ros-args -p scenar
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import os
 import signal
@@ -47,6 +48,7 @@ EXECUTABLES = {"plant": ("wires_plant", "plant_node"),
                "controller": ("wires_control", "controller_node"),
                "guidance": ("wires_guidance", "guidance_node"),
                "recorder": ("wires_msgs", "recorder_node")}
+PROCESS_START_DELAY_S = 0.5   # wall time the plant waits after discovery for the others to match
 DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
 STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
 _run_counter = itertools.count()
@@ -145,6 +147,16 @@ def _make_node(name, scenario, context, nodes, bag_dir):
                         context=context)
 
 
+def _all_matched(created, endpoints) -> bool:
+    """Every contract publisher of the in-process nodes reaches its expected subscribers."""
+    for node in created.values():
+        for key, publisher in getattr(node, "_contract_publishers", {}).items():
+            wanted = endpoints.get(TOPICS[key].name, (0, 0))[1]
+            if publisher.get_subscription_count() < wanted:
+                return False
+    return True
+
+
 def _make_executor(kind: str, context):
     if kind == "events":
         from rclpy.experimental import EventsExecutor
@@ -164,6 +176,7 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
             created[name] = _make_node(name, scenario, context, nodes, bag_dir)
             executor.add_node(created[name])
         plant = created["plant"]
+        plant.ready_check = functools.partial(_all_matched, created, expected_endpoints(nodes))
         until_s = _until_time(until)
         if until_s is not None:
             plant.end_ns = min(plant.end_ns, seconds_to_ns(until_s))
@@ -183,7 +196,8 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
             done.set_result(node.terminated_reason)
 
         plant.on_progress, plant.on_finish = on_progress, on_finish
-        executor.spin_until_future_complete(done)
+        while not done.done():      # EventsExecutor runs no timers when given no timeout
+            executor.spin_until_future_complete(done, timeout_sec=1.0)
         drain_end = time.monotonic() + DRAIN_S
         while time.monotonic() < drain_end:
             executor.spin_once(timeout_sec=0.02)
@@ -237,7 +251,8 @@ def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=()) -
     if name == "plant":
         endpoints = expected_endpoints(nodes, extra_subscribers=_DATA_TOPICS)
         command += ["-p", "expected_endpoints:=" + _yaml_list(
-            f"{topic}:{p}:{s}" for topic, (p, s) in endpoints.items())]
+            f"{topic}:{p}:{s}" for topic, (p, s) in endpoints.items()),
+                    "-p", f"start_delay_s:={PROCESS_START_DELAY_S}"]
     if name == "controller":
         command += ["-p", f"wait_for_guidance:={'true' if 'guidance' in nodes else 'false'}"]
     return command

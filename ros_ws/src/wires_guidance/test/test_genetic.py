@@ -50,9 +50,11 @@ def test_fitness_terms_match_c3():
     p_range, p_dis, p_azi = fitness_terms(prediction, start, target, 0.0)
     assert p_range[0] == pytest.approx(400.0)                                  # (C-3-b)
     assert p_dis[0] == pytest.approx(6000.0 / 5000.0)                          # (C-3-c)
-    assert p_azi[0] == pytest.approx(math.radians(20.0) ** 2 / (2 * math.pi))  # (C-3-d), wrapped
+    assert p_azi[0] == pytest.approx(20.0 ** 2 / (2 * math.pi))                 # (C-3-d) deg, wrapped
+    radians = fitness_terms(prediction, start, target, 0.0, azimuth_in_degrees=False)[2]
+    assert radians[0] == pytest.approx(math.radians(20.0) ** 2 / (2 * math.pi))
     value = fitness_value((p_range, p_dis, p_azi), FitnessWeights(), prediction)
-    assert value[0] == pytest.approx(400.0 + 1.2 + 1000.0 * p_azi[0])          # (C-3-a)
+    assert value[0] == pytest.approx(400.0 + 1.2 + 1000.0 * 400.0 / (2 * math.pi))  # (C-3-a)
     airborne = _prediction(3000.0, 400.0, 0.0, 6000.0, landed=False)
     assert fitness_value(fitness_terms(airborne, start, target, 0.0), FitnessWeights(), airborne)[0] > 1e6
 
@@ -64,6 +66,11 @@ def test_wrap_angle():
 
 def _sphere(genes):
     return np.sum((genes - 0.3) ** 2, axis=1)
+
+
+def test_bank_series_needs_its_gene_count():
+    with pytest.raises(ValueError, match="genes"):
+        SERIES.bank(np.zeros((2, 5)), [0.0])
 
 
 def test_simple_ga_converges_keeps_the_best_and_is_deterministic():

@@ -12,12 +12,10 @@ from wires_guidance.planner import GuidanceConfig, Planner
 from wires_guidance.point_mass import EAST, NORTH, GlideState
 
 # 8 km, 140 m/s, northbound: a ~200 s glide (fast tests). Target 14 km north, 3 km east, landing
-# eastbound. The heading weight is raised from the thesis's 1000 (P_azi in rad^2, P_range in m:
-# with 1000 a 20 deg heading error costs as much as a 20 m miss, and the GA trades heading for
-# range); 1e5 makes 5 deg cost ~400 m.
+# eastbound. Thesis weights 1, 1, 1000 with P_azi in deg^2 (genetic.fitness_terms).
 START = GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, 0.0)
 CONFIG = GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0,
-                        target_heading_rad=math.radians(90.0), weight_azimuth=1.0e5, seed=11)
+                        target_heading_rad=math.radians(90.0), seed=11)
 
 
 @pytest.fixture(scope="module")
@@ -72,6 +70,9 @@ def test_same_seed_same_plan_and_warm_start():
     first, second = Planner(config), Planner(config)
     a, b = first.replan(START, 0.0), second.replan(START, 0.0)
     assert np.array_equal(a.genes, b.genes) and a.fitness == b.fitness
+    assert np.array_equal(a.best_history, b.best_history) and np.array_equal(a.north_m, b.north_m)
+    other = Planner(dataclasses.replace(config, seed=12)).replan(START, 0.0)
+    assert not np.array_equal(other.genes, a.genes)
     assert first.due(19.9) is False and first.due(20.0) is True
     # warm start: the previous plan, shifted to the new start, is in the initial population,
     # so the new plan is at least as good as continuing the old one
@@ -102,7 +103,10 @@ def test_config_validation_names_the_field():
         GuidanceConfig(omega_min_radps=0.1, omega_max_radps=0.05)
     with pytest.raises(ValueError, match="unknown guidance field"):
         GuidanceConfig.from_mapping({"populaton": 50})
+    with pytest.raises(ValueError, match="azimuth_in_degrees"):
+        GuidanceConfig(azimuth_in_degrees="yes")
     default = GuidanceConfig.load()
+    assert default.azimuth_in_degrees is True
     assert (default.population, default.generations, default.mutation_rate) == (50, 200, 0.3)
     assert default.target_heading_rad == pytest.approx(math.radians(90.0))
     assert (default.weight_range, default.weight_distance, default.weight_azimuth) == (1.0, 1.0, 1000.0)
@@ -136,3 +140,4 @@ def test_benchmark_reports_every_replan():
     assert result["replan_s"]["min"] <= result["replan_s"]["median"] <= result["replan_s"]["max"]
     assert result["altitude_m"][0] == 20000.0 and np.all(np.diff(result["altitude_m"]) < 0.0)
     assert result["settings"]["generations"] == 2
+    assert len(result["heading_error_deg"]) == 3 and result["warm_up_s"] >= 0.0

@@ -103,9 +103,8 @@ def test_coarse_step_lands_within_50_m_of_fine_step():
     genes = lower + np.random.default_rng(7).random((40, lower.size)) * (upper - lower)
     start = GlideState(0.0, 0.0, 20000.0, 80.0, 0.0, -0.5 * math.pi, math.radians(10.0))
 
-    def run(step):
-        return model.predict(start, lambda t: series.bank(genes, t), AlphaSchedule(), step,
-                             population=len(genes), bank_lag_s=0.4)
+    def run(step):   # the GA's compiled path (equal to the numpy one: test below)
+        return model.predict_series(start, genes, series, AlphaSchedule(), step, bank_lag_s=0.4)
 
     fine, coarse = run(0.1), run(6.0)
     assert fine.landed.all() and coarse.landed.all()
@@ -160,3 +159,29 @@ def test_state_from_ground_velocity():
     assert state.airspeed_mps == pytest.approx(math.hypot(100.0, 10.0))
     assert state.flight_path_angle_rad == pytest.approx(-math.atan2(10.0, 100.0))
     assert state.heading_rad == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("wind, max_time_s", [("moderate", 3000.0), (None, 3000.0), ("moderate", 200.0)])
+def test_compiled_kernel_equals_numpy_reference(wind, max_time_s):
+    """predict_series (numba kernel) against the numpy integrator on the same tables: random bank
+    series from 20 km (alpha switch at 12 km inside a step, bank transient, wind with shear, or
+    calm air, or stopped by the time limit): landing state, time and path to 1e-9 relative."""
+    profile = WindProfile.preset("moderate", from_deg=270.0).wind_ned if wind else None
+    model = PointMassModel(wind_ned=profile)
+    series = BankSeries(math.radians(60.0), 0.002, 0.05)
+    lower, upper = series.bounds()
+    genes = lower + np.random.default_rng(21).random((12, lower.size)) * (upper - lower)
+    start = GlideState(100.0, -50.0, 20000.0, 85.0, -0.02, -0.5 * math.pi, math.radians(-15.0))
+    args = dict(terminal_altitude_m=500.0, max_time_s=max_time_s, bank_lag_s=0.4, record=True)
+    reference = model.predict(start, lambda t: series.bank(genes, t), AlphaSchedule(), 6.0,
+                              population=len(genes), **args)
+    compiled = model.predict_series(start, genes, series, AlphaSchedule(), 6.0, **args)
+    assert np.array_equal(compiled.landed, reference.landed) and compiled.valid.all()
+    assert compiled.landed.all() == (max_time_s > 1000.0)
+    scale = np.abs(reference.landing_state).max(axis=1, keepdims=True) + 1.0
+    assert np.allclose(compiled.landing_state / scale, reference.landing_state / scale, rtol=0.0, atol=1e-9)
+    assert np.allclose(compiled.landing_time_s, reference.landing_time_s, rtol=1e-9, atol=0.0)
+    assert np.allclose(compiled.path_length_m, reference.path_length_m, rtol=1e-9, atol=0.0)
+    assert compiled.states.shape == reference.states.shape
+    assert np.allclose(compiled.times, reference.times, rtol=1e-12)
+    assert np.allclose(compiled.states / scale[None], reference.states / scale[None], rtol=0.0, atol=1e-9)

@@ -26,9 +26,8 @@ def default_wind():
 
 def follow(planner, plan, state, duration_s):
     """GlideState reached after following `plan` from `state` for duration_s (fine steps)."""
-    genes = plan.genes[None]
-    prediction = planner.model.predict(
-        state, lambda times: planner.series.bank(genes, times), planner.schedule, FOLLOW_STEP_S,
+    prediction = planner.model.predict_series(
+        state, plan.genes, planner.series, planner.schedule, FOLLOW_STEP_S,
         terminal_altitude_m=planner.config.terminal_altitude_m, max_time_s=duration_s,
         bank_lag_s=planner.config.bank_lag_s)
     y = prediction.landing_state[:, 0]
@@ -36,24 +35,12 @@ def follow(planner, plan, state, duration_s):
                       plan.bank(plan.start_time_s + prediction.landing_time_s[0]))
 
 
-def numpy_call_cost_us(repeats=20000):
-    """Median-of-5 cost [us] of one small numpy multiply (50 elements): the machine-load yardstick
-    (the re-plan time is dominated by ~10^6 such calls)."""
-    a = np.linspace(0.0, 1.0, 50)
-    costs = []
-    for _ in range(5):
-        clock = time.perf_counter()
-        for _ in range(repeats):
-            a * a
-        costs.append((time.perf_counter() - clock) / repeats * 1e6)
-    return float(np.median(costs))
-
-
 def run_benchmark(n_replans=10, config=None, wind_ned="default"):
     """Time n_replans re-plans along the default return flight.
 
     Returns {"replan_s": {"median", "min", "max"}, "predicted_miss_m": [...], "replan_each_s",
-    "altitude_m", "time_s", "heading_error_deg", "status", "settings", "numpy_call_us"}.
+    "altitude_m", "time_s", "heading_error_deg" (predicted landing heading - target heading),
+    "status", "settings", "warm_up_s" (kernel compile or cache load at Planner construction)}.
     """
     if not isinstance(n_replans, int) or n_replans < 1:
         raise ValueError("n_replans must be an integer >= 1")
@@ -86,8 +73,9 @@ def run_benchmark(n_replans=10, config=None, wind_ned="default"):
         "heading_error_deg": [float(r[4]) for r in rows],
         "status": [r[5] for r in rows],
         "settings": {"population": c.population, "generations": c.generations,
-                     "prediction_step_s": c.prediction_step_s, "seed": c.seed},
-        "numpy_call_us": numpy_call_cost_us(),
+                     "prediction_step_s": c.prediction_step_s, "seed": c.seed,
+                     "azimuth_in_degrees": c.azimuth_in_degrees},
+        "warm_up_s": planner.warm_up_s,
     }
 
 

@@ -3,14 +3,15 @@
 Table C-1: 8 genes, 50 individuals, 200 generations, SGA selection (the best of parents and
 children survive), blend crossover, uniform mutation probability 0.3. Choices the thesis leaves
 open (documented here, configurable in GuidanceConfig): BLX-alpha extent 0.5; the population is
-paired at random and every pair gives two children; a mutated child has one gene, chosen at random,
-redrawn uniformly in its range; fitness is minimised (C-3 is a penalty).
+paired at random and every pair gives two children; a mutated child is redrawn uniformly in the
+gene box (all genes); fitness is minimised (C-3 is a penalty).
 """
 import dataclasses
 import math
 
 import numpy as np
 
+from wires_guidance.kernels import series_values
 from wires_guidance.point_mass import CHI, EAST, NORTH
 
 
@@ -47,18 +48,13 @@ class BankSeries:
     def bank(self, genes, times):
         """Bank [rad] (T, N) of the individuals genes (N, n_genes) at times (T,) [s], or at
         times (T, N) (one column per individual)."""
-        genes = np.atleast_2d(genes)
-        z = self.harmonics
+        genes = np.ascontiguousarray(np.atleast_2d(genes), dtype=float)
+        if genes.ndim != 2 or genes.shape[1] != self.n_genes:
+            raise ValueError(f"genes must have shape (N, {self.n_genes})")
         t = np.asarray(times, dtype=float)
-        phase = (t[:, None] if t.ndim == 1 else t) * genes[:, -1]          # omega t, (T, N)
-        cos_1, sin_1 = np.cos(phase), np.sin(phase)
-        cos_n, sin_n = cos_1, sin_1
-        series = 0.0
-        for n in range(1, z + 1):
-            if n > 1:   # cos/sin of n omega t by the angle-addition recurrence
-                cos_n, sin_n = cos_n * cos_1 - sin_n * sin_1, sin_n * cos_1 + cos_n * sin_1
-            series = series + genes[:, n] * cos_n + genes[:, z + n] * sin_n
-        return (self.bank_limit_rad / (z + 1)) * (genes[:, 0] + series / math.sqrt(2.0))  # (C-2-b)
+        t = np.ascontiguousarray(np.broadcast_to(t[:, None] if t.ndim == 1 else t,
+                                                 (t.shape[0], genes.shape[0])))
+        return series_values(genes, t, float(self.bank_limit_rad))   # (C-2-b), kernels.py
 
     def shift(self, genes, delay_s):
         """Genes of the same bank history started `delay_s` later: Phi_new(t) = Phi(t + delay).
@@ -98,19 +94,27 @@ def wrap_angle(angle):
     return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def fitness_terms(prediction, initial, target, terminal_altitude_m):
+def fitness_terms(prediction, initial, target, terminal_altitude_m, azimuth_in_degrees=True):
     """(P_range, P_dis, P_azi) arrays of (C-3-b..d) for a Prediction from GlideState `initial`.
 
     P_range: landing miss distance [m]; P_dis: flown ground path / straight distance from the
     current point to the target (h0 taken above the terminal altitude); P_azi: squared heading
-    error / 2 pi, the error wrapped to [-pi, pi) (the thesis leaves the wrap implicit).
+    error / 2 pi, the error wrapped to [-pi, pi) (the thesis leaves the wrap implicit) and taken
+    in degrees (azimuth_in_degrees, default) or radians. The thesis does not state the unit;
+    degrees are the reading consistent with it: with w_azi = 1000 ("the heading weight is made
+    large", C-3) a 1 deg error costs as much as a 159 m miss, whereas in radians the whole
+    heading term would stay below 1.6 km and 5 deg would cost 1.2 m, so the plans would ignore
+    the heading, which the thesis reports as achieved.
     """
     landing = prediction.landing_state
     p_range = np.hypot(landing[NORTH] - target.north_m, landing[EAST] - target.east_m)   # (C-3-b)
     straight = math.sqrt((initial.north_m - target.north_m) ** 2 + (initial.east_m - target.east_m) ** 2
                          + (initial.altitude_m - terminal_altitude_m) ** 2)
     p_dis = prediction.path_length_m / straight                                          # (C-3-c)
-    p_azi = np.square(wrap_angle(landing[CHI] - target.heading_rad)) / (2.0 * math.pi)  # (C-3-d)
+    error = wrap_angle(landing[CHI] - target.heading_rad)
+    if azimuth_in_degrees:
+        error = np.degrees(error)
+    p_azi = np.square(error) / (2.0 * math.pi)                                         # (C-3-d)
     return p_range, p_dis, p_azi
 
 
@@ -158,10 +162,10 @@ def _blend_crossover(parents, rng, alpha, lower, upper):
 
 
 def _mutate(children, rng, rate, lower, upper):
-    """Uniform mutation: with probability `rate` a child gets one random gene redrawn in range."""
+    """Uniform mutation: with probability `rate` a child is overwritten by genes drawn uniformly
+    in range (appendix C: mutation "generates an entirely different individual")."""
     mutated = np.flatnonzero(rng.random(children.shape[0]) < rate)
-    gene = rng.integers(children.shape[1], size=mutated.size)
-    children[mutated, gene] = lower[gene] + rng.random(mutated.size) * (upper - lower)[gene]
+    children[mutated] = lower + rng.random((mutated.size, lower.size)) * (upper - lower)
     return children
 
 

@@ -51,7 +51,7 @@ class GuidanceConfig:
     harmonics: int = 3
     bank_limit_rad: float = math.radians(60.0)
     omega_min_radps: float = 0.002
-    omega_max_radps: float = 0.05
+    omega_max_radps: float = 0.015
     alpha_high_rad: float = math.radians(20.0)
     alpha_low_rad: float = math.radians(12.0)
     alpha_switch_altitude_m: float = 12000.0
@@ -71,6 +71,7 @@ class GuidanceConfig:
     wind_shear: bool = True
     ned_origin_altitude_m: float = 0.0
     seed: int = 3
+    azimuth_in_degrees: bool = True      # heading error of P_azi (C-3-d) in degrees (genetic.py)
 
     def __post_init__(self):
         big = 1.0e7
@@ -101,8 +102,9 @@ class GuidanceConfig:
             raise ValueError("omega_min_radps must be < omega_max_radps")
         if self.max_prediction_time_s <= self.prediction_step_s:
             raise ValueError("max_prediction_time_s must be > prediction_step_s")
-        if not isinstance(self.wind_shear, bool):
-            raise ValueError("wind_shear must be true or false")
+        for name in ("wind_shear", "azimuth_in_degrees"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false")
 
     _DEGREE_FIELDS = {"target_heading_deg": "target_heading_rad", "bank_limit_deg": "bank_limit_rad",
                       "alpha_high_deg": "alpha_high_rad", "alpha_low_deg": "alpha_low_rad",
@@ -166,7 +168,7 @@ class Plan:
     bank_series: BankSeries
     alpha_schedule: AlphaSchedule
     fitness: float
-    terms: dict                 # P_range [m], P_dis [-], P_azi [-] of (C-3)
+    terms: dict                 # P_range [m], P_dis [-], P_azi [deg^2 or rad^2] of (C-3)
     predicted_miss_m: float
     heading_error_rad: float    # predicted landing heading minus target heading, wrapped
     landing_time_s: float
@@ -226,6 +228,8 @@ class Planner:
         self.schedule = self.config.alpha_schedule
         self.rng = np.random.default_rng(self.config.seed)
         self.plan = None
+        # compile the kernels (or load them from the on-disk cache) now, not in the first re-plan
+        self.warm_up_s = self.model.warm_up(self.schedule)
 
     def due(self, t):
         """True when no plan exists or replan_period_s has passed since the last plan's start."""
@@ -233,11 +237,9 @@ class Planner:
 
     def predict(self, state, genes, record=False, step_s=None):
         """Point-mass prediction of the bank series `genes` (N, n_genes) from GlideState `state`."""
-        genes = np.atleast_2d(genes)
         c = self.config
-        return self.model.predict(
-            state, lambda times: self.series.bank(genes, times), self.schedule,
-            c.prediction_step_s if step_s is None else step_s, population=genes.shape[0],
+        return self.model.predict_series(
+            state, genes, self.series, self.schedule, c.prediction_step_s if step_s is None else step_s,
             terminal_altitude_m=c.terminal_altitude_m, max_time_s=c.max_prediction_time_s,
             bank_lag_s=c.bank_lag_s, record=record)
 
@@ -265,8 +267,8 @@ class Planner:
 
         def fitness(genes):
             prediction = self.predict(state, genes)
-            return fitness_value(fitness_terms(prediction, state, target, c.terminal_altitude_m),
-                                 c.weights, prediction)
+            return fitness_value(fitness_terms(prediction, state, target, c.terminal_altitude_m,
+                                               c.azimuth_in_degrees), c.weights, prediction)
 
         lower, upper = self.series.bounds()
         seeds = self._seeds(t)
@@ -276,8 +278,8 @@ class Planner:
         evolution = evolve(fitness, lower, upper, settings, self.rng, seeds)
         best = evolution.best
         path = self.predict(state, best, record=True)
-        p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(path, state, target,
-                                                                    c.terminal_altitude_m))
+        p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(
+            path, state, target, c.terminal_altitude_m, c.azimuth_in_degrees))
         heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))
         landed = bool(path.landed[0])
         reachable = landed and p_range <= c.reach_tolerance_m

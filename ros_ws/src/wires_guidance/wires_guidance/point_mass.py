@@ -15,12 +15,16 @@ sampled at the database's own Mach breakpoints, so it reproduces the database's 
 interpolation exactly; atmosphere and wind are sampled every `table_step_m`.
 Integration: fixed-step RK4 of the whole population (state arrays (N,)); the crossing of the
 terminal altitude is located on the cubic Hermite interpolant of the last step.
+Two integrators, one algorithm: `predict_series` (the GA's path: bank Fourier series under an
+AlphaSchedule) runs the compiled kernel of kernels.py on the same tables; `predict` (numpy, any
+bank/alpha callables: predict_trajectory) is the general path and the kernel's test reference.
 """
 import dataclasses
 import math
 
 import numpy as np
 
+from wires_guidance import kernels
 from wires_plant.aero_database import AeroDatabase
 from wires_plant.atmosphere import G0, MAX_ALTITUDE_M, MIN_ALTITUDE_M, us1976
 from wires_plant.vehicle import VehicleParameters
@@ -211,6 +215,15 @@ class PointMassModel:
             self._wind_table = horizontal
             self._shear_table = np.gradient(horizontal, self.altitude_grid)
         self._schedules = {}
+        self._kernel_tables = {}
+        columns = np.zeros((count, 6))   # the same tables as rows, for the compiled kernel
+        columns[:, kernels.AIR_QSM] = self._air_table.real
+        columns[:, kernels.AIR_INV_SOUND] = self._air_table.imag
+        if self.has_wind:
+            columns[:, kernels.WIND_N], columns[:, kernels.WIND_E] = horizontal.real, horizontal.imag
+            columns[:, kernels.SHEAR_N] = self._shear_table.real
+            columns[:, kernels.SHEAR_E] = self._shear_table.imag
+        self._altitude_rows = columns
 
     def lift_drag_source(self, alpha):
         """CL + i CD provider for `derivative`: an AlphaSchedule (tabulated once) or a callable
@@ -287,11 +300,7 @@ class PointMassModel:
     def _resolve_transient(self, y, k1, step, bank_source, lift_drag, band):
         """First step in geometrically growing sub-steps (lag/2, lag, 2 lag, ...) that resolve the
         exponential bank transient, which a coarse RK4 step would smear."""
-        lag = bank_source.transient[1]
-        bounds = [0.0]
-        while bounds[-1] < step:
-            bounds.append(min(step, 0.5 * lag * (2.0 ** len(bounds) - 1.0)))
-        bounds = np.array(bounds)
+        bounds = _transient_bounds(bank_source.transient[1], step)
         mids = 0.5 * (bounds[:-1] + bounds[1:])
         cos_b, sin_b = bank_source.cos_sin_times(np.concatenate([mids, bounds[1:]]))
         count = mids.size
@@ -323,17 +332,7 @@ class PointMassModel:
         f_end = self.derivative(t + step, y_end, cos_b[3], sin_b[3], lift_drag, new_band)
         return y_end, f_end
 
-    def predict(self, initial, bank_of_time, alpha, step_s, population=1,
-                terminal_altitude_m=0.0, max_time_s=3000.0, bank_lag_s=0.0, record=False):
-        """Glide of `population` individuals from `initial` (GlideState) to the terminal altitude.
-
-        bank_of_time: callable times -> bank [rad]: times (T,) [s from the start] -> (T, N), and
-        times (T, N) (one time per individual) -> (T, N).
-        alpha: AlphaSchedule (fast tabulated path; the band switch is integrated exactly) or a
-        callable (time_s, altitude_m (N,)) -> alpha [rad] (database called at every stage).
-        bank_lag_s > 0 adds the first-order transient from initial.bank_rad to the commanded bank
-        (exact for a command that is constant over the lag), as the command filter does.
-        """
+    def _check_run(self, initial, step_s, max_time_s, terminal_altitude_m, bank_lag_s, population):
         step = _finite("step_s", step_s)
         max_time = _finite("max_time_s", max_time_s)
         terminal = _finite("terminal_altitude_m", terminal_altitude_m)
@@ -344,12 +343,91 @@ class PointMassModel:
             raise ValueError("bank_lag_s must be >= 0")
         if not isinstance(population, (int, np.integer)) or population < 1:
             raise ValueError("population must be an integer >= 1")
+        if not isinstance(initial, GlideState):
+            raise ValueError("initial must be a GlideState")
         if initial.altitude_m > self.altitude_grid[-1]:
             raise ValueError(f"initial altitude_m must be <= the model's max_altitude_m "
                              f"{self.altitude_grid[-1]} m")
         if not self.altitude_grid[0] <= terminal < initial.altitude_m:
             raise ValueError(f"terminal_altitude_m must be within [{self.altitude_grid[0]}, "
                              f"initial altitude {initial.altitude_m}) m")
+        return step, max_time, terminal, lag
+
+    def _tables(self, schedule):
+        """Kernel tables of an AlphaSchedule (layout: kernels._derivative): CL, CD sampled from
+        the database at its own Mach breakpoints for the two alpha bands, so the kernel's linear
+        interpolation in Mach reproduces the database; a uniform Mach cell grid (cells no wider
+        than the narrowest breakpoint interval) indexes the breakpoints."""
+        if schedule not in self._kernel_tables:
+            mach = np.array(self.aero.mach if self.aero.mach.size > 1 else [0.0, 1.0], dtype=float)
+            lift, drag = np.empty((2, mach.size)), np.empty((2, mach.size))
+            for band, alpha in enumerate((schedule.low_alpha_rad, schedule.high_alpha_rad)):
+                lift[band], drag[band] = self.aero.lift_drag(np.full(mach.size, alpha), mach)
+            cell = 0.5 * np.diff(mach).min()
+            starts = mach[0] + cell * np.arange(int(math.ceil((mach[-1] - mach[0]) / cell)) + 1)
+            index = np.clip(np.searchsorted(mach, starts, side="right") - 1, 0, mach.size - 2)
+            grid = self.altitude_grid
+            self._kernel_tables[schedule] = (
+                self.gravity, float(grid[0]), float((grid.size - 1) / (grid[-1] - grid[0])),
+                self._altitude_rows, mach, float(mach[0]), 1.0 / cell, index.astype(np.int64),
+                lift, drag, self.has_wind, self.wind_shear)
+        return self._kernel_tables[schedule]
+
+    def predict_series(self, initial, genes, series, schedule, step_s, terminal_altitude_m=0.0,
+                       max_time_s=3000.0, bank_lag_s=0.0, record=False):
+        """Compiled `predict` for the bank Fourier series (C-2-b): genes (N, n_genes) of the
+        genetic.BankSeries `series`, alpha from the AlphaSchedule `schedule`; same arguments and
+        result as predict(initial, lambda t: series.bank(genes, t), schedule, ...) (to rounding;
+        a diverging individual stops at once instead of at max_time_s)."""
+        genes = np.ascontiguousarray(np.atleast_2d(genes), dtype=float)
+        if genes.ndim != 2 or genes.shape[1] != series.n_genes or not np.all(np.isfinite(genes)):
+            raise ValueError(f"genes must be finite with shape (N, {series.n_genes})")
+        if not isinstance(schedule, AlphaSchedule):
+            raise ValueError("schedule must be an AlphaSchedule")
+        step, max_time, terminal, lag = self._check_run(initial, step_s, max_time_s,
+                                                        terminal_altitude_m, bank_lag_s, genes.shape[0])
+        n_steps = int(math.ceil(max_time / step))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            time_, state, path, landed, valid, states, rows = kernels.integrate_population(
+                initial.vector(), initial.bank_rad, genes, float(series.bank_limit_rad), lag,
+                _transient_bounds(lag, step), step, n_steps, terminal,
+                float(schedule.switch_altitude_m), self._tables(schedule), bool(record))
+        times = None
+        if record:
+            count = int(rows.max())
+            states = states[:count]
+            for i, last in enumerate(rows):   # a landed individual stays at its landing state
+                states[last:, :, i] = states[last - 1, :, i]
+            times = step * np.arange(count)
+            if landed.all():
+                times[-1] = time_.max()
+        return Prediction(time_, state, path, landed, valid, times, states if record else None)
+
+    def warm_up(self, schedule=None):
+        """Compile (or load from the on-disk cache) the kernels with a two-step glide; returns the
+        time taken [s]. Called once per process by the planner, before the first plan."""
+        import time
+        clock = time.perf_counter()
+        start = GlideState(0.0, 0.0, 5000.0, 100.0, 0.0, 0.0, 0.1)
+        series = _WarmUpSeries()
+        self.predict_series(start, np.zeros((1, series.n_genes)) + 0.01, series,
+                            schedule or AlphaSchedule(), 1.0, max_time_s=2.0, bank_lag_s=0.4, record=True)
+        kernels.series_values(np.zeros((1, series.n_genes)), np.zeros((1, 1)), 1.0)
+        return time.perf_counter() - clock
+
+    def predict(self, initial, bank_of_time, alpha, step_s, population=1,
+                terminal_altitude_m=0.0, max_time_s=3000.0, bank_lag_s=0.0, record=False):
+        """Glide of `population` individuals from `initial` (GlideState) to the terminal altitude.
+
+        bank_of_time: callable times -> bank [rad]: times (T,) [s from the start] -> (T, N), and
+        times (T, N) (one time per individual) -> (T, N).
+        alpha: AlphaSchedule (tabulated; the band switch is integrated exactly) or a
+        callable (time_s, altitude_m (N,)) -> alpha [rad] (database called at every stage).
+        bank_lag_s > 0 adds the first-order transient from initial.bank_rad to the commanded bank
+        (exact for a command that is constant over the lag), as the command filter does.
+        """
+        step, max_time, terminal, lag = self._check_run(initial, step_s, max_time_s,
+                                                        terminal_altitude_m, bank_lag_s, population)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             return self._integrate(initial, bank_of_time, self.lift_drag_source(alpha), step,
                                    int(population), terminal, max_time, lag, record)
@@ -417,6 +495,21 @@ class PointMassModel:
             if landed.all():   # last row: the landing itself, at the latest landing time
                 times[-1] = landing_time.max()
         return Prediction(landing_time, landing_state, landing_path, landed, valid, times, states)
+
+
+def _transient_bounds(lag, step):
+    """Sub-step bounds of the first step: 0, lag/2, 3 lag/2, 7 lag/2, ... up to step (lag = 0: 0, step)."""
+    bounds = [0.0]
+    while bounds[-1] < step:
+        bounds.append(min(step, 0.5 * lag * (2.0 ** len(bounds) - 1.0)) if lag > 0.0 else step)
+    return np.array(bounds)
+
+
+@dataclasses.dataclass(frozen=True)
+class _WarmUpSeries:
+    """Minimal bank-series description (what predict_series reads) for the compile warm-up."""
+    bank_limit_rad: float = 1.0
+    n_genes: int = 8
 
 
 class _BankTable:

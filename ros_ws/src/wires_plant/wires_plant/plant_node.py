@@ -27,10 +27,9 @@ from wires_msgs.timebase import seconds_to_ns
 from wires_plant.aero_database import AeroDatabase
 from wires_plant.sixdof import InitialCondition, SixDofPlant
 from wires_plant.vehicle import VehicleParameters
-from wires_plant.wind import WindProfile
+from wires_plant.environment import Environment
 
 POLL_S = 0.02              # wall period of the start / timeout / retransmit checks
-RETRANSMIT_S = 0.5         # re-send the first step while unanswered
 STARTUP_TIMEOUT_S = 30.0   # wall time allowed for the graph to wire up
 
 
@@ -45,28 +44,22 @@ def initial_condition(scenario) -> InitialCondition:
                                                    i.yaw_rate_dps)))
 
 
-def steady_wind(scenario):
-    """wind_ned(t, position_ned) of the scenario's steady wind profile."""
-    w = scenario.environment.wind
-    profile = WindProfile.preset(w.profile, w.direction_from_deg)
-    scale = w.scale
-
-    def wind_ned(_t, position_ned):
-        return scale * np.asarray(profile.wind_ned(-position_ned[2]))
-    return wind_ned
-
-
 def build_plant(scenario):
-    """The plant model of a scenario (its `plant` and `environment` sections)."""
+    """(plant, environment) of a scenario's `plant` and `environment` sections."""
     p = scenario.plant
     if p.model != "sixdof":
         raise ValueError(f"plant.model: '{p.model}' has no stepping core yet (use sixdof)")
-    if scenario.environment.gusts or scenario.environment.turbulence.enabled:
-        raise ValueError("environment: gusts and turbulence are not wired into the plant yet")
     vehicle = VehicleParameters.load(scenario.resolve_path(p.vehicle_file))
     db = AeroDatabase.load(scenario.resolve_path(p.aero_database_dir))
-    return SixDofPlant(vehicle, db, initial_condition(scenario), substeps=p.integrator_substeps,
-                       wind_ned=steady_wind(scenario))
+    initial = initial_condition(scenario)
+    environment = Environment.from_scenario(
+        scenario.environment, initial.airspeed_mps, initial.yaw_rad,
+        sample_time_s=1.0 / scenario.simulation.loop_rate_hz)
+    unsteady = bool(scenario.environment.gusts) or scenario.environment.turbulence.enabled
+    plant = SixDofPlant(vehicle, db, initial, substeps=p.integrator_substeps,
+                        wind_ned=environment.wind_ned,
+                        wind_rate_ned=environment.wind_rate_ned if unsteady else None)
+    return plant, environment
 
 
 def parse_endpoints(entries) -> dict:
@@ -83,15 +76,22 @@ class PlantNode(WiresNode):
     DIAGNOSTICS_KEY = "diagnostics_plant"
     OUTPUT_KEYS = ("clock", "odometry", "navsat", "accel", "air_data", "wind")
 
-    def __init__(self, scenario=None, context=None, expected_endpoints=None, **kwargs):
+    def __init__(self, scenario=None, context=None, expected_endpoints=None, start_delay_s=None,
+                 **kwargs):
         super().__init__(scenario, context, **kwargs)
         self.declare_parameter("expected_endpoints", [""])
+        self.declare_parameter("start_delay_s", 0.0)
+        if start_delay_s is None:
+            start_delay_s = self.get_parameter("start_delay_s").value
+        self.start_delay_s = float(start_delay_s)
+        self.ready_check = None                 # optional callable() -> bool (in-process harness)
+        self._ready_since = None
         if expected_endpoints is None:
             expected_endpoints = [e for e in self.get_parameter("expected_endpoints").value if e]
         self.expected = (parse_endpoints(expected_endpoints)
                          if not isinstance(expected_endpoints, dict) else dict(expected_endpoints))
         sim = self.scenario.simulation
-        self.model = build_plant(self.scenario)
+        self.model, self.environment = build_plant(self.scenario)
         self.k = 0
         self.stamp_ns = 0
         self.end_ns = seconds_to_ns(sim.duration_s)
@@ -141,8 +141,11 @@ class PlantNode(WiresNode):
             return
         now = time.monotonic()
         if not self.started:
-            if self.graph_ready():
-                self.start()
+            ready = self.graph_ready() and (self.ready_check is None or self.ready_check())
+            if ready:
+                self._ready_since = self._ready_since or now
+                if now - self._ready_since >= self.start_delay_s:
+                    self.start()
             elif now - self._created_wall > STARTUP_TIMEOUT_S:
                 self.finish(f"error: graph not wired after {STARTUP_TIMEOUT_S} s "
                             f"(expected {self.expected})")
@@ -153,7 +156,7 @@ class PlantNode(WiresNode):
         if waited > self._timeout_s:
             self.finish(f"error: no surface_state stamped {self.stamp_ns * 1e-9:.6f} s "
                         f"within {self._timeout_s} s")
-        elif not self._answered_once and waited > RETRANSMIT_S * (1 + self._retransmits):
+        elif not self._answered_once and not self._retransmits and waited > 0.5 * self._timeout_s:
             self._retransmits += 1
             self._publish_messages(self.last_outputs)
 
@@ -187,6 +190,7 @@ class PlantNode(WiresNode):
             self.finish(f"error: plant outputs: {error}")
             return
         self.last_outputs = out
+        self.environment.set_air_path(out.airspeed, out.course)   # frozen-field gusts/turbulence
         self._publish_messages(out)
         if out.altitude <= self.terminal_altitude:
             self.finish("terminal_altitude")
@@ -226,7 +230,6 @@ class PlantNode(WiresNode):
         self.now_ns = self.stamp_ns
         if self._step_timer is not None:
             self._step_timer.cancel()
-        self._poll_timer.cancel()
         self.publish_diagnostics(f"finished: {reason}")
         log = self.get_logger().error if reason.startswith("error") else self.get_logger().info
         log(f"plant finished at t = {self.stamp_ns * 1e-9:.3f} s: {reason}")
@@ -235,7 +238,7 @@ class PlantNode(WiresNode):
 
     def diagnostic_values(self) -> dict:
         out = self.last_outputs
-        values = {"time_s": self.stamp_ns * 1e-9, "step": self.k,
+        values = {"time_s": self.stamp_ns * 1e-9, "step": self.k, "retransmits": self._retransmits,
                   "finished": self.finished, "terminated_reason": self.terminated_reason}
         if out is not None:
             values.update({

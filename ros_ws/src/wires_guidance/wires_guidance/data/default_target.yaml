@@ -20,13 +20,16 @@ guidance:
   harmonics: 3                 # [-] Fourier harmonics of the bank series (C-2-b), 8 genes
   bank_limit_deg: 60.0         # [deg] Phi_lim of (C-2-b) (not given in the thesis)
   omega_min_radps: 0.002       # [rad/s] range of the series frequency gene omega (not given)
-  omega_max_radps: 0.05        # [rad/s]
+  omega_max_radps: 0.015       # [rad/s] (0.015: about one fundamental period per 20 km glide;
+                               # the GA hits target and heading far more often than with 0.05)
   alpha_high_deg: 20.0         # [deg] alpha at and above the switch altitude (appendix C)
   alpha_low_deg: 12.0          # [deg] alpha below it (appendix C)
   alpha_switch_altitude_m: 12000.0  # [m] (appendix C)
   weight_range: 1.0            # [-] w_range of (C-3-a)
   weight_distance: 1.0         # [-] w_dis of (C-3-a)
   weight_azimuth: 1000.0       # [-] w_azi of (C-3-a)
+  azimuth_in_degrees: true     # P_azi (C-3-d) with the heading error in degrees (unit not stated
+                               # in the thesis; degrees make w_azi = 1000 "large", genetic.py)
   terminal_altitude_m: 0.0     # [m] prediction ends here (table C-1: sea level)
   prediction_step_s: 6.0       # [s] RK4 step of the GA's prediction (see test_point_mass.py)
   max_prediction_time_s: 3000.0  # [s] an individual still airborne then is penalised

@@ -1,0 +1,206 @@
+"""Guidance node: odometry, navsat, air data and wind -> attitude command (alpha, beta = 0, bank)
+through the GA planner (wires_guidance.planner) and the 0.4 s command filter; publishes the plan
+as nav_msgs/Path and diagnostics (fitness terms, predicted miss, replan wall time).
+
+Lockstep (docs/DESIGN.md section 4): answers the inputs stamped t_k with the command stamped
+t_k; at a replan time it first re-plans, synchronously, so the loop waits for the plan. Real
+time: answers every odometry at once with the current plan while re-plans run in a worker
+thread, so the command stream never blocks. Before the first plan (real time) and with law
+`hold` the command is the alpha schedule with guidance.hold_bank_deg.
+"""
+import functools
+import math
+import threading
+
+import numpy as np
+
+from wires_guidance.command_filter import CommandFilter
+from wires_guidance.planner import GuidanceConfig, Planner
+from wires_guidance.point_mass import GlideState
+from wires_msgs.contract import (PlanData, decode_named_values, decode_navsat, decode_odometry,
+                                 decode_wind, encode_named_values, encode_plan)
+from wires_msgs.node_base import WiresNode, run_standalone
+from wires_msgs.timebase import seconds_to_ns
+from wires_plant.environment import Environment
+from wires_plant.frames import geodetic_rates, quat_to_dcm, quat_to_euler
+
+INPUTS = ("odometry", "navsat", "air_data", "wind")
+ALTITUDE = 6                               # air_data index (contract AIR_DATA_NAMES)
+MAX_STATE_BANK = math.radians(89.0)        # GlideState needs |bank| < 90 deg
+
+
+def target_north_east(scenario) -> tuple:
+    """Target (north, east) [m] in map_ned: latitude/longitude offsets from the start over the
+    ellipsoid's local radii (the plant's geodetic_rates at the start latitude, height 0)."""
+    start, target = scenario.plant.initial, scenario.guidance.target
+    latitude = math.radians(start.latitude_deg)
+    lat_rate, _, _ = geodetic_rates(latitude, 0.0, (1.0, 0.0, 0.0))
+    _, lon_rate, _ = geodetic_rates(latitude, 0.0, (0.0, 1.0, 0.0))
+    d_lat = math.radians(target.latitude_deg - start.latitude_deg)
+    d_lon = math.radians(target.longitude_deg - start.longitude_deg)
+    return d_lat / lat_rate, d_lon / lon_rate
+
+
+def guidance_config(scenario) -> GuidanceConfig:
+    """The planner settings of a scenario's `guidance` section."""
+    g = scenario.guidance
+    north, east = target_north_east(scenario)
+    return GuidanceConfig.from_mapping({
+        "target_north_m": north, "target_east_m": east, "target_heading_deg": g.target.heading_deg,
+        "population": g.population, "generations": g.generations,
+        "warm_start_generations": g.warm_start_generations, "mutation_rate": g.mutation_rate,
+        "blend_alpha": g.blend_alpha, "harmonics": g.harmonics, "bank_limit_deg": g.bank_limit_deg,
+        "omega_min_radps": g.omega_min_radps, "omega_max_radps": g.omega_max_radps,
+        "alpha_high_deg": g.alpha_schedule.high_alpha_deg,
+        "alpha_low_deg": g.alpha_schedule.low_alpha_deg,
+        "alpha_switch_altitude_m": g.alpha_schedule.switch_altitude_m,
+        "weight_range": g.weights.range, "weight_distance": g.weights.distance,
+        "weight_azimuth": g.weights.azimuth, "azimuth_in_degrees": g.azimuth_in_degrees,
+        "terminal_altitude_m": g.terminal_altitude_m, "prediction_step_s": g.prediction_step_s,
+        "max_prediction_time_s": g.max_prediction_time_s, "replan_period_s": g.replan_period_s,
+        "warm_start_fraction": g.warm_start_fraction, "warm_start_spread": g.warm_start_spread,
+        "bank_lag_s": g.bank_lag_s, "filter_time_constant_s": g.filter_time_constant_s,
+        "reach_tolerance_m": g.reach_tolerance_m, "heading_tolerance_deg": g.heading_tolerance_deg,
+        "wind_shear": g.wind_shear, "seed": g.seed,
+    })
+
+
+class GuidanceNode(WiresNode):
+    NODE_NAME = "guidance"
+    DIAGNOSTICS_KEY = "diagnostics_guidance"
+
+    def __init__(self, scenario=None, context=None, **kwargs):
+        super().__init__(scenario, context, **kwargs)
+        g = self.scenario.guidance
+        self.config = guidance_config(self.scenario)
+        self.schedule = self.config.alpha_schedule
+        self.hold_bank = math.radians(g.hold_bank_deg)
+        self.planner = None
+        if g.law == "ga":
+            steady = Environment.from_scenario(self.scenario.environment,
+                                               self.scenario.plant.initial.airspeed_mps).wind
+            self.planner = Planner(self.config, wind_ned=steady.wind_ned)
+        self.filter = CommandFilter(self.config.filter_time_constant_s)
+        self.plan = None
+        self._worker = None
+        self._lock = threading.Lock()
+        self._answered = (None, None)
+        self._replans = 0
+        self._replan_error = ""
+        self.publisher("attitude_command")
+        self.publisher("plan")
+        decoders = {"odometry": decode_odometry, "navsat": decode_navsat,
+                    "air_data": functools.partial(decode_named_values, "air_data"),
+                    "wind": decode_wind}
+        for key in INPUTS:
+            self.subscribe(key, decoders[key], self._on_input)
+
+    def waiting_for(self, stamp_ns) -> list:
+        """Inputs not yet held at stamp_ns (for lockstep timeout messages)."""
+        return [key for key in INPUTS if not self.inputs[key].has(stamp_ns)]
+
+    # ------------------------------------------------------------ inputs
+
+    def _on_input(self, value):
+        stamp = value[0] if isinstance(value, tuple) else value.stamp_ns
+        if stamp == self._answered[0]:                     # lockstep retransmission
+            self.publish("attitude_command", self._answered[1])
+            return
+        odometry = self.inputs["odometry"]
+        now = odometry.stamp_ns
+        if now is None or (self._answered[0] is not None and now <= self._answered[0]):
+            return
+        if self.lockstep:
+            if self.waiting_for(now):
+                return
+        elif value is not odometry.value or any(self.inputs[k].value is None for k in INPUTS):
+            return
+        self._answer(now)
+
+    def glide_state(self) -> GlideState:
+        """The planner's initial condition from the held odometry, navsat and wind."""
+        odometry = self.inputs["odometry"].value
+        velocity_ned = quat_to_dcm(odometry.quaternion_wxyz) @ odometry.velocity_body
+        roll = quat_to_euler(odometry.quaternion_wxyz)[0]
+        return GlideState.from_ground_velocity(
+            float(odometry.position_ned[0]), float(odometry.position_ned[1]),
+            self.inputs["navsat"].value.height_m, velocity_ned, self.inputs["wind"].value[1],
+            float(np.clip(roll, -MAX_STATE_BANK, MAX_STATE_BANK)))
+
+    # ------------------------------------------------------------ planning
+
+    def _replan(self, stamp_ns, state):
+        t = stamp_ns * 1e-9
+        try:
+            plan = self.planner.replan(state, t)
+        except ValueError as error:                        # keep flying the previous plan
+            self._replan_error = str(error)
+            return
+        with self._lock:
+            self.plan = plan
+            self._replans += 1
+        self.publish("plan", encode_plan(PlanData(
+            stamp_ns, np.array([seconds_to_ns(x) for x in plan.predicted_path[0]]),
+            plan.predicted_path[1])))
+
+    def _plan_if_due(self, stamp_ns):
+        t = stamp_ns * 1e-9
+        if self.planner is None or not self.planner.due(t):
+            return
+        state = self.glide_state()
+        if self.lockstep:
+            self._replan(stamp_ns, state)
+        elif self._worker is None or not self._worker.is_alive():
+            self._worker = threading.Thread(target=self._replan, args=(stamp_ns, state),
+                                            daemon=True)
+            self._worker.start()
+
+    # ------------------------------------------------------------ command
+
+    def _answer(self, stamp_ns):
+        self._plan_if_due(stamp_ns)
+        altitude = self.inputs["air_data"].value.position[ALTITUDE]
+        with self._lock:
+            plan = self.plan
+        if plan is not None:
+            alpha, bank = plan.command(stamp_ns * 1e-9, altitude)
+        else:
+            alpha, bank = float(self.schedule.alpha(altitude)), self.hold_bank
+        if self.filter.state is None:                      # engage at the measured attitude
+            roll = quat_to_euler(self.inputs["odometry"].value.quaternion_wxyz)[0]
+            self.filter.reset([self.inputs["air_data"].value.position[1], roll])
+        alpha_f, bank_f = self.filter.state                # y_k; the filter then holds u_k
+        self.filter.update([alpha, bank], self.dt)
+        msg = encode_named_values("attitude_command", stamp_ns, (alpha_f, 0.0, bank_f))
+        self.publish("attitude_command", msg)
+        self._answered = (stamp_ns, msg)
+        self.advance(stamp_ns)
+
+    def diagnostic_values(self) -> dict:
+        with self._lock:
+            plan, replans = self.plan, self._replans
+        values = {"law": self.scenario.guidance.law, "replans": replans,
+                  "target_north_m": self.config.target_north_m,
+                  "target_east_m": self.config.target_east_m}
+        if self.planner is not None:
+            values["kernel_warm_up_s"] = self.planner.warm_up_s
+        if self._replan_error:
+            values["replan_error"] = self._replan_error
+        if plan is not None:
+            values.update({
+                "plan_start_s": plan.start_time_s, "fitness": plan.fitness,
+                "fitness.range_m": plan.terms["range"], "fitness.distance": plan.terms["distance"],
+                "fitness.azimuth": plan.terms["azimuth"],
+                "predicted_miss_m": plan.predicted_miss_m,
+                "predicted_heading_error_deg": math.degrees(plan.heading_error_rad),
+                "predicted_landing_time_s": plan.landing_time_s, "plan_status": plan.status,
+                "plan_message": plan.message, "replan_wall_time_s": plan.compute_time_s})
+        return values
+
+
+def main(args=None):
+    return run_standalone(GuidanceNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,300 @@
+"""Compiled (numba) kernels of the guidance: the bank series (C-2-b) and the population glide.
+
+`integrate_population` integrates every individual of a GA population to the terminal altitude
+with the point-mass equations (C-1, signs corrected, docs/DESIGN.md section 7), the same
+algorithm as point_mass.PointMassModel's numpy integrator (its cross-check reference): fixed-step
+RK4, the first step in geometric sub-steps resolving the bank transient, the alpha-schedule band
+switch split at its Hermite-located crossing, the terminal crossing on the cubic Hermite
+interpolant of the last step. The physics enters only through tables that point_mass.py samples
+from the plant's single sources (us1976, AeroDatabase.lift_drag, the wind callable).
+All functions are compiled with cache=True (on-disk cache, compiled once per machine).
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+# columns of the altitude table (rows on a uniform altitude grid)
+AIR_QSM, AIR_INV_SOUND, WIND_N, WIND_E, SHEAR_N, SHEAR_E = range(6)
+_H = 3   # altitude index of the state (point_mass.STATE_NAMES)
+
+
+@njit(cache=True)
+def series_value(genes, cos_1, sin_1, bank_limit):
+    """Bank [rad] of (C-2-b) for one individual's genes (a0, a1..az, b1..bz, omega) given
+    cos/sin of omega t (a0max = amax = bmax = 1)."""
+    z = (genes.shape[0] - 2) // 2
+    cos_n, sin_n = cos_1, sin_1
+    series = 0.0
+    for n in range(1, z + 1):
+        if n > 1:   # cos/sin of n omega t by the angle-addition recurrence
+            cos_n, sin_n = cos_n * cos_1 - sin_n * sin_1, sin_n * cos_1 + cos_n * sin_1
+        series += genes[n] * cos_n + genes[z + n] * sin_n
+    return bank_limit / (z + 1) * (genes[0] + series / math.sqrt(2.0))   # (C-2-b)
+
+
+@njit(cache=True)
+def series_values(genes, times, bank_limit):
+    """Bank [rad] (T, N) of (C-2-b) for genes (N, n_genes) at per-individual times (T, N) [s]."""
+    out = np.empty(times.shape)
+    for k in range(times.shape[0]):
+        for i in range(genes.shape[0]):
+            phase = genes[i, -1] * times[k, i]
+            out[k, i] = series_value(genes[i], math.cos(phase), math.sin(phase), bank_limit)
+    return out
+
+
+@njit(cache=True)
+def _bank(genes, cos_1, sin_1, t, bank_limit, error, lag):
+    """(cos, sin) of the bank of one individual at time t (cos/sin of omega t given), with the
+    first-order transient error exp(-t/lag) (skipped where exp underflows to 0 anyway)."""
+    value = series_value(genes, cos_1, sin_1, bank_limit)
+    if error != 0.0 and t < 746.0 * lag:
+        value += error * math.exp(-t / lag)
+    return math.cos(value), math.sin(value)
+
+
+@njit(cache=True)
+def _bank_at(genes, t, bank_limit, error, lag):
+    """(cos, sin) of the bank of one individual at any time t."""
+    phase = genes[-1] * t
+    return _bank(genes, math.cos(phase), math.sin(phase), t, bank_limit, error, lag)
+
+
+@njit(cache=True)
+def _finite(y):
+    for value in y:
+        if not math.isfinite(value):
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")   # inlined: passing the table tuple costs as much as the work
+def _derivative(y, cos_bank, sin_bank, band, out, tables):
+    """d/dt of the state y (6,) into out, (C-1) corrected, with the steady wind and its shear.
+
+    tables: (g, first altitude, 1 / altitude step, altitude rows (K, 6) on the uniform grid,
+    Mach breakpoints (M,), first Mach, 1 / Mach cell, breakpoint index of each Mach cell,
+    CL (2, M), CD (2, M) of the (low, high) alpha band, has_wind, wind_shear)."""
+    gravity, h_first, h_scale, air, mach_grid, m_first, m_scale, m_index, lift, drag, \
+        has_wind, shear = tables
+    speed, altitude = y[0], y[_H]
+    inv_speed = 1.0 / speed
+    sin_g, cos_g = math.sin(y[1]), math.cos(y[1])
+    sin_c, cos_c = math.sin(y[2]), math.cos(y[2])
+    # uniform altitude grid: linear interpolation, held constant beyond the ends (as np.interp)
+    x = (altitude - h_first) * h_scale
+    last = air.shape[0] - 1
+    if x <= 0.0:
+        j, frac = 0, 0.0
+    elif x >= last:
+        j, frac = last - 1, 1.0
+    else:
+        j = min(int(x), last - 1)
+        frac = x - j
+    nxt = j + 1
+    qsm = air[j, AIR_QSM] + frac * (air[nxt, AIR_QSM] - air[j, AIR_QSM])                 # q S / (m V^2)
+    mach = speed * (air[j, AIR_INV_SOUND] + frac * (air[nxt, AIR_INV_SOUND] - air[j, AIR_INV_SOUND]))
+    # CL, CD at the band's alpha: linear in Mach between the database breakpoints, clamped
+    m_last = mach_grid.shape[0] - 1
+    if mach <= mach_grid[0]:
+        cl, cd = lift[band, 0], drag[band, 0]
+    elif mach >= mach_grid[m_last]:
+        cl, cd = lift[band, m_last], drag[band, m_last]
+    else:   # cells hold at most one breakpoint: the cell's index is off by at most one
+        m = m_index[min(int((mach - m_first) * m_scale), m_index.shape[0] - 1)]
+        if mach < mach_grid[m]:
+            m -= 1
+        elif mach >= mach_grid[m + 1]:
+            m += 1
+        w = (mach - mach_grid[m]) / (mach_grid[m + 1] - mach_grid[m])
+        cl = lift[band, m] + w * (lift[band, m + 1] - lift[band, m])
+        cd = drag[band, m] + w * (drag[band, m + 1] - drag[band, m])
+    dynamic = qsm * speed * speed
+    lift_m, drag_m = cl * dynamic, cd * dynamic                                # L/m, D/m
+    horizontal = speed * cos_g
+    inv_horizontal = 1.0 / horizontal
+    out[0] = -gravity * sin_g - drag_m                                         # (C-1-a) corrected
+    out[1] = (lift_m * cos_bank - gravity * cos_g) * inv_speed                # (C-1-b) corrected
+    out[2] = lift_m * sin_bank * inv_horizontal                                # (C-1-c)
+    out[3] = speed * sin_g                                                     # (C-1-d)
+    out[4] = horizontal * cos_c                                                # (C-1-e) + wind
+    out[5] = horizontal * sin_c                                                # (C-1-f) + wind
+    if has_wind:
+        out[4] += air[j, WIND_N] + frac * (air[nxt, WIND_N] - air[j, WIND_N])
+        out[5] += air[j, WIND_E] + frac * (air[nxt, WIND_E] - air[j, WIND_E])
+        if shear:
+            # -dW/dt = -(dW/dh) h_dot on the wind axes: along-track and cross-track parts
+            rate_n = (air[j, SHEAR_N] + frac * (air[nxt, SHEAR_N] - air[j, SHEAR_N])) * out[3]
+            rate_e = (air[j, SHEAR_E] + frac * (air[nxt, SHEAR_E] - air[j, SHEAR_E])) * out[3]
+            along = rate_n * cos_c + rate_e * sin_c
+            cross = rate_e * cos_c - rate_n * sin_c
+            out[0] -= along * cos_g
+            out[1] += along * sin_g * inv_speed
+            out[2] -= cross * inv_horizontal
+
+
+@njit(cache=True)
+def _slope(y, cos_bank, sin_bank, band, out, tables):
+    """_derivative as a call, for the rare sites (inlining it everywhere slows the compile)."""
+    _derivative(y, cos_bank, sin_bank, band, out, tables)
+
+
+@njit(cache=True, inline="always")   # inlined: a call per step costs as much as its work
+def _rk4(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_out):
+    """One classical RK4 step from y (slope k1) into y_out; banks as (cos, sin); scratch (4, 6)."""
+    k2, k3, k4, stage = scratch[0], scratch[1], scratch[2], scratch[3]
+    half = 0.5 * step
+    for s in range(6):
+        stage[s] = y[s] + half * k1[s]
+    _derivative(stage, bank_mid[0], bank_mid[1], band, k2, tables)
+    for s in range(6):
+        stage[s] = y[s] + half * k2[s]
+    _derivative(stage, bank_mid[0], bank_mid[1], band, k3, tables)
+    for s in range(6):
+        stage[s] = y[s] + step * k3[s]
+    _derivative(stage, bank_end[0], bank_end[1], band, k4, tables)
+    for s in range(6):
+        y_out[s] = y[s] + step / 6.0 * (k1[s] + 2.0 * (k2[s] + k3[s]) + k4[s])
+
+
+@njit(cache=True)
+def _rk4_call(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_out):
+    """_rk4 as a call, for the rare sites (first step, alpha switch)."""
+    _rk4(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_out)
+
+
+@njit(cache=True)
+def _hermite(theta, p0, m0, p1, m1):
+    t2 = theta * theta
+    t3 = t2 * theta
+    return (2 * t3 - 3 * t2 + 1) * p0 + (t3 - 2 * t2 + theta) * m0 + (3 * t2 - 2 * t3) * p1 + (t3 - t2) * m1
+
+
+@njit(cache=True)
+def _crossing(y0, f0, y1, f1, step, level):
+    """theta in [0, 1] where the cubic Hermite interpolant of the step reaches altitude `level`
+    (linear guess, 3 Newton iterations, as point_mass._hermite_crossing)."""
+    h0, h1 = y0[_H], y1[_H]
+    m0, m1 = step * f0[_H], step * f1[_H]
+    theta = min(max((h0 - level) / max(h0 - h1, 1e-12), 0.0), 1.0)
+    for _ in range(3):
+        t2 = theta * theta
+        value = _hermite(theta, h0, m0, h1, m1)
+        slope = (6 * t2 - 6 * theta) * h0 + (3 * t2 - 4 * theta + 1) * m0 \
+            + (6 * theta - 6 * t2) * h1 + (3 * t2 - 2 * theta) * m1
+        theta = min(max(theta - (value - level) / (slope if slope < 0.0 else -1e-12), 0.0), 1.0)
+    return theta
+
+
+@njit(cache=True)
+def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n_steps,
+           terminal, switch_altitude, tables, record, landing_time, landing_state, path_length,
+           landed, valid, states, rows):
+    """Integrate individual i (genes g (n_genes,)) and write its column of the outputs."""
+    y, y_new, k1, k1_new = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    y_mid, f_mid = np.empty(6), np.empty(6)
+    scratch = np.empty((4, 6))
+    half = 0.5 * step
+    # cos/sin of omega t on the half-step grid by rotation (one half step per rotation)
+    cos_h, sin_h = math.cos(g[-1] * half), math.sin(g[-1] * half)
+    cos_t, sin_t = 1.0, 0.0
+    y[:] = initial
+    band = 1 if y[_H] >= switch_altitude else 0
+    bank_end = _bank(g, 1.0, 0.0, 0.0, bank_limit, error, lag)
+    _slope(y, bank_end[0], bank_end[1], band, k1, tables)
+    if record:
+        states[0, :, i] = y
+    path = 0.0
+    done = False
+    k = 0
+    for k in range(n_steps):
+        t = k * step
+        cos_t, sin_t = cos_t * cos_h - sin_t * sin_h, sin_t * cos_h + cos_t * sin_h
+        bank_mid = _bank(g, cos_t, sin_t, t + half, bank_limit, error, lag)
+        cos_t, sin_t = cos_t * cos_h - sin_t * sin_h, sin_t * cos_h + cos_t * sin_h
+        bank_end = _bank(g, cos_t, sin_t, t + step, bank_limit, error, lag)
+        if k == 0 and transient:   # geometric sub-steps through the exponential transient
+            y_mid[:] = y
+            f_mid[:] = k1
+            count = sub_bounds.shape[0] - 1
+            for s in range(count):
+                a, b = sub_bounds[s], sub_bounds[s + 1]
+                at_b = _bank_at(g, b, bank_limit, error, lag)
+                _rk4_call(y_mid, f_mid, b - a, _bank_at(g, 0.5 * (a + b), bank_limit, error, lag),
+                          at_b, band, tables, scratch, y_new)
+                y_mid[:] = y_new
+                if s + 1 < count:
+                    _slope(y_mid, at_b[0], at_b[1], band, f_mid, tables)
+        else:
+            _rk4(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_new)
+        new_band = 1 if y_new[_H] >= switch_altitude else 0
+        _derivative(y_new, bank_end[0], bank_end[1], new_band, k1_new, tables)
+        if new_band != band:   # alpha switch inside the step: split it at the crossing
+            first = _crossing(y, k1, y_new, k1_new, step, switch_altitude) * step
+            at_first = _bank_at(g, t + first, bank_limit, error, lag)
+            _rk4_call(y, k1, first, _bank_at(g, t + 0.5 * first, bank_limit, error, lag), at_first,
+                      band, tables, scratch, y_mid)
+            _slope(y_mid, at_first[0], at_first[1], new_band, f_mid, tables)
+            at_end = _bank_at(g, t + step, bank_limit, error, lag)
+            _rk4_call(y_mid, f_mid, step - first,
+                      _bank_at(g, t + first + 0.5 * (step - first), bank_limit, error, lag), at_end,
+                      new_band, tables, scratch, y_new)
+            _slope(y_new, at_end[0], at_end[1], new_band, k1_new, tables)
+        band = new_band
+        increment = math.sqrt((y_new[3] - y[3]) ** 2 + (y_new[4] - y[4]) ** 2 + (y_new[5] - y[5]) ** 2)
+        path += increment
+        if y_new[_H] <= terminal:   # landing: Hermite crossing of the terminal altitude
+            theta = _crossing(y, k1, y_new, k1_new, step, terminal)
+            for s in range(6):
+                landing_state[s, i] = _hermite(theta, y[s], step * k1[s], y_new[s], step * k1_new[s])
+            landing_state[_H, i] = terminal
+            landing_time[i] = t + theta * step
+            path_length[i] = path - increment + math.sqrt(
+                (landing_state[3, i] - y[3]) ** 2 + (landing_state[4, i] - y[4]) ** 2
+                + (landing_state[5, i] - y[5]) ** 2)
+            landed[i] = True
+            valid[i] = _finite(landing_state[:, i])
+            done = True
+        else:
+            y[:] = y_new
+            k1[:] = k1_new
+        if record:
+            states[k + 1, :, i] = landing_state[:, i] if done else y
+        rows[i] = k + 2
+        if done or not _finite(y):   # landed, or diverged (invalid: stop this individual)
+            break
+    if not done:
+        landing_time[i] = (k + 1) * step
+        landing_state[:, i] = y
+        path_length[i] = path
+        valid[i] = _finite(y)
+
+
+@njit(cache=True)
+def integrate_population(initial, initial_bank, genes, bank_limit, lag, sub_bounds, step, n_steps,
+                         terminal, switch_altitude, tables, record):
+    """Glide of every individual (genes (N, n_genes)) from the state `initial` (6,).
+
+    lag > 0: bank transient from initial_bank (first step in the sub-steps `sub_bounds`).
+    Returns (landing_time (N,), landing_state (6, N), path_length (N,), landed (N,), valid (N,),
+    recorded states (T, 6, N) or (0, 6, N), recorded row count per individual (N,)).
+    """
+    n = genes.shape[0]
+    errors = np.zeros(n)
+    if lag > 0.0:
+        for i in range(n):
+            errors[i] = initial_bank - series_value(genes[i], 1.0, 0.0, bank_limit)
+    transient = lag > 0.0 and np.any(errors != 0.0)
+    landing_time = np.empty(n)
+    landing_state = np.empty((6, n))
+    path_length = np.empty(n)
+    landed = np.zeros(n, dtype=np.bool_)
+    valid = np.ones(n, dtype=np.bool_)
+    states = np.empty((n_steps + 1 if record else 0, 6, n))
+    rows = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        _glide(i, initial, genes[i], errors[i], bank_limit, lag, transient, sub_bounds, step,
+               n_steps, terminal, switch_altitude, tables, record, landing_time, landing_state,
+               path_length, landed, valid, states, rows)
+    return landing_time, landing_state, path_length, landed, valid, states, rows
