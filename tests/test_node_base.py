@@ -11,7 +11,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from wires_bringup.graph import choose_domain_id
+from wires_bringup.graph import DomainLease
 from wires_msgs.contract import (TOPICS, decode_diagnostics, decode_named_values,
                                  encode_named_values, qos_profile)
 from wires_msgs.node_base import WiresNode
@@ -27,9 +27,9 @@ class Probe(WiresNode):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.calls = []
+        self.calls, self.repeats = [], []
         self.air = self.subscribe("air_data", functools.partial(decode_named_values, "air_data"),
-                                  self._on_air)
+                                  self._on_air, on_duplicate=lambda v: self.repeats.append(v))
 
     def _on_air(self, value):
         if value.position[0] > 2000.0:
@@ -42,8 +42,9 @@ class Probe(WiresNode):
 
 @pytest.fixture
 def graph():
+    lease = DomainLease()
     context = Context()
-    rclpy.init(context=context, domain_id=choose_domain_id())
+    rclpy.init(context=context, domain_id=lease.id)
     executor = SingleThreadedExecutor(context=context)
     nodes = []
 
@@ -56,6 +57,7 @@ def graph():
     for node in nodes:
         node.destroy_node()
     rclpy.shutdown(context=context)
+    lease.release()
 
 
 def _spin_until(executor, condition, timeout=10.0):
@@ -96,7 +98,8 @@ def test_inputs_are_validated_and_never_raise(graph):
     assert state.rejected == 5 and "beyond the sim time" in state.last_reason
     assert state.value.stamp_ns == S and state.value.position[0] == 80.0   # last good kept
     send(1 * S)                                                     # retransmission
-    assert state.duplicates == 1 and probe.calls == [S, S]
+    assert state.duplicates == 1 and probe.calls == [S]
+    assert [v.stamp_ns for v in probe.repeats] == [S]
     send(2 * S, values=[2500.0] + AIR[1:])                          # the callback raises
     assert "core failure" in probe.fault
     send(3 * S)                                                     # and the node goes on
@@ -113,9 +116,9 @@ def test_staleness_and_sim_time_diagnostics(graph):
     listener.create_subscription(topic.msg_type, topic.name,
                                  lambda m: received.append(decode_diagnostics(m)),
                                  qos_profile(topic))
-    _spin_until(executor, lambda: probe.publisher("diagnostics_control")
-                .get_subscription_count() >= 1)
-    for now in (0, S // 2, S, 2 * S + S // 2):                       # diagnostics due at 0, 1, 2.5 s
+    diagnostics = probe.publisher("diagnostics_control")
+    _spin_until(executor, lambda: diagnostics.get_subscription_count() >= 1)
+    for now in (0, S // 2, S, 2 * S + S // 2):          # diagnostics due at 0, 1 and 2.5 s
         probe.advance(now)
     _spin_until(executor, lambda: len(received) == 3)
     status = received[-1]["wires/probe"]

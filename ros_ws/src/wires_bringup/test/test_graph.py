@@ -1,7 +1,7 @@
 """The harness: wiring table, command lines, termination reasons, executors and real-time mode."""
 import pytest
 
-from wires_bringup.graph import (WIRING, choose_domain_id, expected_endpoints, node_command,
+from wires_bringup.graph import (WIRING, DomainLease, expected_endpoints, node_command,
                                  run_graph)
 from wires_msgs.contract import TOPICS
 from wires_msgs.scenario import load_scenario
@@ -46,9 +46,12 @@ def test_bad_node_sets_are_rejected():
         run_graph(_scenario("simulation.duration_s=0.1"), nodes=("plant",), executor="fast")
 
 
-def test_domain_ids_differ_between_runs():
-    ids = {choose_domain_id() for _ in range(20)}
-    assert len(ids) == 20 and all(1 <= i <= 101 for i in ids)
+def test_domain_leases_are_exclusive():
+    leases = [DomainLease() for _ in range(20)]     # held at once: all different
+    ids = [lease.id for lease in leases]
+    assert len(set(ids)) == 20 and all(1 <= i <= 101 for i in ids)
+    for lease in leases:
+        lease.release()
 
 
 def test_missing_input_stops_the_run_naming_it():
@@ -84,3 +87,14 @@ def test_real_time_mode_runs_on_the_wall_clock():
     assert result.wall_time_s >= 0.2
     actuators = result.diagnostics["actuators"]
     assert actuators["surface_command.received"] > 50         # the loop kept up most steps
+
+
+def test_real_time_guidance_replans_without_blocking_the_command_stream():
+    result = run_graph(_scenario("simulation.mode=realtime", "simulation.realtime_factor=2",
+                                 "simulation.duration_s=2.0"), nodes=LOOP + ("guidance",))
+    assert result.ok and result.steps == 200
+    guidance = result.diagnostics["guidance"]
+    assert guidance["replans"] >= 1 and guidance["replan_wall_time_s"] > 0.05
+    # a blocking 0.05+ s re-plan at 200 steps/s wall would drop commands (queue depth 10)
+    commands = result.message_counts[TOPICS["attitude_command"].name]
+    assert commands >= 0.95 * result.steps

@@ -2,16 +2,19 @@
 
     result = run_graph(scenario, nodes=("plant", "actuators", "controller"), processes=False)
 
-Every run uses its own ROS domain (`choose_domain_id`) and ROS_AUTOMATIC_DISCOVERY_RANGE =
-LOCALHOST, so parallel runs never cross-talk. The plant starts once every expected endpoint of
-the node set is discovered (WIRING), then the lockstep handshake drives the run; the run ends
-when the plant finishes (terminal altitude, duration, error) or `until` says so.
+Every run uses its own ROS domain (`DomainLease`: locked per machine) and
+ROS_AUTOMATIC_DISCOVERY_RANGE = LOCALHOST, so parallel runs never cross-talk. The plant starts
+once every expected endpoint of the node set is discovered (WIRING), then the lockstep
+handshake drives the run; the run ends when the plant finishes (terminal altitude, duration,
+error) or `until` says so. Node processes are started one at a time, each after the previous
+one is discovered.
 In-process runs use rclpy.experimental.EventsExecutor (executor="events", default) or the
 SingleThreadedExecutor (executor="single"). Separate processes run the packages' console
 scripts from the venv (`<prefix>/lib/<package>/<executable> --ros-args -p scenario_file:=...`).
 """
 from __future__ import annotations
 
+import fcntl
 import functools
 import itertools
 import os
@@ -49,9 +52,11 @@ EXECUTABLES = {"plant": ("wires_plant", "plant_node"),
                "guidance": ("wires_guidance", "guidance_node"),
                "recorder": ("wires_msgs", "recorder_node")}
 PROCESS_START_DELAY_S = 0.5   # wall time the plant waits after discovery for the others to match
+DISCOVERY_TIMEOUT_S = 20.0  # wall time for a node process to appear in the graph
 DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
 STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
 _run_counter = itertools.count()
+DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / "wires_ros_domains"
 
 
 @dataclass
@@ -79,9 +84,40 @@ class RunResult:
         return self.final_time_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
 
 
-def choose_domain_id(offset: int = 0) -> int:
-    """A ROS domain for this run, 1..101, from the pid and a per-process run counter."""
-    return 1 + (os.getpid() * 7 + next(_run_counter) * 13 + offset) % 101
+class DomainLease:
+    """A ROS domain (1..101) held for one run: an exclusive lock file per domain, so WIRES runs
+    and tests on this machine never share one; released by `release()` or at process exit."""
+
+    def __init__(self):
+        DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        start = os.getpid() * 7 + next(_run_counter) * 13
+        for i in range(101):
+            domain = 1 + (start + i) % 101
+            handle = open(DOMAIN_LOCK_DIR / f"{domain}.lock", "w")
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                continue
+            self.id, self._handle = domain, handle
+            return
+        raise RuntimeError(f"no free ROS domain: all 101 locks in {DOMAIN_LOCK_DIR} are held")
+
+    def release(self):
+        if self._handle is not None:
+            self._handle.close()
+            self._handle = None
+
+    def __enter__(self):
+        return self.id
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+def choose_domain_id() -> int:
+    """A domain id for a caller that manages isolation itself (not locked)."""
+    return 1 + (os.getpid() * 7 + next(_run_counter) * 13) % 101
 
 
 def expected_endpoints(nodes, extra_subscribers=()) -> dict:
@@ -249,7 +285,7 @@ def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=()) -
     if overrides:
         command += ["-p", f"overrides:={_yaml_list(overrides)}"]
     if name == "plant":
-        endpoints = expected_endpoints(nodes, extra_subscribers=_DATA_TOPICS)
+        endpoints = expected_endpoints(nodes)
         command += ["-p", "expected_endpoints:=" + _yaml_list(
             f"{topic}:{p}:{s}" for topic, (p, s) in endpoints.items()),
                     "-p", f"start_delay_s:={PROCESS_START_DELAY_S}"]
@@ -259,29 +295,37 @@ def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=()) -
 
 
 class _Observer(Node):
-    """The harness's view of a multi-process run: plant diagnostics and message counts."""
+    """The harness's view of a multi-process run: the nodes' diagnostics (plant progress and
+    the final published-message counters each node sends when it stops)."""
 
     def __init__(self, context):
         super().__init__("wires_harness", context=context)
-        self.plant = {}
-        self.counts = {}
+        self.health = {}                 # node name -> last diagnostics values
         self.finished_values = None
         for key, topic in TOPICS.items():
-            self.counts[topic.name] = 0
-            qos = qos_profile(topic)
-            qos.depth = 1000
-            self.create_subscription(topic.msg_type, topic.name, self._counter(topic.name), qos,
-                                     raw=(key != "diagnostics_plant"))
+            if key.startswith("diagnostics_"):
+                self.create_subscription(topic.msg_type, topic.name, self._receive,
+                                         qos_profile(topic))
 
-    def _counter(self, name):
-        def count(msg):
-            self.counts[name] += 1
-            if name == TOPICS["diagnostics_plant"].name:
-                for values in decode_diagnostics(msg).values():
-                    self.plant = _progress_values(values)
-                    if self.plant.get("finished") == "True":
-                        self.finished_values = self.plant
-        return count
+    @property
+    def plant(self) -> dict:
+        return self.health.get("plant", {})
+
+    def _receive(self, msg):
+        for name, values in decode_diagnostics(msg).items():
+            values = _progress_values(values)
+            self.health[name.split("/", 1)[-1]] = values
+            if name == "wires/plant" and values.get("finished") == "True":
+                self.finished_values = values
+
+    def message_counts(self) -> dict:
+        counts = {}
+        for values in self.health.values():
+            for key, value in values.items():
+                if key.startswith("published."):
+                    name = TOPICS[key.split(".", 1)[1]].name
+                    counts[name] = counts.get(name, 0) + int(value)
+        return counts
 
 
 def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir):
@@ -299,11 +343,12 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
     # the plant last, so that the others are up when it looks for its endpoints
     order = [n for n in nodes if n != "plant"] + ["plant"]
     try:
-        for name in order:
+        for name in order:     # one at a time: each is discovered before the next starts
             logs[name] = open(log_dir / f"{name}.log", "w")
             processes[name] = subprocess.Popen(
                 node_command(name, scenario, nodes, bag_dir, extra), env=env,
                 stdout=logs[name], stderr=subprocess.STDOUT)
+            _wait_discovered(observer, executor, name, processes[name])
         start = end = None
         last_progress = -1.0
         plant = processes["plant"]
@@ -318,6 +363,7 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
                 if callable(until) and until(values["time_s"], values):
                     plant.send_signal(signal.SIGINT)
         end = time.perf_counter()
+        _stop(processes, executor)
         drain_end = time.monotonic() + DRAIN_S
         while time.monotonic() < drain_end:
             executor.spin_once(timeout_sec=0.02)
@@ -329,28 +375,39 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
                 f"(log {log_dir / 'plant.log'})")
         return RunResult(
             final_time_s=float(final.get("time_s", 0.0)) if final else 0.0,
-            terminated_reason=str(reason), message_counts=dict(observer.counts),
+            terminated_reason=str(reason), message_counts=observer.message_counts(),
             wall_time_s=(end - start) if start else 0.0,
             steps=int(final.get("step", 0)) if final else 0, domain_id=domain_id,
-            mode="processes", diagnostics={"plant": final or {}},
+            mode="processes", diagnostics={**observer.health, "plant": final or {}},
             bag_dir=str(bag_dir) if "recorder" in nodes else "")
     finally:
-        _stop(processes)
+        _stop(processes, executor)
         for log in logs.values():
             log.close()
         observer.destroy_node()
         rclpy.shutdown(context=context)
 
 
-def _stop(processes):
+def _wait_discovered(observer, executor, name, process):
+    """Spin until the observer sees node `name` (its process alive) or DISCOVERY_TIMEOUT_S."""
+    deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
+    while time.monotonic() < deadline and process.poll() is None:
+        if name in observer.get_node_names():
+            return
+        executor.spin_once(timeout_sec=0.02)
+
+
+def _stop(processes, executor):
+    """SIGINT every node process still running (they send a last diagnostics and exit), spinning
+    the observer meanwhile; kill what is left after STOP_TIMEOUT_S."""
     for process in processes.values():
         if process.poll() is None:
             process.send_signal(signal.SIGINT)
     deadline = time.monotonic() + STOP_TIMEOUT_S
+    while any(p.poll() is None for p in processes.values()) and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.02)
     for process in processes.values():
-        try:
-            process.wait(timeout=max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
+        if process.poll() is None:
             process.kill()
             process.wait()
 
@@ -369,12 +426,17 @@ def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), process
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     nodes = _check_nodes(nodes)
-    domain_id = choose_domain_id() if domain_id is None else int(domain_id)
+    lease = DomainLease() if domain_id is None else None
+    domain_id = lease.id if lease else int(domain_id)
     if out_dir is None and (processes or "recorder" in nodes):
         out_dir = tempfile.mkdtemp(prefix="wires_run_")
     base = Path(out_dir) if out_dir else None
     bag_dir = base / "bag" if base else None
-    if processes:
-        return _run_processes(scenario, nodes, bag_dir, progress, until, domain_id,
-                              base / "logs")
-    return _run_in_process(scenario, nodes, bag_dir, progress, until, executor, domain_id)
+    try:
+        if processes:
+            return _run_processes(scenario, nodes, bag_dir, progress, until, domain_id,
+                                  base / "logs")
+        return _run_in_process(scenario, nodes, bag_dir, progress, until, executor, domain_id)
+    finally:
+        if lease:
+            lease.release()

@@ -48,13 +48,15 @@ class ActuatorsNode(WiresNode):
         self.publisher("surface_state")
         self.subscribe("surface_command",
                        functools.partial(decode_named_values, "surface_command"),
-                       self._on_command)
+                       self._on_command, on_duplicate=self._resend)
+
+    def _resend(self, command):
+        """A retransmitted command: the same answer again (lockstep retry)."""
+        if command.stamp_ns == self._answered[0]:
+            self.publish("surface_state", self._answered[1])
 
     def _on_command(self, command):
         stamp = command.stamp_ns
-        if stamp == self._answered[0]:                    # lockstep retransmission
-            self.publish("surface_state", self._answered[1])
-            return
         if self._servo_ns is None:                        # first command: servo clock = stamp
             self._servo_ns = stamp
             self.servos.reset(time=stamp * 1e-9)

@@ -77,24 +77,25 @@ class ControllerNode(WiresNode):
                         "singular_steps": 0}
         self._last_diag = {}
         self.publisher("surface_command")
-        self.odometry = self.subscribe("odometry", decode_odometry, self._on_input)
-        self.air_data = self.subscribe("air_data",
-                                       functools.partial(decode_named_values, "air_data"),
-                                       self._on_input)
-        self.accel = self.subscribe("accel", decode_accel, self._on_input)
-        self.command = self.subscribe("attitude_command",
-                                      functools.partial(decode_named_values, "attitude_command"),
-                                      self._on_input)
+        decoders = {"odometry": decode_odometry, "accel": decode_accel,
+                    "air_data": functools.partial(decode_named_values, "air_data"),
+                    "attitude_command": functools.partial(decode_named_values,
+                                                          "attitude_command")}
+        self.odometry, self.air_data, self.accel, self.command = (
+            self.subscribe(key, decoders[key], self._on_input, on_duplicate=self._resend)
+            for key in ("odometry", "air_data", "accel", "attitude_command"))
 
     def waiting_for(self, stamp_ns) -> list:
         """Inputs not yet held at stamp_ns (for lockstep timeout messages)."""
         keys = LOCKSTEP_INPUTS + (("attitude_command",) if self.wait_for_guidance else ())
         return [key for key in keys if not self.inputs[key].has(stamp_ns)]
 
-    def _on_input(self, value):
-        if value.stamp_ns == self._answered[0]:          # lockstep retransmission
+    def _resend(self, value):
+        """A retransmitted input of the step already answered: the same command again."""
+        if value.stamp_ns == self._answered[0]:
             self.publish("surface_command", self._answered[1])
-            return
+
+    def _on_input(self, value):
         stamp = self.odometry.stamp_ns
         if stamp is None or (self._answered[0] is not None and stamp <= self._answered[0]):
             return

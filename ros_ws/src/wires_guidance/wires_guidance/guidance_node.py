@@ -19,7 +19,7 @@ from wires_guidance.planner import GuidanceConfig, Planner
 from wires_guidance.point_mass import GlideState
 from wires_msgs.contract import (PlanData, decode_named_values, decode_navsat, decode_odometry,
                                  decode_wind, encode_named_values, encode_plan)
-from wires_msgs.node_base import WiresNode, run_standalone
+from wires_msgs.node_base import WiresNode, run_standalone, stamp_of
 from wires_msgs.timebase import seconds_to_ns
 from wires_plant.environment import Environment
 from wires_plant.frames import geodetic_rates, quat_to_dcm, quat_to_euler
@@ -93,7 +93,7 @@ class GuidanceNode(WiresNode):
                     "air_data": functools.partial(decode_named_values, "air_data"),
                     "wind": decode_wind}
         for key in INPUTS:
-            self.subscribe(key, decoders[key], self._on_input)
+            self.subscribe(key, decoders[key], self._on_input, on_duplicate=self._resend)
 
     def waiting_for(self, stamp_ns) -> list:
         """Inputs not yet held at stamp_ns (for lockstep timeout messages)."""
@@ -101,11 +101,12 @@ class GuidanceNode(WiresNode):
 
     # ------------------------------------------------------------ inputs
 
-    def _on_input(self, value):
-        stamp = value[0] if isinstance(value, tuple) else value.stamp_ns
-        if stamp == self._answered[0]:                     # lockstep retransmission
+    def _resend(self, value):
+        """A retransmitted input of the step already answered: the same command again."""
+        if stamp_of(value) == self._answered[0]:
             self.publish("attitude_command", self._answered[1])
-            return
+
+    def _on_input(self, value):
         odometry = self.inputs["odometry"]
         now = odometry.stamp_ns
         if now is None or (self._answered[0] is not None and now <= self._answered[0]):

@@ -6,7 +6,7 @@ algorithm as point_mass.PointMassModel's numpy integrator (its cross-check refer
 RK4, the first step in geometric sub-steps resolving the bank transient, the alpha-schedule band
 switch split at its Hermite-located crossing, the terminal crossing on the cubic Hermite
 interpolant of the last step. The physics enters only through tables that point_mass.py samples
-from the plant's single sources (us1976, AeroDatabase.lift_drag, the wind callable).
+from the plant's single sources (us1976, AeroDatabase.trimmed_lift_drag, the wind callable).
 All functions are compiled with cache=True (on-disk cache, compiled once per machine).
 """
 import math

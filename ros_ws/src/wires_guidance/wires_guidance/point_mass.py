@@ -9,7 +9,7 @@ inertial terms -dW/dt projected on the wind axes (the plant integrates the groun
 shear changes the airspeed): omitted by the thesis, switchable here.
 
 The atmosphere (`wires_plant.atmosphere.us1976`), the CL/CD database
-(`wires_plant.aero_database.AeroDatabase.lift_drag`), the wind callable and the altitude-only
+(`wires_plant.aero_database.AeroDatabase.trimmed_lift_drag`, the trimmed polar), the wind callable and the altitude-only
 alpha schedule are sampled once into 1-D tables at construction. The CL/CD table of a schedule is
 sampled at the database's own Mach breakpoints, so it reproduces the database's linear
 interpolation exactly; atmosphere and wind are sampled every `table_step_m`.
@@ -139,7 +139,7 @@ class _ScheduledLiftDrag:
             raise ValueError(f"aero database Mach breakpoints must stay below {0.5 * _KEY_OFFSET}")
         keys, values = [], []
         for band, alpha in enumerate((schedule.low_alpha_rad, schedule.high_alpha_rad)):
-            cl, cd = aero.lift_drag(np.full(mach.size, alpha), mach)
+            cl, cd = aero.trimmed_lift_drag(np.full(mach.size, alpha), mach)
             padded_mach = np.concatenate([[mach[0] - 1.0], mach, [0.5 * _KEY_OFFSET]])
             keys.append(padded_mach + band * _KEY_OFFSET)
             table = cl + 1j * cd
@@ -164,7 +164,7 @@ class _CommandedLiftDrag:
 
     def __call__(self, time_s, altitude_m, mach, band=None):
         """CL + i CD."""
-        cl, cd = self.aero.lift_drag(self.alpha_of(time_s, altitude_m), mach)
+        cl, cd = self.aero.trimmed_lift_drag(self.alpha_of(time_s, altitude_m), mach)
         return cl + 1j * cd
 
 
@@ -362,7 +362,7 @@ class PointMassModel:
             mach = np.array(self.aero.mach if self.aero.mach.size > 1 else [0.0, 1.0], dtype=float)
             lift, drag = np.empty((2, mach.size)), np.empty((2, mach.size))
             for band, alpha in enumerate((schedule.low_alpha_rad, schedule.high_alpha_rad)):
-                lift[band], drag[band] = self.aero.lift_drag(np.full(mach.size, alpha), mach)
+                lift[band], drag[band] = self.aero.trimmed_lift_drag(np.full(mach.size, alpha), mach)
             cell = 0.5 * np.diff(mach).min()
             starts = mach[0] + cell * np.arange(int(math.ceil((mach[-1] - mach[0]) / cell)) + 1)
             index = np.clip(np.searchsorted(mach, starts, side="right") - 1, 0, mach.size - 2)

@@ -5,7 +5,8 @@ A subscription created with `subscribe(key, decode, callback)` never lets an exc
 callback: a ContractError, a stamp older than the last accepted one, or a stamp too far beyond
 the node's sim time is counted per input with the last reason, and the input keeps its last good
 value. A message with the same stamp as the last accepted one is a retransmission (lockstep
-retry) and is delivered again, counted as a duplicate, so the node can re-send its cached answer.
+retry): counted as a duplicate and passed to `on_duplicate`, so the node can re-send its cached
+answer.
 An exception raised by the node's own callback is a fault: logged, reported as an error in the
 diagnostics and kept in `fault`.
 
@@ -15,12 +16,15 @@ diagnostics are identical run to run in lockstep).
 """
 from __future__ import annotations
 
+import signal
+import threading
 import traceback
 
 import rclpy
-import rclpy.executors
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 from rclpy.parameter import Parameter
 
 from wires_msgs.contract import TOPICS, ContractError, encode_diagnostics, qos_profile
@@ -29,6 +33,8 @@ from wires_msgs.timebase import seconds_to_ns, step_ns
 
 # A stamp more than this beyond the node's sim time is rejected as "in the future".
 FUTURE_TOLERANCE_S = 1.0
+SPIN_SLICE_S = 0.1        # standalone: wall period of the stop checks
+FINAL_FLUSH_S = 0.2       # standalone: wall time for the last diagnostics to go out
 
 
 def stamp_of(data) -> int:
@@ -114,8 +120,10 @@ class WiresNode(Node):
         self.publisher(key).publish(msg)
         self.published[key] += 1
 
-    def subscribe(self, key: str, decode, callback=None, stale_after_s=None) -> InputState:
-        """Subscribe to contract topic `key`; `decode(msg)` -> value; `callback(value)` after."""
+    def subscribe(self, key: str, decode, callback=None, stale_after_s=None,
+                  on_duplicate=None) -> InputState:
+        """Subscribe to contract topic `key`; `decode(msg)` -> value; `callback(value)` for a
+        new stamp, `on_duplicate(value)` for a repeat of the last accepted stamp."""
         topic = TOPICS[key]
         stale_ns = self._stale_after_ns if stale_after_s is None else seconds_to_ns(stale_after_s)
         state = InputState(key, stale_ns)
@@ -138,8 +146,10 @@ class WiresNode(Node):
                 return
             if stamp == state.stamp_ns:
                 state.duplicates += 1
-            else:
-                state.received += 1
+                if on_duplicate is not None:
+                    self._guarded(on_duplicate, value)
+                return
+            state.received += 1
             state.value, state.stamp_ns = value, stamp
             if callback is not None:
                 self._guarded(callback, value)
@@ -203,22 +213,26 @@ class WiresNode(Node):
 
 
 def run_standalone(node_class, args=None):
-    """`main()` of a node: init rclpy, spin until shutdown or `node.finished`, clean up."""
-    rclpy.init(args=args)
+    """`main()` of a node: spin (EventsExecutor) until SIGINT/SIGTERM or `node.finished`, then
+    publish a last diagnostics (final counters) and clean up; returns the exit code."""
+    from rclpy.experimental import EventsExecutor
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
     node = None
     try:
         node = node_class()
-        executor = rclpy.executors.SingleThreadedExecutor()
+        executor = EventsExecutor(context=node.context)
         executor.add_node(node)
-        while rclpy.ok() and not getattr(node, "finished", False):
-            executor.spin_once(timeout_sec=0.1)
+        never = Future()
+        while not stop.is_set() and not getattr(node, "finished", False):
+            executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE_S)
+        if node.DIAGNOSTICS_KEY:
+            node.publish_diagnostics("stopped")
+            executor.spin_until_future_complete(never, timeout_sec=FINAL_FLUSH_S)
         return node.result_code()
-    except KeyboardInterrupt:
-        return 0
-    except rclpy.executors.ExternalShutdownException:
-        return 0
     finally:
         if node is not None:
             node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        rclpy.try_shutdown()

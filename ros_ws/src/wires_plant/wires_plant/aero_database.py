@@ -56,6 +56,7 @@ class AeroCoefficients:
 
 COEFFICIENT_NAMES = tuple(field.name for field in dataclasses.fields(AeroCoefficients))
 _CL, _CD = COEFFICIENT_NAMES.index("CL"), COEFFICIENT_NAMES.index("CD")
+_TRIM_ROWS = [COEFFICIENT_NAMES.index(name) for name in ("CL", "CD", "Cm", "CL_de", "CD_de", "Cm_de")]
 
 
 def _read_table(path):
@@ -99,6 +100,7 @@ class AeroDatabase:
         self._mach_list = self.mach.tolist()
         self._by_cell = np.ascontiguousarray(np.moveaxis(self.values, 0, -1))
         self._lift_drag = self.values[[_CL, _CD]]
+        self._trim = self.values[_TRIM_ROWS]
 
     @classmethod
     def load(cls, directory=None):
@@ -199,18 +201,34 @@ class AeroDatabase:
             row1 = cell[i + 1, j] + fm * (cell[i + 1, j + 1] - cell[i + 1, j])
         return row0 + fa * (row1 - row0)
 
-    def lift_drag(self, alpha_rad, mach):
-        """(CL, CD) static coefficients, vectorised over broadcastable alpha [rad] and Mach arrays."""
+    def _interpolate(self, table, alpha_rad, mach):
+        """Rows of `table[row, alpha, mach]` at broadcastable alpha [rad] and Mach arrays."""
         alpha, mach = self._check_inputs(alpha_rad, mach)
         alpha, mach = np.broadcast_arrays(alpha, mach)
         i, fa = self._weights(self.alpha_rad, alpha, "alpha_low", "alpha_high")
         j, fm = self._weights(self.mach, mach, "mach_low", "mach_high")
-        table = self._lift_drag
         if self.mach.size == 1:
-            result = (1.0 - fa) * table[:, i, 0] + fa * table[:, i + 1, 0]
-        else:
-            result = ((1.0 - fa) * ((1.0 - fm) * table[:, i, j] + fm * table[:, i, j + 1])
-                      + fa * ((1.0 - fm) * table[:, i + 1, j] + fm * table[:, i + 1, j + 1]))
+            return (1.0 - fa) * table[:, i, 0] + fa * table[:, i + 1, 0]
+        return ((1.0 - fa) * ((1.0 - fm) * table[:, i, j] + fm * table[:, i, j + 1])
+                + fa * ((1.0 - fm) * table[:, i + 1, j] + fm * table[:, i + 1, j + 1]))
+
+    def lift_drag(self, alpha_rad, mach):
+        """(CL, CD) static coefficients, vectorised over broadcastable alpha [rad] and Mach arrays."""
+        result = self._interpolate(self._lift_drag, alpha_rad, mach)
         if result.ndim == 1:
             return float(result[0]), float(result[1])
         return result[0], result[1]
+
+    def trimmed_lift_drag(self, alpha_rad, mach):
+        """(CL, CD) in steady flight with the elevator that zeroes the pitching moment.
+
+        delta_e = -Cm / Cm_de (Q = alpha_dot = 0, (A-47-e)); CL + CL_de delta_e (A-47-a) and
+        CD + CD_de |delta_e| (A-47-b, A-48). The point-mass guidance model flies this polar: the
+        elevon's lift and drag at trim change the glide ratio by tens of percent at high alpha.
+        """
+        cl, cd, cm, cl_de, cd_de, cm_de = self._interpolate(self._trim, alpha_rad, mach)
+        delta_e = -cm / cm_de
+        cl, cd = cl + cl_de * delta_e, cd + cd_de * np.abs(delta_e)
+        if np.ndim(cl) == 0:
+            return float(cl), float(cd)
+        return cl, cd

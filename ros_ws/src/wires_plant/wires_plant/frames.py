@@ -136,6 +136,15 @@ def flight_path_and_course(velocity_ned):
     return math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn)
 
 
+def roll_for_velocity_bank(alpha, beta, flight_path, bank):
+    """ZYX Euler roll of the body whose air-relative velocity has flight-path angle, course 0
+    and velocity bank angle `bank` (mu, the bank of the point-mass model, about the velocity),
+    at angle of attack alpha and sideslip beta: body <- wind (A-13) after NED -> wind."""
+    ned_to_wind = rot_x(bank) @ rot_y(flight_path)
+    ned_to_body = dcm_body_to_wind(alpha, beta).T @ ned_to_wind
+    return math.atan2(ned_to_body[1, 2], ned_to_body[2, 2])
+
+
 def geodetic_to_ecef(latitude, longitude, height):
     """ECEF position [m] of WGS84 geodetic coordinates."""
     sl, cl = math.sin(latitude), math.cos(latitude)

@@ -1,4 +1,5 @@
-"""Plant node: owns simulation time, steps the 6-DOF plant (wires_plant.sixdof) and publishes
+"""Plant node: owns simulation time, steps the plant (wires_plant.sixdof, or the TM-600
+short-period airframe of wires_plant.short_period) and publishes
 clock, odometry, navsat, accel, air data and wind; consumes the surface state.
 
 Lockstep (docs/DESIGN.md section 4): publish step k stamped t_k, wait for the surface state
@@ -25,6 +26,7 @@ from wires_msgs.contract import (AccelData, NavSatData, OdometryData, TOPICS, de
 from wires_msgs.node_base import WiresNode, run_standalone
 from wires_msgs.timebase import seconds_to_ns
 from wires_plant.aero_database import AeroDatabase
+from wires_plant.short_period import ShortPeriodPlant
 from wires_plant.sixdof import InitialCondition, SixDofPlant
 from wires_plant.vehicle import VehicleParameters
 from wires_plant.environment import Environment
@@ -45,17 +47,24 @@ def initial_condition(scenario) -> InitialCondition:
 
 
 def build_plant(scenario):
-    """(plant, environment) of a scenario's `plant` and `environment` sections."""
+    """(plant, environment) of a scenario's `plant` and `environment` sections: the 6-DOF plant
+    or the TM-600 short-period airframe (Table 1 derivatives, at plant.initial.altitude_m)."""
     p = scenario.plant
-    if p.model != "sixdof":
-        raise ValueError(f"plant.model: '{p.model}' has no stepping core yet (use sixdof)")
+    unsteady = bool(scenario.environment.gusts) or scenario.environment.turbulence.enabled
+    sample_time_s = 1.0 / scenario.simulation.loop_rate_hz
+    if p.model == "short_period":
+        plant = ShortPeriodPlant(altitude_m=p.initial.altitude_m)
+        environment = Environment.from_scenario(scenario.environment, plant.derivatives.airspeed,
+                                                sample_time_s=sample_time_s)
+        plant.wind_ned = environment.wind_ned
+        plant.wind_rate_ned = environment.wind_rate_ned if unsteady else None
+        plant.reset()
+        return plant, environment
     vehicle = VehicleParameters.load(scenario.resolve_path(p.vehicle_file))
     db = AeroDatabase.load(scenario.resolve_path(p.aero_database_dir))
     initial = initial_condition(scenario)
-    environment = Environment.from_scenario(
-        scenario.environment, initial.airspeed_mps, initial.yaw_rad,
-        sample_time_s=1.0 / scenario.simulation.loop_rate_hz)
-    unsteady = bool(scenario.environment.gusts) or scenario.environment.turbulence.enabled
+    environment = Environment.from_scenario(scenario.environment, initial.airspeed_mps,
+                                            initial.yaw_rad, sample_time_s=sample_time_s)
     plant = SixDofPlant(vehicle, db, initial, substeps=p.integrator_substeps,
                         wind_ned=environment.wind_ned,
                         wind_rate_ned=environment.wind_rate_ned if unsteady else None)
@@ -90,6 +99,10 @@ class PlantNode(WiresNode):
             expected_endpoints = [e for e in self.get_parameter("expected_endpoints").value if e]
         self.expected = (parse_endpoints(expected_endpoints)
                          if not isinstance(expected_endpoints, dict) else dict(expected_endpoints))
+        self._startup_timeout = STARTUP_TIMEOUT_S if self.expected else math.inf
+        if not self.expected:                   # started by hand: wait for a controller loop
+            self.expected = {TOPICS["surface_state"].name: (1, 1),
+                             TOPICS["odometry"].name: (1, 1)}
         sim = self.scenario.simulation
         self.model, self.environment = build_plant(self.scenario)
         self.k = 0
@@ -146,7 +159,7 @@ class PlantNode(WiresNode):
                 self._ready_since = self._ready_since or now
                 if now - self._ready_since >= self.start_delay_s:
                     self.start()
-            elif now - self._created_wall > STARTUP_TIMEOUT_S:
+            elif now - self._created_wall > self._startup_timeout:
                 self.finish(f"error: graph not wired after {STARTUP_TIMEOUT_S} s "
                             f"(expected {self.expected})")
             return
@@ -250,7 +263,9 @@ class PlantNode(WiresNode):
                 "longitude_deg": math.degrees(out.longitude_rad),
                 "north_m": float(out.position_ned[0]), "east_m": float(out.position_ned[1]),
                 "atmosphere_clamped": out.atmosphere_clamped})
-        values.update({f"aero_clamped.{k}": v for k, v in self.model.db.clamp_counts.items()})
+        database = getattr(self.model, "db", None)          # the short-period model has none
+        if database is not None:
+            values.update({f"aero_clamped.{k}": v for k, v in database.clamp_counts.items()})
         return values
 
     def result_code(self) -> int:
