@@ -57,12 +57,15 @@ def test_plan_commands_and_path(reachable_plan):
 def test_target_out_of_reach_gives_best_effort_and_diagnostic():
     config = dataclasses.replace(CONFIG, target_north_m=200000.0, target_east_m=0.0,
                                  generations=30)
-    plan = Planner(config).replan(START, 0.0)
+    planner = Planner(config)
+    plan = planner.replan(START, 0.0)
     assert not plan.reachable and plan.status == "out_of_reach"
     assert "out of reach" in plan.message and "best effort" in plan.message
     assert plan.landed and plan.predicted_miss_m > 150000.0
-    # best effort: flies toward the target, i.e. farther north than a wings-level glide would
-    assert plan.north_m[-1] > 20000.0
+    # best effort: the target lies dead ahead, so the plan glides most of the way a wings-level
+    # glide (the longest straight one) goes; it trades some range for the target heading term
+    wings_level = planner.predict(START, np.zeros((1, len(plan.genes))))
+    assert plan.north_m[-1] > 0.8 * wings_level.landing_state[NORTH, 0]     # measured 0.90
 
 
 def test_same_seed_same_plan_and_warm_start():

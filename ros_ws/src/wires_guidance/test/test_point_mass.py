@@ -33,7 +33,7 @@ def equilibrium_glide(altitude_m):
     air = us1976(altitude_m)
     gamma, speed = 0.0, 100.0
     for _ in range(50):   # fixed point in Mach
-        cl, cd = db.lift_drag(ALPHA, speed / air.speed_of_sound_mps)
+        cl, cd = db.trimmed_lift_drag(ALPHA, speed / air.speed_of_sound_mps)
         gamma = -math.atan(cd / cl)
         speed = math.sqrt(2.0 * vehicle.mass_kg * 9.80665 * math.cos(gamma)
                           / (air.density_kgm3 * vehicle.wing_area_m2 * cl))
@@ -69,7 +69,7 @@ def test_energy_balance_of_a_turning_glide(model):
     y = result.states[:, :, 0]
     energy = 0.5 * y[:, V] ** 2 + model.gravity * y[:, H]
     air = us1976(y[:, H])
-    cl, cd = model.aero.lift_drag(np.full(len(y), ALPHA), y[:, V] / air.speed_of_sound_mps)
+    cl, cd = model.aero.trimmed_lift_drag(np.full(len(y), ALPHA), y[:, V] / air.speed_of_sound_mps)
     power = 0.5 * air.density_kgm3 * y[:, V] ** 3 * model.vehicle.wing_area_m2 * cd / model.vehicle.mass_kg
     loss = np.trapezoid(power, result.times)
     assert energy[0] - energy[-1] == pytest.approx(loss, rel=1e-4)
@@ -136,7 +136,9 @@ def test_predict_trajectory_follows_a_given_history(model):
     reference = model.predict(start, lambda t: np.full((np.shape(t)[0], 1), 0.2), CONSTANT_ALPHA, 1.0,
                               record=True)
     assert result.landed[0]
-    assert np.allclose(result.landing_state[:, 0], reference.landing_state[:, 0], rtol=1e-9)
+    # the schedule path interpolates the trimmed polar tabulated on the Mach breakpoints, the
+    # history path evaluates it directly: the trim ratio -Cm/Cm_de is not linear in Mach
+    assert np.allclose(result.landing_state[:, 0], reference.landing_state[:, 0], rtol=1e-5)
     assert result.states.shape[1:] == (6, 1)
 
 

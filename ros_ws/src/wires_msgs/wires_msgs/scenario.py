@@ -453,11 +453,3 @@ def scenario_text(scenario: Scenario) -> str:
     if scenario.overrides:
         header += f" with overrides {list(scenario.overrides)}"
     return header + "\n" + yaml.safe_dump(scenario.to_dict(), sort_keys=False)
-
-
-def field_unit(path: str) -> str:
-    """Unit of a numeric field given its dotted path (for CLIs and reports)."""
-    spec = SCHEMA
-    for key in path.split("."):
-        spec = spec[key]
-    return spec.unit if isinstance(spec, Number) else ""
