@@ -80,11 +80,11 @@ actuators:
   failures: []                 # entries: {surface: elevon_left|elevon_right|rudder, time_s: [s],
                                #   mode: stuck|hard_over|zero, direction: 1|-1 (hard_over side)}
 
-guidance:                      # thesis appendix C (table C-1); see wires_guidance/data/default_target.yaml
+guidance:                      # thesis appendix C (table C-1); the defaults of wires_guidance
   law: ga                      # ga (appendix C genetic algorithm) | hold (constant command)
-  target:                      # the point of wires_guidance/data/default_target.yaml
-    latitude_deg: 35.3474722   # [deg] (29 924 m east of the start, back toward the launch area)
-    longitude_deg: -117.48     # [deg]
+  target:                      # 18 km east of the start, back toward the launch area
+    latitude_deg: 35.3473100   # [deg] (the thesis gives no target: this one is well inside the
+    longitude_deg: -117.6111767  # [deg] glide's reach of ~26 km east after turning round)
     heading_deg: 90.0          # [deg] final heading (azimuth of the air-relative velocity)
   population: 50               # [-] individuals (table C-1), 2..10000
   generations: 200             # [-] generations per plan (table C-1)
@@ -94,7 +94,8 @@ guidance:                      # thesis appendix C (table C-1); see wires_guidan
   harmonics: 3                 # [-] Fourier harmonics of the bank series (C-2-b), 8 genes
   bank_limit_deg: 60.0         # [deg] bank limit Phi_lim of (C-2-b)
   omega_min_radps: 0.002       # [rad/s] range of the series frequency gene
-  omega_max_radps: 0.05        # [rad/s]
+  omega_max_radps: 0.015       # [rad/s] (about one period per glide: the GA hits target and
+                               #   heading far more often than with 0.05)
   seed: 3                      # [-] GA seed
   replan_period_s: 20.0        # [s] re-plan every 20 s of glide (appendix C)
   prediction_step_s: 6.0       # [s] RK4 step of the point-mass prediction

@@ -1,19 +1,10 @@
-"""Guidance node shell: the scenario's geographic target is the guidance package's default point."""
+"""The guidance settings of a scenario: target offsets over the ellipsoid, every field carried."""
 import math
 
 import pytest
 
-from wires_guidance.guidance_node import guidance_config, target_north_east
-from wires_guidance.planner import GuidanceConfig
+from wires_guidance.configure import guidance_config, target_north_east
 from wires_msgs.scenario import load_scenario
-
-
-def test_scenario_target_is_the_default_target_point():
-    scenario = load_scenario()
-    north, east = target_north_east(scenario)
-    reference = GuidanceConfig.load()              # wires_guidance/data/default_target.yaml
-    assert north == pytest.approx(reference.target_north_m, abs=0.5)
-    assert east == pytest.approx(reference.target_east_m, abs=0.5)
 
 
 def test_target_offsets_follow_the_ellipsoid_radii():
@@ -36,9 +27,3 @@ def test_guidance_config_carries_every_scenario_setting():
     assert config.bank_limit_rad == pytest.approx(math.radians(45.0))
     assert config.alpha_low_rad == pytest.approx(math.radians(10.0))
     assert config.target_heading_rad == pytest.approx(math.radians(90.0))
-    default = guidance_config(load_scenario())
-    shipped = GuidanceConfig.load()
-    for name in ("population", "generations", "mutation_rate", "blend_alpha", "harmonics",
-                 "replan_period_s", "prediction_step_s", "filter_time_constant_s", "seed",
-                 "weight_azimuth", "alpha_high_rad", "alpha_switch_altitude_m", "bank_lag_s"):
-        assert getattr(default, name) == pytest.approx(getattr(shipped, name)), name

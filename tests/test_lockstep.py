@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wires_bringup.graph import run_graph
-from wires_control.actuators_node import servo_bank
+from wires_control.configure import servo_bank
 from wires_msgs.contract import TOPICS
 from wires_msgs.recorder import read_messages_tolerant
 from wires_msgs.scenario import load_scenario

@@ -9,7 +9,7 @@ from wires_bringup.graph import run_graph
 from wires_msgs.contract import TOPICS
 from wires_msgs.recorder import read_messages_tolerant
 from wires_msgs.scenario import load_scenario
-from wires_plant.plant_node import build_plant
+from wires_plant.configure import build_plant
 
 GUST = "environment.gusts=[{start_s: 1.0, amplitude_mps: 3.7, length_m: 55.0, axis: down}]"
 

@@ -10,11 +10,11 @@ import numpy as np
 
 def bench_plant(args) -> dict:
     """Steps per second of the 6-DOF plant, in process, at the scenario's loop rate."""
-    from wires_plant.plant_node import build_plant
+    from wires_plant.configure import build_plant
     from wires_msgs.scenario import load_scenario
     scenario = load_scenario(args.scenario, args.overrides)
     dt = 1.0 / scenario.simulation.loop_rate_hz
-    plant = build_plant(scenario)
+    plant, _environment = build_plant(scenario)
     surfaces = (np.zeros(3), np.zeros(3))
     rates = []
     for _repeat in range(args.repeats):

@@ -4,7 +4,7 @@ import math
 
 import yaml
 
-from wires_bringup.summary import FlightGoal, geodetic_to_ned
+from wires_bringup.summary import FlightGoal, target_north_east
 from wires_msgs.scenario import Scenario, scenario_from_dict
 from wires_plant.vehicle import VehicleParameters
 
@@ -18,7 +18,6 @@ def flight_goal(scenario: Scenario) -> FlightGoal:
     return FlightGoal(
         origin_latitude=math.radians(initial.latitude_deg),
         origin_longitude=math.radians(initial.longitude_deg),
-        origin_height=initial.altitude_m,
         target_latitude=math.radians(target.latitude_deg),
         target_longitude=math.radians(target.longitude_deg),
         target_heading=math.radians(target.heading_deg),
@@ -47,8 +46,7 @@ class RunContext:
 
     @property
     def target_ne(self):
-        goal = self.goal
-        return geodetic_to_ned(goal.target_latitude, goal.target_longitude, 0.0, goal)[:2]
+        return target_north_east(self.goal)
 
     def eigenvalues(self, recording) -> dict:
         """Design, ATF and closed-loop eigenvalues along the recorded flight (section 5.3)."""

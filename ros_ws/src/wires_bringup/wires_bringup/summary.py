@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from wires_plant.frames import dcm_ecef_to_ned, geodetic_to_ecef, quat_to_euler
+from wires_plant.frames import local_north_east, quat_to_euler
 
 STANDARD_GRAVITY = 9.80665
 
@@ -14,7 +14,6 @@ class FlightGoal:
     """What the flight was asked to do (from the scenario), SI units and radians."""
     origin_latitude: float
     origin_longitude: float
-    origin_height: float
     target_latitude: float
     target_longitude: float
     target_heading: float
@@ -22,11 +21,9 @@ class FlightGoal:
     settle_time_s: float
 
 
-def geodetic_to_ned(latitude, longitude, height, goal: FlightGoal):
-    """NED position [m] of a geodetic point relative to the scenario origin."""
-    origin = geodetic_to_ecef(goal.origin_latitude, goal.origin_longitude, goal.origin_height)
-    delta = geodetic_to_ecef(latitude, longitude, height) - origin
-    return dcm_ecef_to_ned(goal.origin_latitude, goal.origin_longitude) @ delta
+def target_north_east(goal: FlightGoal) -> tuple:
+    return local_north_east(goal.target_latitude, goal.target_longitude,
+                            goal.origin_latitude, goal.origin_longitude)
 
 
 def wrap_angle(angle):
@@ -91,12 +88,12 @@ def terminal_errors(recording, goal: FlightGoal):
     if navsat is None or len(navsat) == 0:
         return {"miss_distance_m": None, "final_heading_error_deg": None}
     last = -1
-    here = geodetic_to_ned(math.radians(navsat["latitude_deg"][last]),
-                           math.radians(navsat["longitude_deg"][last]), 0.0, goal)
-    target = geodetic_to_ned(goal.target_latitude, goal.target_longitude, 0.0, goal)
-    result = {"miss_distance_m": float(np.hypot(*(here - target)[:2])),
-              "final_position_ned_m": [float(v) for v in here[:2]],
-              "target_position_ned_m": [float(v) for v in target[:2]],
+    here = np.array(local_north_east(math.radians(navsat["latitude_deg"][last]),
+                                     math.radians(navsat["longitude_deg"][last]),
+                                     goal.origin_latitude, goal.origin_longitude))
+    target = np.array(target_north_east(goal))
+    result = {"miss_distance_m": float(np.hypot(*(here - target))),
+              "final_north_east_m": here.tolist(), "target_north_east_m": target.tolist(),
               "final_heading_error_deg": None}
     if air is not None and len(air):
         result["final_heading_error_deg"] = math.degrees(
@@ -107,10 +104,10 @@ def terminal_errors(recording, goal: FlightGoal):
 def guidance_figures(recording):
     """Re-plan count and re-plan wall times from the guidance diagnostics."""
     entries = recording.diagnostics.get("guidance", [])
-    walls = {}
+    walls = {}                                  # plan start time -> its wall time
     for _t, values in entries:
-        if "replan_count" in values and "replan_wall_s" in values:
-            walls[int(values["replan_count"])] = float(values["replan_wall_s"])
+        if "plan_start_s" in values and "replan_wall_time_s" in values:
+            walls[values["plan_start_s"]] = float(values["replan_wall_time_s"])
     times = np.array(list(walls.values()))
     return {"replans": len(recording.plans),
             "replan_wall_s": {"median": float(np.median(times)) if times.size else None,

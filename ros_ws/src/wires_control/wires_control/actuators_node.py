@@ -10,27 +10,9 @@ import math
 
 import numpy as np
 
-from wires_control.servo import ServoBank, SurfaceConfig
+from wires_control.configure import servo_bank
 from wires_msgs.contract import SURFACE_NAMES, decode_named_values, encode_named_values
 from wires_msgs.node_base import WiresNode, run_standalone
-
-
-def servo_bank(scenario) -> ServoBank:
-    """The servo bank of a scenario's `actuators` section (failures scheduled)."""
-    a = scenario.actuators
-    order = 2 if a.model == "second_order" else 1
-    travel = {"elevon_left": a.elevon_travel_deg, "elevon_right": a.elevon_travel_deg,
-              "rudder": a.rudder_travel_deg}
-    configs = [SurfaceConfig(name=name, order=order, frequency_hz=a.omega_hz, damping=a.zeta,
-                             time_constant_s=a.time_constant_s,
-                             command_limit_rad=math.radians(travel[name]),
-                             travel_limit_rad=math.radians(travel[name]),
-                             rate_limit_rps=math.radians(a.rate_limit_dps))
-               for name in SURFACE_NAMES]
-    bank = ServoBank(configs)
-    for failure in a.failures:
-        bank.set_failure(failure.surface, failure.mode, failure.time_s, failure.direction)
-    return bank
 
 
 class ActuatorsNode(WiresNode):

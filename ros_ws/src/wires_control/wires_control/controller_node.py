@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from wires_control.hdi import AttitudeController, AttitudeControllerConfig, limit_surfaces
+from wires_control.configure import attitude_controller_config
+from wires_control.hdi import AttitudeController, limit_surfaces
 from wires_control.sas import PitchSAS
 from wires_msgs.contract import (SURFACE_NAMES, decode_accel, decode_named_values,
                                  decode_odometry, encode_named_values)
@@ -29,22 +30,6 @@ from wires_plant.vehicle import VehicleParameters
 # air_data position[] indices (contract AIR_DATA_NAMES)
 AIRSPEED, ALPHA, BETA, MACH, _, DENSITY = range(6)
 LOCKSTEP_INPUTS = ("odometry", "air_data", "accel")
-
-
-def attitude_controller_config(scenario) -> AttitudeControllerConfig:
-    """The HDI settings of a scenario's `control` section (per-axis values override)."""
-    c = scenario.control
-    omega = [c.axes[a].omega_hz if c.axes[a].omega_hz is not None else c.omega_hz
-             for a in ("alpha", "beta", "bank")]
-    zeta = [c.axes[a].zeta if c.axes[a].zeta is not None else c.zeta
-            for a in ("alpha", "beta", "bank")]
-    return AttitudeControllerConfig.from_mapping({
-        "surface_limit_deg": c.command_limit_deg,
-        "max_condition_number": c.singularity_condition_max,
-        "inversion_neglect": list(c.neglect),
-        "pseudo_input": {"law": c.pseudo_input, "omega_hz": omega, "zeta": zeta,
-                         "integrator_limit_deg_s": c.pid_integrator_limit_deg_s},
-    })
 
 
 class ControllerNode(WiresNode):

@@ -8,6 +8,7 @@ import pytest
 
 from wires_guidance.command_filter import CommandFilter
 from wires_guidance.genetic import fitness_terms, fitness_value
+from wires_guidance.configure import default_guidance_config
 from wires_guidance.planner import GuidanceConfig, Planner
 from wires_guidance.point_mass import EAST, NORTH, GlideState
 
@@ -108,7 +109,7 @@ def test_config_validation_names_the_field():
         GuidanceConfig.from_mapping({"populaton": 50})
     with pytest.raises(ValueError, match="azimuth_in_degrees"):
         GuidanceConfig(azimuth_in_degrees="yes")
-    default = GuidanceConfig.load()
+    default = default_guidance_config()
     assert default.azimuth_in_degrees is True
     assert (default.population, default.generations, default.mutation_rate) == (50, 200, 0.3)
     assert default.target_heading_rad == pytest.approx(math.radians(90.0))
@@ -136,7 +137,7 @@ def test_command_filter_step_response_is_exact():
 
 def test_benchmark_reports_every_replan():
     from wires_guidance.bench import run_benchmark
-    config = dataclasses.replace(GuidanceConfig.load(), population=6, generations=2)
+    config = dataclasses.replace(default_guidance_config(), population=6, generations=2)
     result = run_benchmark(n_replans=3, config=config)
     times = result["replan_each_s"]
     assert len(times) == len(result["predicted_miss_m"]) == len(result["altitude_m"]) == 3

@@ -1,4 +1,4 @@
-"""Re-plan benchmark on the default return flight (docs/DESIGN.md section 9, default_target.yaml).
+"""Re-plan benchmark on the default return flight (the default scenario's start, target, wind).
 
 The flight is flown by the point-mass model itself: plan, follow the plan for a while (fine-step
 prediction), re-plan (warm-started) from the reached state, and so on, with the re-plan instants
@@ -10,7 +10,8 @@ import time
 
 import numpy as np
 
-from wires_guidance.planner import GuidanceConfig, Planner
+from wires_guidance.configure import default_guidance_config
+from wires_guidance.planner import Planner
 from wires_guidance.point_mass import CHI, EAST, GAMMA, H, NORTH, V, GlideState
 
 START = GlideState(north_m=0.0, east_m=0.0, altitude_m=20000.0, airspeed_mps=80.0,
@@ -44,7 +45,7 @@ def run_benchmark(n_replans=10, config=None, wind_ned="default"):
     """
     if not isinstance(n_replans, int) or n_replans < 1:
         raise ValueError("n_replans must be an integer >= 1")
-    config = config if config is not None else GuidanceConfig.load()
+    config = config if config is not None else default_guidance_config()
     planner = Planner(config, wind_ned=default_wind() if wind_ned == "default" else wind_ned)
     state, t = START, 0.0
     rows = []

@@ -15,54 +15,19 @@ import threading
 import numpy as np
 
 from wires_guidance.command_filter import CommandFilter
-from wires_guidance.planner import GuidanceConfig, Planner
+from wires_guidance.configure import guidance_config
+from wires_guidance.planner import Planner
 from wires_guidance.point_mass import GlideState
 from wires_msgs.contract import (PlanData, decode_named_values, decode_navsat, decode_odometry,
                                  decode_wind, encode_named_values, encode_plan)
 from wires_msgs.node_base import WiresNode, run_standalone, stamp_of
 from wires_msgs.timebase import seconds_to_ns
 from wires_plant.environment import Environment
-from wires_plant.frames import geodetic_rates, quat_to_dcm, quat_to_euler
+from wires_plant.frames import quat_to_dcm, quat_to_euler, roll_for_velocity_bank
 
 INPUTS = ("odometry", "navsat", "air_data", "wind")
-ALTITUDE = 6                               # air_data index (contract AIR_DATA_NAMES)
+ALTITUDE, FLIGHT_PATH = 6, 7              # air_data indices (contract AIR_DATA_NAMES)
 MAX_STATE_BANK = math.radians(89.0)        # GlideState needs |bank| < 90 deg
-
-
-def target_north_east(scenario) -> tuple:
-    """Target (north, east) [m] in map_ned: latitude/longitude offsets from the start over the
-    ellipsoid's local radii (the plant's geodetic_rates at the start latitude, height 0)."""
-    start, target = scenario.plant.initial, scenario.guidance.target
-    latitude = math.radians(start.latitude_deg)
-    lat_rate, _, _ = geodetic_rates(latitude, 0.0, (1.0, 0.0, 0.0))
-    _, lon_rate, _ = geodetic_rates(latitude, 0.0, (0.0, 1.0, 0.0))
-    d_lat = math.radians(target.latitude_deg - start.latitude_deg)
-    d_lon = math.radians(target.longitude_deg - start.longitude_deg)
-    return d_lat / lat_rate, d_lon / lon_rate
-
-
-def guidance_config(scenario) -> GuidanceConfig:
-    """The planner settings of a scenario's `guidance` section."""
-    g = scenario.guidance
-    north, east = target_north_east(scenario)
-    return GuidanceConfig.from_mapping({
-        "target_north_m": north, "target_east_m": east, "target_heading_deg": g.target.heading_deg,
-        "population": g.population, "generations": g.generations,
-        "warm_start_generations": g.warm_start_generations, "mutation_rate": g.mutation_rate,
-        "blend_alpha": g.blend_alpha, "harmonics": g.harmonics, "bank_limit_deg": g.bank_limit_deg,
-        "omega_min_radps": g.omega_min_radps, "omega_max_radps": g.omega_max_radps,
-        "alpha_high_deg": g.alpha_schedule.high_alpha_deg,
-        "alpha_low_deg": g.alpha_schedule.low_alpha_deg,
-        "alpha_switch_altitude_m": g.alpha_schedule.switch_altitude_m,
-        "weight_range": g.weights.range, "weight_distance": g.weights.distance,
-        "weight_azimuth": g.weights.azimuth, "azimuth_in_degrees": g.azimuth_in_degrees,
-        "terminal_altitude_m": g.terminal_altitude_m, "prediction_step_s": g.prediction_step_s,
-        "max_prediction_time_s": g.max_prediction_time_s, "replan_period_s": g.replan_period_s,
-        "warm_start_fraction": g.warm_start_fraction, "warm_start_spread": g.warm_start_spread,
-        "bank_lag_s": g.bank_lag_s, "filter_time_constant_s": g.filter_time_constant_s,
-        "reach_tolerance_m": g.reach_tolerance_m, "heading_tolerance_deg": g.heading_tolerance_deg,
-        "wind_shear": g.wind_shear, "seed": g.seed,
-    })
 
 
 class GuidanceNode(WiresNode):
@@ -160,7 +125,8 @@ class GuidanceNode(WiresNode):
 
     def _answer(self, stamp_ns):
         self._plan_if_due(stamp_ns)
-        altitude = self.inputs["air_data"].value.position[ALTITUDE]
+        air = self.inputs["air_data"].value.position
+        altitude, flight_path = air[ALTITUDE], air[FLIGHT_PATH]
         with self._lock:
             plan = self.plan
         if plan is not None:
@@ -172,7 +138,9 @@ class GuidanceNode(WiresNode):
             self.filter.reset([self.inputs["air_data"].value.position[1], roll])
         alpha_f, bank_f = self.filter.state                # y_k; the filter then holds u_k
         self.filter.update([alpha, bank], self.dt)
-        msg = encode_named_values("attitude_command", stamp_ns, (alpha_f, 0.0, bank_f))
+        # the plan banks the velocity (mu of C-1); the controller tracks the Euler roll (5.2-1)
+        roll_f = roll_for_velocity_bank(alpha_f, 0.0, flight_path, bank_f)
+        msg = encode_named_values("attitude_command", stamp_ns, (alpha_f, 0.0, roll_f))
         self.publish("attitude_command", msg)
         self._answered = (stamp_ns, msg)
         self.advance(stamp_ns)

@@ -7,18 +7,15 @@ message, never an exception. The node calls `replan` when `due(t)` (every 20 s o
 """
 import dataclasses
 import math
-import pathlib
 import time
 
 import numpy as np
-import yaml
 
 from wires_guidance.genetic import (BankSeries, FitnessWeights, GeneticSettings, Target, evolve,
                                     fitness_terms, fitness_value, wrap_angle)
 from wires_guidance.point_mass import (CHI, EAST, H, NORTH, AlphaSchedule, GlideState,
                                        PointMassModel)
 
-DEFAULT_TARGET_FILE = pathlib.Path(__file__).resolve().parent / "data" / "default_target.yaml"
 
 
 def _check(name, value, low, high, low_open=False, high_open=False):
@@ -124,19 +121,6 @@ class GuidanceConfig:
                 raise ValueError(f"unknown guidance field {key!r}")
         return cls(**values)
 
-    @classmethod
-    def load(cls, path=None):
-        """Config from a YAML file with `target` and `guidance` sections (None: the default target)."""
-        data = yaml.safe_load(pathlib.Path(path or DEFAULT_TARGET_FILE).read_text())
-        if not isinstance(data, dict) or not isinstance(data.get("guidance", {}), dict):
-            raise ValueError("guidance file must hold mappings 'target' and 'guidance'")
-        target = data.get("target", {}) or {}
-        flat = dict(data.get("guidance", {}) or {})
-        for key in ("north_m", "east_m", "heading_deg"):
-            if key in target:
-                flat["target_" + key] = target[key]
-        return cls.from_mapping(flat)
-
     @property
     def target(self):
         return Target(self.target_north_m, self.target_east_m, self.target_heading_rad)
@@ -221,7 +205,10 @@ class Planner:
     """GA planner; keeps the last plan for the warm start and the re-plan schedule."""
 
     def __init__(self, config=None, wind_ned=None, model=None):
-        self.config = config if config is not None else GuidanceConfig.load()
+        if config is None:
+            from wires_guidance.configure import default_guidance_config
+            config = default_guidance_config()
+        self.config = config
         self.model = model if model is not None else PointMassModel(
             wind_ned=wind_ned, wind_shear=self.config.wind_shear)
         self.series = self.config.bank_series

@@ -136,6 +136,14 @@ def flight_path_and_course(velocity_ned):
     return math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn)
 
 
+def local_north_east(latitude, longitude, origin_latitude, origin_longitude):
+    """(north, east) [m] of a point from an origin over the ellipsoid's local radii at the
+    origin, height 0: the inverse of geodetic_rates there (map_ned of a target given in WGS84)."""
+    lat_rate = geodetic_rates(origin_latitude, 0.0, (1.0, 0.0, 0.0))[0]
+    lon_rate = geodetic_rates(origin_latitude, 0.0, (0.0, 1.0, 0.0))[1]
+    return (latitude - origin_latitude) / lat_rate, (longitude - origin_longitude) / lon_rate
+
+
 def roll_for_velocity_bank(alpha, beta, flight_path, bank):
     """ZYX Euler roll of the body whose air-relative velocity has flight-path angle, course 0
     and velocity bank angle `bank` (mu, the bank of the point-mass model, about the velocity),

@@ -1,0 +1,42 @@
+"""Core guidance objects of a scenario's `guidance` section (no ROS)."""
+import math
+
+from wires_guidance.planner import GuidanceConfig
+from wires_plant.frames import local_north_east
+
+
+def target_north_east(scenario) -> tuple:
+    """Target (north, east) [m] in map_ned (local radii at the start, height 0)."""
+    start, target = scenario.plant.initial, scenario.guidance.target
+    return local_north_east(math.radians(target.latitude_deg), math.radians(target.longitude_deg),
+                            math.radians(start.latitude_deg), math.radians(start.longitude_deg))
+
+
+def guidance_config(scenario) -> GuidanceConfig:
+    """The planner settings of a scenario's `guidance` section."""
+    g = scenario.guidance
+    north, east = target_north_east(scenario)
+    return GuidanceConfig.from_mapping({
+        "target_north_m": north, "target_east_m": east, "target_heading_deg": g.target.heading_deg,
+        "population": g.population, "generations": g.generations,
+        "warm_start_generations": g.warm_start_generations, "mutation_rate": g.mutation_rate,
+        "blend_alpha": g.blend_alpha, "harmonics": g.harmonics, "bank_limit_deg": g.bank_limit_deg,
+        "omega_min_radps": g.omega_min_radps, "omega_max_radps": g.omega_max_radps,
+        "alpha_high_deg": g.alpha_schedule.high_alpha_deg,
+        "alpha_low_deg": g.alpha_schedule.low_alpha_deg,
+        "alpha_switch_altitude_m": g.alpha_schedule.switch_altitude_m,
+        "weight_range": g.weights.range, "weight_distance": g.weights.distance,
+        "weight_azimuth": g.weights.azimuth, "azimuth_in_degrees": g.azimuth_in_degrees,
+        "terminal_altitude_m": g.terminal_altitude_m, "prediction_step_s": g.prediction_step_s,
+        "max_prediction_time_s": g.max_prediction_time_s, "replan_period_s": g.replan_period_s,
+        "warm_start_fraction": g.warm_start_fraction, "warm_start_spread": g.warm_start_spread,
+        "bank_lag_s": g.bank_lag_s, "filter_time_constant_s": g.filter_time_constant_s,
+        "reach_tolerance_m": g.reach_tolerance_m, "heading_tolerance_deg": g.heading_tolerance_deg,
+        "wind_shear": g.wind_shear, "seed": g.seed,
+    })
+
+
+def default_guidance_config() -> GuidanceConfig:
+    """The guidance settings of the default scenario (the single source of the defaults)."""
+    from wires_msgs.scenario import load_scenario
+    return guidance_config(load_scenario())
