@@ -17,10 +17,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from wires_bringup.run_context import RunContext  # noqa: E402
+from wires_control.analysis.linearize import (along_flight, flight_from_recording,  # noqa: E402
+                                              plot_eigenvalues)
 from wires_msgs.recording import load_recording  # noqa: E402
 from wires_plant.frames import quat_to_euler  # noqa: E402
 
 ZOOM_WINDOW_S = 30.0
+EIGENVALUE_EVERY_S = 2.0     # [s] sampling of the along-flight linearization
 
 
 def _deg(values):
@@ -126,31 +130,11 @@ def plot_forces_moments(recording, vehicle, path):
     plot_panels(panels, path, "Aerodynamic forces and moments (body axes)", columns=3)
 
 
-def plot_eigenvalues(eigen, path):
-    """Design, ATF and time-varying closed-loop eigenvalues, longitudinal and lateral."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
-    for ax, channel in zip(axes, ("longitudinal", "lateral")):
-        data = eigen.get(channel, {})
-        for label, marker in (("closed_loop", "."), ("atf", "x"), ("ideal", "+")):
-            values = np.asarray(data.get(label, []), dtype=complex).ravel()
-            if values.size:
-                ax.plot(values.real, values.imag, marker, ls="none", ms=4 if marker == "." else 9,
-                        label=label.replace("_", " "))
-        ax.axvline(0.0, color="k", lw=0.8)
-        ax.set(xlabel="real [1/s]", ylabel="imag [rad/s]", title=f"{channel} eigenvalues")
-        ax.grid(True)
-        ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 def write_report(run_dir, out_dir=None):
     run_dir = Path(run_dir)
     out_dir = Path(out_dir) if out_dir else run_dir / "report"
     out_dir.mkdir(parents=True, exist_ok=True)
-    recording = load_recording(run_dir / "recording" if (run_dir / "recording").is_dir() else run_dir)
-    from wires_bringup.run_context import RunContext
+    recording = load_recording(run_dir / "bag" if (run_dir / "bag").is_dir() else run_dir)
     context = RunContext.from_recording(recording)
     figures = {}
     figures["ground_track.png"] = "Ground track, target and GA plans"
@@ -162,10 +146,12 @@ def write_report(run_dir, out_dir=None):
     plot_panels(panels, out_dir / "zoom.png", f"First {ZOOM_WINDOW_S:.0f} s", t_max=ZOOM_WINDOW_S)
     figures["forces_moments.png"] = "Aerodynamic forces and moments"
     plot_forces_moments(recording, context.vehicle, out_dir / "forces_moments.png")
-    eigen = context.eigenvalues(recording)
-    if eigen:
-        figures["eigenvalues.png"] = "Closed-loop eigenvalues along the flight"
-        plot_eigenvalues(eigen, out_dir / "eigenvalues.png")
+    if context.scenario.control.law == "hdi" and context.scenario.plant.model == "sixdof":
+        eigen = along_flight(flight_from_recording(recording), EIGENVALUE_EVERY_S)
+        plot_eigenvalues(eigen, out_dir)
+        for channel in ("longitudinal", "lateral"):
+            figures[f"linearize_{channel}.png"] = (f"{channel.capitalize()} closed-loop "
+                                                   "eigenvalues along the flight (5.3)")
     summary_path = run_dir / "summary.json"
     lines = ["# Post-flight report", ""]
     if summary_path.exists():

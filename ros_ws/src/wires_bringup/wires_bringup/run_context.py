@@ -2,10 +2,9 @@
 from dataclasses import dataclass
 import math
 
-import yaml
-
 from wires_bringup.summary import FlightGoal, target_north_east
-from wires_msgs.scenario import Scenario, scenario_from_dict
+from wires_msgs.recording import recorded_scenario
+from wires_msgs.scenario import Scenario
 from wires_plant.vehicle import VehicleParameters
 
 
@@ -38,17 +37,8 @@ class RunContext:
 
     @classmethod
     def from_recording(cls, recording) -> "RunContext":
-        name = recording.metadata.get("wires", {}).get("scenario_file")
-        text = recording.attachments.get(name) if name else None
-        if text is None:
-            raise ValueError("recording holds no scenario attachment: cannot interpret it")
-        return cls.from_scenario(scenario_from_dict(yaml.safe_load(text.decode("utf-8"))))
+        return cls.from_scenario(recorded_scenario(recording))
 
     @property
     def target_ne(self):
         return target_north_east(self.goal)
-
-    def eigenvalues(self, recording) -> dict:
-        """Design, ATF and closed-loop eigenvalues along the recorded flight (section 5.3)."""
-        from wires_control.analysis.linearize import eigenvalues_along_recording
-        return eigenvalues_along_recording(recording, self.scenario)

@@ -49,6 +49,17 @@ class Recording:
     attachments: dict = field(default_factory=dict)  # name -> bytes
 
 
+def recorded_scenario(recording: Recording):
+    """The scenario stored in the recording (the resolved text the run flew)."""
+    import yaml
+    from wires_msgs.scenario import scenario_from_dict
+    name = recording.metadata.get("wires", {}).get("scenario_file")
+    text = recording.attachments.get(name) if name else None
+    if text is None:
+        raise ValueError("recording holds no scenario attachment: cannot interpret it")
+    return scenario_from_dict(yaml.safe_load(text.decode("utf-8")))
+
+
 def _extract(key, msg):
     """(stamp_ns, {column: values}) of one decoded message."""
     if key == "clock":

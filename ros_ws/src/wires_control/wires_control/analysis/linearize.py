@@ -19,8 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wires_msgs.contract import SURFACE_NAMES
+from wires_plant.aero_database import AeroDatabase
 from wires_plant.airframe import AirframeOptions, AirPoint, airframe_derivative
+from wires_plant.atmosphere import G0, MAX_ALTITUDE_M, MIN_ALTITUDE_M, us1976
+from wires_plant.frames import quat_to_euler
 from wires_plant.surfaces import unmix
+from wires_plant.vehicle import VehicleParameters
 from wires_control.analysis import atf
 from wires_control.hdi import OUTPUT_INDICES, STATE_SCALE, AttitudeController
 from wires_control.pseudo_inputs import PIDPseudoInput
@@ -236,22 +241,51 @@ class Flight:
     air: list                         # N wires_plant.airframe.AirPoint
     commands: np.ndarray              # (N, 3) alpha, beta, bank commands [rad]
     surfaces: np.ndarray              # (N, 3) eL, eR, rudder positions [rad]
-    controller_config: dict           # mapping for AttitudeControllerConfig.from_mapping
+    controller_config: object         # AttitudeController, its config, or a mapping for it
     actuator: object = None           # wires_control.servo.SurfaceConfig of the flight's servos
 
 
-def load_flight(run_dir):
-    """Read a run folder (rosbag2 MCAP recording + scenario) into a Flight.
+def flight_from_recording(recording) -> Flight:
+    """A recorded 6-DOF flight (wires_msgs.recording.Recording) and its scenario as a Flight:
+    x1 from odometry (body rates, Euler roll and pitch) and air data (airspeed, alpha, beta),
+    the air point from the US-1976 atmosphere at the recorded altitude, the attitude commands
+    (the flown states' own outputs where no guidance ran), the servo states, and the
+    controller and servos the scenario configured."""
+    from wires_control.configure import attitude_controller_config, servo_bank
+    from wires_msgs.recording import recorded_scenario
+    scenario = recorded_scenario(recording)
+    vehicle = VehicleParameters.load(scenario.resolve_path(scenario.plant.vehicle_file))
+    db = AeroDatabase.load(scenario.resolve_path(scenario.plant.aero_database_dir))
+    odometry, air_data = recording.series["odometry"], recording.series["air_data"]
+    times = odometry.t
 
-    TO BE COMPLETED by the integration engineer once the recording format (wires_msgs recorder)
-    is final: x1 from odometry (body rates, Euler angles) and air data (airspeed, alpha, beta),
-    AirPoint from air data (density, speed of sound) and gravity, commands from
-    /wires/guidance/attitude_command, surfaces from /wires/actuators/surface_state, the
-    controller and servo settings from the scenario stored in the recording.
-    """
-    raise NotImplementedError(
-        f"linearize: reading the run folder {run_dir!r} is not implemented yet "
-        "(wires_control.analysis.linearize.load_flight); call closed_loop_eigenvalues with arrays")
+    def at(series, column):
+        return np.interp(times, series.t, series[column])
+
+    euler = np.array([quat_to_euler(q) for q in odometry["quaternion_wxyz"]])
+    states = np.column_stack([at(air_data, "airspeed"), at(air_data, "alpha"),
+                              at(air_data, "beta"), odometry["rates_body"], euler[:, 0],
+                              euler[:, 1]])
+    atmosphere = us1976(np.clip(at(air_data, "altitude"), MIN_ALTITUDE_M, MAX_ALTITUDE_M))
+    air = [AirPoint(float(rho), float(a), G0)
+           for rho, a in zip(atmosphere.density_kgm3, atmosphere.speed_of_sound_mps)]
+    command = recording.series.get("attitude_command")
+    commands = (np.column_stack([at(command, name) for name in ("alpha", "beta", "bank")])
+                if command is not None and len(command) else states[:, (1, 2, 6)])
+    servo = recording.series["surface_state"]
+    surfaces = np.column_stack([at(servo, name) for name in SURFACE_NAMES])
+    controller = AttitudeController(attitude_controller_config(scenario), vehicle, db)
+    return Flight(times, states, air, commands, surfaces, controller,
+                  servo_bank(scenario).configs[0])
+
+
+def load_flight(run_dir) -> Flight:
+    """The Flight of a run folder written by ./scripts/fly (its `bag/`) or of a bag folder."""
+    from pathlib import Path
+    from wires_msgs.recording import load_recording
+    run_dir = Path(run_dir)
+    return flight_from_recording(load_recording(run_dir / "bag" if (run_dir / "bag").is_dir()
+                                                else run_dir))
 
 
 def decimate(flight, every_s):
@@ -280,13 +314,20 @@ def register(subparsers):
     parser.set_defaults(func=run)
 
 
-def run(args):
-    flight = decimate(load_flight(args.run_dir), args.every_s)
-    subsystems = ("longitudinal", "lateral") + (("coupled",) if args.coupled else ())
-    result = closed_loop_eigenvalues(
+def along_flight(flight, every_s=1.0, ideal_actuators=False,
+                 subsystems=("longitudinal", "lateral")):
+    """closed_loop_eigenvalues of a Flight sampled about every `every_s` seconds."""
+    flight = decimate(flight, every_s)
+    return closed_loop_eigenvalues(
         flight.states_x1, flight.air, flight.controller_config, commands=flight.commands,
         surfaces=flight.surfaces, times=flight.times, subsystems=subsystems,
-        actuator=None if args.ideal_actuators else flight.actuator)
+        actuator=None if ideal_actuators else flight.actuator)
+
+
+def run(args):
+    subsystems = ("longitudinal", "lateral") + (("coupled",) if args.coupled else ())
+    result = along_flight(load_flight(args.run_dir), args.every_s, args.ideal_actuators,
+                          subsystems)
     if args.plot:
         plot_eigenvalues(result, args.plot)
     return to_json(result)
