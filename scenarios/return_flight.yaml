@@ -16,6 +16,7 @@ simulation:
 
 plant:
   model: sixdof                # sixdof (thesis appendix A) | short_period (TM-600 airframe)
+                               #   | chapter4 (thesis chapter-4 longitudinal model, calm air)
   vehicle_file: ""             # vehicle YAML ("" = shipped WIRES#015, table 5.4-3)
   aero_database_dir: ""        # aero CSV directory ("" = shipped representative database)
   integrator_substeps: 1       # [-] RK4 sub-steps per loop step, 1..1000
@@ -50,6 +51,7 @@ environment:
 
 control:
   law: hdi                     # hdi (hierarchical dynamic inversion) | sas (TM-600 pitch SAS)
+                               #   | hdi_longitudinal (chapter-4 single-input law (4.2-22))
   pseudo_input: pd             # pd (5.2-19) | pid (appendix D, with anti-windup)
   omega_hz: 1.0                # [Hz] attitude natural frequency of alpha, beta, bank (table 5.4-2)
   zeta: 0.7071067811865476     # [-] attitude damping, 1/sqrt(2) (table 5.4-2)
@@ -64,6 +66,8 @@ control:
                                #   the inversion falls back to damped least squares
   safe_bank_deg: 0.0           # [deg] bank held when the guidance command is stale (wings level)
   safe_alpha_deg: 5.0          # [deg] alpha held when the guidance command is stale
+  alpha_command_deg: null      # [deg] alpha command without a guidance node (a step from
+                               #   plant.initial.alpha_deg at t = 0); null = hold the safe command
   sas:                         # TM-600 pitch SAS u = K_q (q + T_q q_dot) (law: sas)
     gain_kq: 0.6               # [rad/(rad/s)] K_q
     lead_tq_s: 0.0             # [s] T_q

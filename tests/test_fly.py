@@ -1,7 +1,6 @@
 """The main job end to end: a shortened return flight through the whole node graph, its
 recording read back, the summary and the report; a short multi-process run; a bad scenario."""
 import json
-import math
 import subprocess
 import sys
 
@@ -26,7 +25,7 @@ def short_run(tmp_path_factory):
 
 def test_short_flight_is_recorded_and_summarized(short_run):
     out, summary = short_run
-    assert summary["terminated_reason"] == "duration"
+    assert summary["terminated_reason"] == "timeout"
     assert summary["flight_time_s"] == pytest.approx(SHORT_FLIGHT_S, abs=0.011)
     steps = round(SHORT_FLIGHT_S * 100) + 1
     with Reader(out / "bag") as reader:
@@ -63,7 +62,7 @@ def test_report_renders_from_the_recording(short_run):
 def test_short_flight_as_separate_processes(tmp_path):
     scenario = load_scenario(None, ["simulation.duration_s=3.0"])
     summary = fly(scenario, tmp_path, processes=True, progress=False, report=False)
-    assert summary["terminated_reason"] == "duration"
+    assert summary["terminated_reason"] == "timeout"
     assert summary["mode"] == "processes"
     assert summary["message_counts"][TOPICS["surface_state"].name] >= 300
 
@@ -78,4 +77,3 @@ def test_malformed_scenario_is_rejected_naming_the_field(tmp_path):
     assert result.returncode == 2
     assert "guidance.population" in result.stderr
     assert not (tmp_path / "run").exists()
-    assert math.isfinite(0.0)

@@ -73,8 +73,9 @@ class ProgressBar:
         self.bar.close()
 
 
-def fly(scenario, out_dir: Path, processes=False, progress=True, report=True) -> dict:
-    """Run the full graph on a loaded scenario; returns the summary written to summary.json."""
+def fly(scenario, out_dir: Path, processes=False, progress=True, report=True, events=()) -> dict:
+    """Run the full graph on a loaded scenario; returns the summary written to summary.json.
+    events: node kills/restarts of a processes run (wires_bringup.graph.NodeEvent)."""
     context = RunContext.from_scenario(scenario)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "scenario.yaml").write_text(scenario_text(scenario))
@@ -82,7 +83,7 @@ def fly(scenario, out_dir: Path, processes=False, progress=True, report=True) ->
     started = time.perf_counter()
     try:
         result = run_graph(scenario, nodes=NODE_NAMES, processes=processes, out_dir=out_dir,
-                           progress=bar)
+                           progress=bar, events=events)
     finally:
         bar.close()
     wall = result.wall_time_s or (time.perf_counter() - started)
@@ -123,7 +124,7 @@ def main(argv=None):
         print("fly: the run is INCOMPLETE: the recorder did not close its recording "
               "(read back from its last flushed chunk)", file=sys.stderr)
     print(f"fly: summary {out_dir / 'summary.json'}")
-    return 0 if not summary["terminated_reason"].startswith(("error", "diverged")) else 1
+    return 0 if summary["terminated_reason"] in ("ground", "timeout") else 1
 
 
 if __name__ == "__main__":

@@ -8,6 +8,11 @@ once every expected endpoint of the node set is discovered (WIRING), then the lo
 handshake drives the run; the run ends when the plant finishes (terminal altitude, duration,
 error) or `until` says so. Node processes are started one at a time, each after the previous
 one is discovered.
+A multi-process run can kill, stop and restart node processes mid-flight: `events` is a list
+of NodeEvent(time_s, action, node) (or plain tuples), applied when the plant's diagnostics first
+report a simulation time >= time_s (so their resolution is simulation.diagnostics_period_s);
+actions: "kill" (SIGKILL, a crash: no last diagnostics, an open recording stays unclosed),
+"stop" (SIGINT, a clean exit) and "start" (the same command line again, log appended).
 In-process runs use rclpy.experimental.EventsExecutor (executor="events", default) or the
 SingleThreadedExecutor (executor="single"). Separate processes run the packages' console
 scripts from the venv (`<prefix>/lib/<package>/<executable> --ros-args -p scenario_file:=...`).
@@ -70,6 +75,8 @@ class RunResult:
     mode: str                     # "in-process (EventsExecutor)" / "processes"
     diagnostics: dict = field(default_factory=dict)   # node -> last health values
     bag_dir: str = ""
+    events: list = field(default_factory=list)       # applied NodeEvents: dicts (processes)
+    alive_at_end: dict = field(default_factory=dict)  # node -> process running at the end
 
     @property
     def ok(self) -> bool:
@@ -82,6 +89,44 @@ class RunResult:
     @property
     def real_time_factor(self) -> float:
         return self.final_time_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
+
+
+EVENT_ACTIONS = ("kill", "stop", "start")
+
+
+@dataclass(frozen=True)
+class NodeEvent:
+    """Act on one node process when the plant reaches simulation time `time_s` [s]."""
+    time_s: float
+    action: str          # one of EVENT_ACTIONS
+    node: str
+
+
+def check_events(events, nodes) -> list:
+    """NodeEvents (from NodeEvent or (time_s, action, node) tuples) sorted by time; every event
+    must act on a running node (kill/stop) or a stopped one (start), never on the plant."""
+    parsed = sorted((e if isinstance(e, NodeEvent) else NodeEvent(*e) for e in events),
+                    key=lambda e: e.time_s)
+    running = set(nodes)
+    for event in parsed:
+        where = f"events: {event}"
+        if event.action not in EVENT_ACTIONS:
+            raise ValueError(f"{where}: action not one of {list(EVENT_ACTIONS)}")
+        if event.node not in nodes or event.node == "plant":
+            raise ValueError(f"{where}: node must be one of {[n for n in nodes if n != 'plant']}")
+        if not (isinstance(event.time_s, (int, float)) and event.time_s >= 0.0):
+            raise ValueError(f"{where}: time_s must be a number >= 0 s")
+        if event.action == "start":
+            if event.node in running:
+                raise ValueError(f"{where}: {event.node} is already running")
+            if event.node == "recorder":
+                raise ValueError(f"{where}: a restarted recorder would overwrite the bag")
+            running.add(event.node)
+        else:
+            if event.node not in running:
+                raise ValueError(f"{where}: {event.node} is not running")
+            running.discard(event.node)
+    return parsed
 
 
 class DomainLease:
@@ -328,7 +373,7 @@ class _Observer(Node):
         return counts
 
 
-def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir):
+def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir, events=()):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     until_s = _until_time(until)
@@ -342,12 +387,17 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
     processes, logs = {}, {}
     # the plant last, so that the others are up when it looks for its endpoints
     order = [n for n in nodes if n != "plant"] + ["plant"]
+    pending, applied = list(events), []
+
+    def launch(name):
+        logs[name] = open(log_dir / f"{name}.log", "a" if name in logs else "w")
+        processes[name] = subprocess.Popen(
+            node_command(name, scenario, nodes, bag_dir, extra), env=env,
+            stdout=logs[name], stderr=subprocess.STDOUT)
+
     try:
         for name in order:     # one at a time: each is discovered before the next starts
-            logs[name] = open(log_dir / f"{name}.log", "w")
-            processes[name] = subprocess.Popen(
-                node_command(name, scenario, nodes, bag_dir, extra), env=env,
-                stdout=logs[name], stderr=subprocess.STDOUT)
+            launch(name)
             _wait_discovered(observer, executor, name, processes[name])
         start = end = None
         last_progress = -1.0
@@ -358,11 +408,15 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
             if values and values.get("time_s", -1.0) > last_progress:
                 last_progress = values["time_s"]
                 start = start or time.perf_counter()
+                while pending and pending[0].time_s <= last_progress:
+                    applied.append(_apply_event(pending.pop(0), last_progress, processes,
+                                                logs, launch))
                 if progress is not None:
                     progress(values["time_s"], values.get("altitude_m", float("nan")), values)
                 if callable(until) and until(values["time_s"], values):
                     plant.send_signal(signal.SIGINT)
         end = time.perf_counter()
+        alive = {name: p.poll() is None for name, p in processes.items() if name != "plant"}
         _stop(processes, executor)
         drain_end = time.monotonic() + DRAIN_S
         while time.monotonic() < drain_end:
@@ -379,13 +433,39 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
             wall_time_s=(end - start) if start else 0.0,
             steps=int(final.get("step", 0)) if final else 0, domain_id=domain_id,
             mode="processes", diagnostics={**observer.health, "plant": final or {}},
-            bag_dir=str(bag_dir) if "recorder" in nodes else "")
+            bag_dir=str(bag_dir) if "recorder" in nodes else "", events=applied,
+            alive_at_end=alive)
     finally:
         _stop(processes, executor)
         for log in logs.values():
             log.close()
         observer.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def _apply_event(event, time_s, processes, logs, launch) -> dict:
+    """Kill, stop or start one node process; returns what was done (for RunResult.events)."""
+    record = {"time_s": time_s, "action": event.action, "node": event.node,
+              "requested_time_s": event.time_s}
+    process = processes[event.node]
+    logs[event.node].flush()
+    if event.action == "start":
+        logs[event.node].write(f"\n--- restarted by the harness at t = {time_s:.3f} s ---\n")
+        logs[event.node].flush()
+        launch(event.node)
+        record["pid"] = processes[event.node].pid
+        return record
+    record["pid"] = process.pid
+    if process.poll() is None:
+        process.send_signal(signal.SIGKILL if event.action == "kill" else signal.SIGINT)
+        try:
+            record["returncode"] = process.wait(timeout=STOP_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            record["returncode"] = process.wait()
+    else:
+        record["returncode"] = process.returncode     # it had already exited
+    return record
 
 
 def _wait_discovered(observer, executor, name, process):
@@ -416,16 +496,21 @@ def _stop(processes, executor):
 
 def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), processes=False,
               out_dir=None, progress=None, until=None, executor="events",
-              domain_id=None) -> RunResult:
+              domain_id=None, events=()) -> RunResult:
     """Run the node set on a scenario (a Scenario, a path, or None for the default).
 
     progress(time_s, altitude_m, values) is called about once per simulated second (values: the
     plant's diagnostics); `until` is a stop time [s] or a predicate until(time_s, values).
     out_dir holds the bag (`bag/`, when the recorder runs) and the node logs (processes).
+    events: NodeEvents (kill / stop / start a node process mid-flight), processes only.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     nodes = _check_nodes(nodes)
+    events = check_events(events, nodes)
+    if events and not processes:
+        raise ValueError("events: node processes can only be killed or restarted with "
+                         "processes=True")
     lease = DomainLease() if domain_id is None else None
     domain_id = lease.id if lease else int(domain_id)
     if out_dir is None and (processes or "recorder" in nodes):
@@ -435,7 +520,7 @@ def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), process
     try:
         if processes:
             return _run_processes(scenario, nodes, bag_dir, progress, until, domain_id,
-                                  base / "logs")
+                                  base / "logs", events)
         return _run_in_process(scenario, nodes, bag_dir, progress, until, executor, domain_id)
     finally:
         if lease:

@@ -114,12 +114,24 @@ def guidance_figures(recording):
                               "max": float(np.max(times)) if times.size else None}}
 
 
-def summarize(recording, goal: FlightGoal, terminated_reason: str, wall_time_s: float) -> dict:
+TERMINATION = {"terminal_altitude": "ground", "duration": "timeout"}
+
+
+def termination(plant_reason: str) -> str:
+    """The summary's terminated_reason (ground, timeout, diverged, error) of the plant's reason."""
+    head = plant_reason.split(":", 1)[0].strip()
+    if head in TERMINATION:
+        return TERMINATION[head]
+    return head if head in ("diverged", "error") else "error"
+
+
+def summarize(recording, goal: FlightGoal, plant_reason: str, wall_time_s: float) -> dict:
     odometry = recording.series.get("odometry")
     flight_time = float(odometry.t[-1] - odometry.t[0]) if odometry is not None and len(odometry) else 0.0
     replan_times = [stamp for stamp, _, _ in recording.plans]
     summary = {
-        "terminated_reason": terminated_reason,
+        "terminated_reason": termination(plant_reason),
+        "plant_reason": plant_reason,
         "recording_complete": recording.complete,
         "flight_time_s": flight_time,
         "wall_time_s": wall_time_s,

@@ -1,9 +1,12 @@
 """Core control objects of a scenario's `control` and `actuators` sections (no ROS)."""
 import math
 
+from wires_control.analysis.hdi_longitudinal import Experiment
 from wires_control.hdi import AttitudeControllerConfig
+from wires_control.hdi_longitudinal import LongitudinalHDI
 from wires_control.servo import ServoBank, SurfaceConfig
 from wires_msgs.contract import SURFACE_NAMES
+from wires_plant.longitudinal import LongitudinalModel
 
 
 def attitude_controller_config(scenario) -> AttitudeControllerConfig:
@@ -20,6 +23,38 @@ def attitude_controller_config(scenario) -> AttitudeControllerConfig:
         "pseudo_input": {"law": c.pseudo_input, "omega_hz": omega, "zeta": zeta,
                          "integrator_limit_deg_s": c.pid_integrator_limit_deg_s},
     })
+
+
+def _law_fields(control) -> dict:
+    """Experiment fields of the chapter-4 law: the alpha axis's omega/zeta, PD or PID, limits."""
+    axis = control.axes["alpha"]
+    return {"omega_att_hz": axis.omega_hz if axis.omega_hz is not None else control.omega_hz,
+            "zeta_att": axis.zeta if axis.zeta is not None else control.zeta,
+            "pid": control.pseudo_input == "pid", "command_limit_deg": control.command_limit_deg,
+            "integrator_limit_rad_s": math.radians(control.pid_integrator_limit_deg_s)}
+
+
+def longitudinal_hdi(scenario) -> LongitudinalHDI:
+    """The chapter-4 law (4.2-22) of a scenario's `control` section on the chapter-4 model
+    (tables 4.4-2..4.4-4), PD (4.2-23) or PID (D-47) pseudo-input of the alpha axis."""
+    return Experiment(**_law_fields(scenario.control)).law(LongitudinalModel())
+
+
+def longitudinal_experiment(scenario) -> Experiment:
+    """The chapter-4 experiment (table 4.4-1) a scenario flies: the law of `longitudinal_hdi`,
+    the alpha step plant.initial.alpha_deg -> control.alpha_command_deg at t = 0 and the servo
+    frequency and damping of the `actuators` section."""
+    c, a = scenario.control, scenario.actuators
+    if c.alpha_command_deg is None:
+        raise ValueError("control.alpha_command_deg: null; the chapter-4 experiment needs an "
+                         "alpha step command in [-30, 45] deg")
+    if a.model != "second_order":
+        raise ValueError(f"actuators.model: {a.model!r}; the chapter-4 experiment needs "
+                         "second_order (A-83-a)")
+    return Experiment(omega_act_hz=a.omega_hz, zeta_act=a.zeta,
+                      alpha_start_deg=scenario.plant.initial.alpha_deg,
+                      alpha_end_deg=c.alpha_command_deg, duration_s=scenario.simulation.duration_s,
+                      **_law_fields(c))
 
 
 def servo_bank(scenario) -> ServoBank:

@@ -1,21 +1,24 @@
 """Controller node: odometry, air data, accel and attitude command -> surface command.
 
-Law `hdi`: the three-axis HDI AttitudeController (wires_control.hdi). Law `sas`: the TM-600 pitch
-SAS u = K_q (q + T_q q_dot) on the elevons (wires_control.sas), lateral surfaces at zero.
+Law `hdi`: the three-axis HDI AttitudeController (wires_control.hdi). Law `hdi_longitudinal`:
+the chapter-4 single-input law (4.2-22) on the alpha command (wires_control.hdi_longitudinal),
+delta_e on both elevons. Law `sas`: the TM-600 pitch SAS u = K_q (q + T_q q_dot) on the elevons
+(wires_control.sas). The longitudinal laws keep the rudder and differential elevon at zero.
 
 Lockstep (docs/DESIGN.md section 4): computes once it holds odometry, air data, accel and (when
 a guidance node is in the graph, `wait_for_guidance`) the attitude command all stamped t_k, and
 publishes the surface command stamped t_k; a repeated stamp re-sends the cached command. Real
-time: computes on every odometry with the latest inputs. Without a fresh attitude command
-(older than simulation.stale_after_s, or no guidance node) it holds the safe command: wings
-level at control.safe_alpha_deg.
+time: computes on every odometry with the latest inputs. Before any attitude command arrives
+it holds control.alpha_command_deg (wings level) when the scenario gives one (a step command
+for runs without guidance); otherwise, and whenever the attitude command is older than
+simulation.stale_after_s, it holds the safe command: wings level at control.safe_alpha_deg.
 """
 import functools
 import math
 
 import numpy as np
 
-from wires_control.configure import attitude_controller_config
+from wires_control.configure import attitude_controller_config, longitudinal_hdi
 from wires_control.hdi import AttitudeController, limit_surfaces
 from wires_control.sas import PitchSAS
 from wires_msgs.contract import (SURFACE_NAMES, decode_accel, decode_named_values,
@@ -25,6 +28,7 @@ from wires_plant.aero_database import AeroDatabase
 from wires_plant.airframe import AirPoint
 from wires_plant.atmosphere import G0
 from wires_plant.frames import quat_to_euler
+from wires_plant.surfaces import mix
 from wires_plant.vehicle import VehicleParameters
 
 # air_data position[] indices (contract AIR_DATA_NAMES)
@@ -47,6 +51,8 @@ class ControllerNode(WiresNode):
         self.limit = math.radians(c.command_limit_deg)
         self.safe_command = np.array([math.radians(c.safe_alpha_deg), 0.0,
                                       math.radians(c.safe_bank_deg)])
+        self.step_command = (None if c.alpha_command_deg is None else np.array(
+            [math.radians(c.alpha_command_deg), 0.0, math.radians(c.safe_bank_deg)]))
         if self.law == "hdi":
             vehicle = VehicleParameters.load(self.scenario.resolve_path(
                 self.scenario.plant.vehicle_file))
@@ -54,6 +60,9 @@ class ControllerNode(WiresNode):
                 self.scenario.plant.aero_database_dir))
             self.controller = AttitudeController(attitude_controller_config(self.scenario),
                                                  vehicle, db)
+        elif self.law == "hdi_longitudinal":
+            self.longitudinal = longitudinal_hdi(self.scenario)
+            self._surfaces = np.zeros(len(SURFACE_NAMES))
         else:
             self.sas = PitchSAS(c.sas.gain_kq, c.sas.lead_tq_s)
         self._x1 = np.zeros(8)
@@ -95,6 +104,8 @@ class ControllerNode(WiresNode):
     def _attitude_command(self, stamp) -> np.ndarray:
         if self.wait_for_guidance:
             return self.command.value.position
+        if self.command.value is None and self.step_command is not None:
+            return self.step_command
         if self.command.value is None or self.command.is_stale(stamp):
             self._counts["safe_command_steps"] += 1
             return self.safe_command
@@ -102,7 +113,9 @@ class ControllerNode(WiresNode):
 
     def _compute(self, stamp):
         odometry, air = self.odometry.value, self.air_data.value.position
-        if self.law == "hdi":
+        if self.law == "hdi_longitudinal":
+            surfaces = self._longitudinal_surfaces(stamp, odometry, air)
+        elif self.law == "hdi":
             roll, pitch, _ = quat_to_euler(odometry.quaternion_wxyz)
             x1 = self._x1
             x1[0:3] = air[AIRSPEED], air[ALPHA], air[BETA]
@@ -125,6 +138,21 @@ class ControllerNode(WiresNode):
         self._answered = (stamp, msg)
         self._counts["steps"] += 1
         self.advance(stamp)
+
+    def _longitudinal_surfaces(self, stamp, odometry, air) -> np.ndarray:
+        """delta_e of (4.2-22) at x1 = [Vc, alpha, Q, Theta] on both elevons; a singular
+        inversion holds the previous surfaces (counted in singular_steps)."""
+        x1 = (air[AIRSPEED], air[ALPHA], odometry.rates_body[1],
+              quat_to_euler(odometry.quaternion_wxyz)[1])
+        law = self.longitudinal
+        try:
+            elevator = law.step(self.dt, x1, self._attitude_command(stamp)[0])
+        except ValueError:
+            self._counts["singular_steps"] += 1
+            return self._surfaces
+        self._counts["saturated_steps"] += int(abs(elevator) >= law.command_limit)
+        self._surfaces = mix(0.0, elevator, 0.0)
+        return self._surfaces
 
     def diagnostic_values(self) -> dict:
         values = dict(self._counts)

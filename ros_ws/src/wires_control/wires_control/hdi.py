@@ -18,9 +18,10 @@ import math
 
 import numpy as np
 import yaml
+from numba import njit
 
 from wires_plant.aero_database import AeroDatabase
-from wires_plant.airframe import AirframeOptions, airframe_derivative
+from wires_plant.airframe import AirframeOptions, airframe_rates
 from wires_plant.surfaces import mix, unmix
 from wires_plant.vehicle import VehicleParameters
 from wires_control.pseudo_inputs import PDPseudoInput, PIDPseudoInput
@@ -85,6 +86,78 @@ def relative_degree_two_terms(derivative, x, n_inputs, output_indices=OUTPUT_IND
     return terms
 
 
+@njit(cache=True)
+def _airframe_terms_kernel(x, density, speed_of_sound, gravity, geometry, inertia, inverse,
+                           alpha_grid, mach_grid, by_cell, use_cl_de, use_cd_de, use_cl_q,
+                           state_scale, step, y_dot, drift, decoupling, feedthrough, clamps):
+    """relative_degree_two_terms of the airframe model (airframe_rates) with the outputs
+    OUTPUT_INDICES and the feedthrough neglected, compiled: the same evaluations and central
+    differences (test_hdi checks kernel == Python to 1e-9). Returns False if not finite."""
+    n, m = x.shape[0], 3
+    f0, rate, point = np.empty(n), np.empty(n), np.empty(n)
+    g = np.empty((n, m))
+
+    def rates(state, da, de, dr, out):
+        airframe_rates(state, da, de, dr, density, speed_of_sound, gravity, geometry, inertia,
+                       inverse, alpha_grid, mach_grid, by_cell, use_cl_de, use_cd_de, use_cl_q,
+                       out, clamps)
+
+    rates(x, 0.0, 0.0, 0.0, f0)
+    for i in range(m):
+        rates(x, 1.0 if i == 0 else 0.0, 1.0 if i == 1 else 0.0, 1.0 if i == 2 else 0.0, rate)
+        for k in range(n):
+            g[k, i] = rate[k] - f0[k]
+    for j in range(3):
+        feedthrough[j, :] = g[OUTPUT_INDICES[j], :]
+        g[OUTPUT_INDICES[j], :] = 0.0                   # feedthrough neglected (5.2-6)
+    for column in range(m + 1):                         # along f, then along each column of G
+        direction = f0 if column == 0 else g[:, column - 1]
+        norm = 0.0
+        for k in range(n):
+            norm += (direction[k] / state_scale[k]) ** 2
+        norm = math.sqrt(norm)
+        target = drift if column == 0 else decoupling[:, column - 1]
+        if norm == 0.0:
+            target[:] = 0.0
+            continue
+        tau = step / norm
+        for k in range(n):
+            point[k] = x[k] + tau * direction[k]
+        rates(point, 0.0, 0.0, 0.0, rate)
+        for j in range(3):
+            target[j] = rate[OUTPUT_INDICES[j]]
+        for k in range(n):
+            point[k] = x[k] - tau * direction[k]
+        rates(point, 0.0, 0.0, 0.0, rate)
+        for j in range(3):
+            target[j] = (target[j] - rate[OUTPUT_INDICES[j]]) / (2.0 * tau)
+    for j in range(3):
+        y_dot[j] = f0[OUTPUT_INDICES[j]]
+    for value in (y_dot, drift, decoupling.ravel()):
+        for item in value:
+            if not math.isfinite(item):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _solve_guarded_kernel(matrix, rhs, max_condition_number, out):
+    """Compiled solve_guarded: out = x; returns (condition_number, fallback_used)."""
+    u, sigma, vt = np.linalg.svd(matrix)
+    sigma_max = sigma[0]
+    condition = math.inf if sigma[-1] == 0.0 else sigma_max / sigma[-1]
+    if condition <= max_condition_number:
+        out[:] = np.linalg.solve(matrix, rhs)
+        return condition, False
+    damping = sigma_max / max_condition_number
+    projected = u.T @ rhs
+    for i in range(sigma.shape[0]):
+        den = sigma[i] ** 2 + damping ** 2
+        projected[i] *= sigma[i] / den if den > 0.0 else 0.0
+    out[:] = vt.T @ projected
+    return condition, True
+
+
 def solve_guarded(matrix, rhs, max_condition_number):
     """x with matrix @ x = rhs; damped least squares where cond(matrix) > max_condition_number.
 
@@ -93,15 +166,11 @@ def solve_guarded(matrix, rhs, max_condition_number):
     others smoothly (Tikhonov damping lambda = sigma_max / max_condition_number); a zero matrix
     gives x = 0.
     """
-    u, sigma, vt = np.linalg.svd(matrix)
-    sigma_max = sigma[0]
-    condition = math.inf if sigma[-1] == 0.0 else float(sigma_max / sigma[-1])
-    if condition <= max_condition_number:
-        return np.linalg.solve(matrix, rhs), condition, False
-    damping = sigma_max / max_condition_number
-    gains = np.divide(sigma, sigma ** 2 + damping ** 2, out=np.zeros_like(sigma),
-                      where=(sigma ** 2 + damping ** 2) > 0.0)
-    return vt.T @ (gains * (u.T @ rhs)), condition, True
+    matrix = np.ascontiguousarray(matrix, dtype=float)
+    rhs = np.ascontiguousarray(rhs, dtype=float)
+    out = np.empty(matrix.shape[1])
+    condition, fallback = _solve_guarded_kernel(matrix, rhs, float(max_condition_number), out)
+    return out, float(condition), bool(fallback)
 
 
 def limit_surfaces(delta_ade, limit):
@@ -199,10 +268,24 @@ class AttitudeController:
         self.pseudo_input.reset()
 
     def inversion_terms(self, x1, air):
-        """Lie derivatives of y1 at x1 under the inversion model (5.2-7, 5.2-14, 5.2-18)."""
-        def derivative(x, controls_ade):
-            return airframe_derivative(x, controls_ade, air, self.vehicle, self.db, self.options)
-        return relative_degree_two_terms(derivative, x1, 3)
+        """Lie derivatives of y1 at x1 under the inversion model (5.2-7, 5.2-14, 5.2-18): those of
+        relative_degree_two_terms on airframe_derivative, computed by the compiled kernel."""
+        x1 = np.ascontiguousarray(x1, dtype=float)
+        y_dot, drift = np.empty(3), np.empty(3)
+        decoupling, feedthrough = np.empty((3, 3)), np.empty((3, 3))
+        vehicle, db = self.vehicle, self.db
+        clamps = db._clamps
+        finite = _airframe_terms_kernel(
+            x1, float(air.density), float(air.speed_of_sound), float(air.gravity),
+            vehicle.kernel_geometry, vehicle.inertia_kgm2, vehicle.inertia_inverse,
+            *db.kernel_tables, *self.options.flags, STATE_SCALE, DIFFERENCE_STEP, y_dot, drift,
+            decoupling, feedthrough, clamps)
+        if clamps.any():
+            db.add_clamps(clamps)
+        if not finite:
+            raise ValueError(f"x1: the inversion model is not finite at this state ({x1.tolist()})")
+        return InversionTerms(y=x1[list(OUTPUT_INDICES)], y_dot=y_dot, drift=drift,
+                              decoupling=decoupling, feedthrough=feedthrough)
 
     def law(self, x1, air, command, integral=None):
         """Unlimited y2_com = [da, de, dr] of (5.2-16); the pseudo-input at the current (or the

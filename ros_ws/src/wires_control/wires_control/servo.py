@@ -137,11 +137,10 @@ class ServoBank:
         if len(set(self.names)) != len(self.names):
             raise ValueError(f"configs: surface names must be unique, got {self.names}")
         n = len(self.configs)
-        self._command_limit = np.array([c.command_limit_rad for c in self.configs])
         self._travel = np.array([c.travel_limit_rad for c in self.configs])
-        self._rate_limit = np.array([c.rate_limit_rps for c in self.configs])
-        self._first_order = np.array([c.order == 1 for c in self.configs])
-        self._time_constant = np.array([c.time_constant_s for c in self.configs])
+        self._surface_limits = tuple((c.command_limit_rad, c.travel_limit_rad, c.rate_limit_rps,
+                                      c.order == 1, c.time_constant_s) for c in self.configs)
+        self._command_limits = tuple(c.command_limit_rad for c in self.configs)
         self._discrete = {}
         self._failures = [None] * n
         self._stuck_at = np.full(n, np.nan)
@@ -199,31 +198,36 @@ class ServoBank:
         """Advance by dt under the held command [rad]; returns (position, rate) at t + dt."""
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be finite and > 0 s, got {dt}")
-        u = np.clip(self._vector("command", command), -self._command_limit, self._command_limit)
+        u = self._command_values(command)
         stuck = self._apply_failures(u)
-        phi, gamma = self._matrices(dt)
-        old = self._position
-        state = np.stack([old, self._rate], axis=1)            # [delta, delta_dot] per surface
-        new = np.einsum("nij,nj->ni", phi, state) + gamma * u[:, None]
-        position = new[:, 0]
-        rate = np.where(self._first_order, (u - position) / self._time_constant, new[:, 1])
-        # limits after the exact linear step
-        step_limit = self._rate_limit * dt
-        position = old + np.clip(position - old, -step_limit, step_limit)
-        rate = np.clip(rate, -self._rate_limit, self._rate_limit)
-        at_stop = np.abs(position) >= self._travel
-        position = np.clip(position, -self._travel, self._travel)
-        rate = np.where(at_stop & (rate * position > 0.0), 0.0, rate)
-        position = np.where(stuck, self._stuck_at, position)
-        rate = np.where(stuck, 0.0, rate)
-        self._position, self._rate = position, rate
+        positions, rates = [], []
+        for i, (phi00, phi01, phi10, phi11, gamma0, gamma1) in enumerate(self._matrices(dt)):
+            command_limit, travel, rate_limit, first_order, time_constant = self._surface_limits[i]
+            ui = u[i]
+            old, old_rate = float(self._position[i]), float(self._rate[i])
+            position = phi00 * old + phi01 * old_rate + gamma0 * ui          # exact linear step
+            rate = (ui - position) / time_constant if first_order else \
+                phi10 * old + phi11 * old_rate + gamma1 * ui
+            # limits after the exact linear step
+            step_limit = rate_limit * dt
+            position = old + min(max(position - old, -step_limit), step_limit)
+            rate = min(max(rate, -rate_limit), rate_limit)
+            at_stop = abs(position) >= travel
+            position = min(max(position, -travel), travel)
+            if at_stop and rate * position > 0.0:
+                rate = 0.0
+            if stuck[i]:
+                position, rate = float(self._stuck_at[i]), 0.0
+            positions.append(position)
+            rates.append(rate)
+        self._position, self._rate = np.array(positions), np.array(rates)
         self._time += dt
-        return position.copy(), rate.copy()
+        return self._position.copy(), self._rate.copy()
 
     # --- internals ----------------------------------------------------------------------
     def _apply_failures(self, u):
-        """Modify u in place for active failures; returns the mask of stuck surfaces."""
-        stuck = np.zeros(len(self.configs), dtype=bool)
+        """Modify u (list) in place for active failures; returns the stuck flags (list)."""
+        stuck = [False] * len(self.configs)
         for i, failure in enumerate(self._failures):
             if failure is None or self._time < failure.start_time_s - 1e-12:
                 continue
@@ -232,23 +236,35 @@ class ServoBank:
                     self._stuck_at[i] = self._position[i]
                 stuck[i] = True
             elif failure.mode == "hard_over":
-                u[i] = failure.direction * self._travel[i]
+                u[i] = failure.direction * float(self._travel[i])
             else:
                 u[i] = 0.0
         return stuck
 
     def _matrices(self, dt):
-        """Per-surface 2x2 Phi and 2-vector Gamma (first order padded), cached per dt."""
+        """Per surface (Phi00, Phi01, Phi10, Phi11, Gamma0, Gamma1) floats (first order padded
+        with zeros), cached per dt."""
         key = round(dt * 1e12)
         if key not in self._discrete:
-            n = len(self.configs)
-            phi, gamma = np.zeros((n, 2, 2)), np.zeros((n, 2))
-            for i, config in enumerate(self.configs):
+            rows = []
+            for config in self.configs:
                 p, g = exact_discretization(*config.continuous_matrices(), dt)
+                phi, gamma = np.zeros((2, 2)), np.zeros(2)
                 size = p.shape[0]
-                phi[i, :size, :size], gamma[i, :size] = p, g
-            self._discrete[key] = (phi, gamma)
+                phi[:size, :size], gamma[:size] = p, g
+                rows.append(tuple(phi.ravel().tolist()) + tuple(gamma.tolist()))
+            self._discrete[key] = tuple(rows)
         return self._discrete[key]
+
+    def _command_values(self, command):
+        """The command as floats clipped to +-command_limit (validated as _vector)."""
+        try:
+            values = [float(v) for v in command]
+        except (TypeError, ValueError):
+            values = None
+        if values is None or len(values) != len(self.configs) or not all(map(math.isfinite, values)):
+            values = self._vector("command", command).tolist()
+        return [min(max(v, -limit), limit) for v, limit in zip(values, self._command_limits)]
 
     def _vector(self, name, value):
         array = np.broadcast_to(np.asarray(value, dtype=float), (len(self.configs),)).copy() \

@@ -2,9 +2,11 @@
 sim-time diagnostics and the scenario parameter.
 
 A subscription created with `subscribe(key, decode, callback)` never lets an exception out of the
-callback: a ContractError, a stamp older than the last accepted one, or a stamp too far beyond
-the node's sim time is counted per input with the last reason, and the input keeps its last good
-value. A message with the same stamp as the last accepted one is a retransmission (lockstep
+callback: a ContractError, a negative stamp, a stamp older than the last accepted one, or a stamp
+more than FUTURE_TOLERANCE_S beyond the node's sim time (the last `advance`, else the newest stamp
+it accepted on any input) is counted per input with the last reason (diagnostics
+`<input>.rejected`, `<input>.last_reject_reason`), and the input keeps its last good value. A
+fresh node (a restart mid-flight) has no sim time yet and takes the stamp of its first message. A message with the same stamp as the last accepted one is a retransmission (lockstep
 retry): counted as a duplicate and passed to `on_duplicate`, so the node can re-send its cached
 answer.
 An exception raised by the node's own callback is a fault: logged, reported as an error in the
@@ -35,6 +37,7 @@ from wires_msgs.timebase import seconds_to_ns, step_ns
 FUTURE_TOLERANCE_S = 1.0
 SPIN_SLICE_S = 0.1        # standalone: wall period of the stop checks
 FINAL_FLUSH_S = 0.2       # standalone: wall time for the last diagnostics to go out
+REJECT_LOG_PERIOD_S = 5.0  # wall period of the (throttled) rejection warnings in the log
 
 
 def stamp_of(data) -> int:
@@ -102,6 +105,7 @@ class WiresNode(Node):
         self._next_diag_ns = 0
         self._stale_after_ns = seconds_to_ns(scenario.simulation.stale_after_s)
         self._future_ns = seconds_to_ns(FUTURE_TOLERANCE_S)
+        self._newest_ns = None                   # newest stamp accepted on any input
         if self.DIAGNOSTICS_KEY:
             self.publisher(self.DIAGNOSTICS_KEY)
 
@@ -134,15 +138,19 @@ class WiresNode(Node):
                 value = decode(msg)
                 stamp = stamp_of(value)
             except (ContractError, ValueError, TypeError, AttributeError) as error:
-                state.reject(str(error))
+                self._reject(state, str(error))
+                return
+            if stamp < 0:
+                self._reject(state, f"stamp {stamp} ns before the simulation start")
                 return
             if state.stamp_ns is not None and stamp < state.stamp_ns:
-                state.reject(f"stamp {stamp} ns older than the last accepted {state.stamp_ns}")
+                self._reject(state, f"stamp {stamp} ns older than the last accepted "
+                                    f"{state.stamp_ns}")
                 return
-            reference = self.now_ns if self.now_ns is not None else state.stamp_ns
+            reference = self.now_ns if self.now_ns is not None else self._newest_ns
             if reference is not None and stamp > reference + self._future_ns:
-                state.reject(f"stamp {stamp} ns more than {FUTURE_TOLERANCE_S} s beyond "
-                             f"the sim time {reference}")
+                self._reject(state, f"stamp {stamp} ns more than {FUTURE_TOLERANCE_S} s beyond "
+                                    f"the sim time {reference}")
                 return
             if stamp == state.stamp_ns:
                 state.duplicates += 1
@@ -151,11 +159,18 @@ class WiresNode(Node):
                 return
             state.received += 1
             state.value, state.stamp_ns = value, stamp
+            if self._newest_ns is None or stamp > self._newest_ns:
+                self._newest_ns = stamp
             if callback is not None:
                 self._guarded(callback, value)
 
         self.create_subscription(topic.msg_type, topic.name, receive, qos_profile(topic))
         return state
+
+    def _reject(self, state: InputState, reason: str):
+        state.reject(reason)
+        self.get_logger().warning(f"{state.key} rejected: {reason}",
+                                  throttle_duration_sec=REJECT_LOG_PERIOD_S)
 
     def _guarded(self, function, *args):
         try:

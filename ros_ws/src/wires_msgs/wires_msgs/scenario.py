@@ -148,7 +148,7 @@ SCHEMA = {
         "seed": Number("-", 0, 2**32 - 1, integer=True),
     },
     "plant": {
-        "model": Choice(("sixdof", "short_period")),
+        "model": Choice(("sixdof", "short_period", "chapter4")),
         "vehicle_file": Text(),
         "aero_database_dir": Text(),
         "integrator_substeps": Number("-", 1, 1000, integer=True),
@@ -188,7 +188,7 @@ SCHEMA = {
         },
     },
     "control": {
-        "law": Choice(("hdi", "sas")),
+        "law": Choice(("hdi", "sas", "hdi_longitudinal")),
         "pseudo_input": Choice(("pd", "pid")),
         "omega_hz": _positive("Hz", 50.0),
         "zeta": _ZETA,
@@ -201,6 +201,7 @@ SCHEMA = {
         "singularity_condition_max": Number("-", 1.0, 1e16, open_low=True),
         "safe_bank_deg": _deg(-90.0, 90.0),
         "safe_alpha_deg": _deg(-30.0, 45.0),
+        "alpha_command_deg": _deg(-30.0, 45.0, nullable=True),
         "sas": {
             "gain_kq": Number("rad/(rad/s)", -100.0, 100.0),
             "lead_tq_s": Number("s", 0.0, 100.0),

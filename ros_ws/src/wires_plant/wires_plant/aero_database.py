@@ -12,12 +12,12 @@ b R/2V, cbar alphadot/2V; delta_a in the thesis convention (5.4-1), delta_a = (e
 static CL, CD, Cm; elevator CL_de, CD_de (of |delta_e|, A-47-b), Cm_de; pitch rate CL_q, Cm_q,
 Cm_alphadot; side force Cy_beta, Cy_da, Cy_dr, Cy_p, Cy_r; roll Cl_*; yaw Cn_* (same suffixes).
 """
-import bisect
 import dataclasses
 import pathlib
 
 import numpy as np
 import yaml
+from numba import njit
 from numpy.polynomial import polynomial as npoly
 
 DATA_DIR = pathlib.Path(__file__).resolve().parent / "data"
@@ -59,6 +59,44 @@ _CL, _CD = COEFFICIENT_NAMES.index("CL"), COEFFICIENT_NAMES.index("CD")
 _TRIM_ROWS = [COEFFICIENT_NAMES.index(name) for name in ("CL", "CD", "Cm", "CL_de", "CD_de", "Cm_de")]
 
 
+CLAMP_KEYS = ("alpha_low", "alpha_high", "mach_low", "mach_high")   # order of the kernels' counts
+
+
+@njit(cache=True)
+def _cell(grid, x, clamps, low):
+    """Cell index and fraction of x on the breakpoints `grid`, clamped; clamps[low] (below) or
+    clamps[low + 1] (above) counts a clamp."""
+    last = grid.shape[0] - 1
+    if x <= grid[0]:
+        if x < grid[0]:
+            clamps[low] += 1
+        return 0, 0.0
+    if x >= grid[last]:
+        if x > grid[last]:
+            clamps[low + 1] += 1
+        return last - 1, 1.0
+    i = np.searchsorted(grid, x, side="right") - 1
+    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+
+
+@njit(cache=True)
+def interpolate_coefficients(alpha_grid, mach_grid, by_cell, alpha, mach, out, clamps):
+    """All coefficients at (alpha [rad], Mach) into out (COEFFICIENT_NAMES order): linear in
+    alpha and Mach, clamped at the edges; clamps[4] (CLAMP_KEYS order) counts the clamps.
+    by_cell[alpha, mach, coefficient]; the compiled single source of the table look-up."""
+    i, fa = _cell(alpha_grid, alpha, clamps, 0)
+    if mach_grid.shape[0] == 1:
+        for k in range(out.shape[0]):
+            row0, row1 = by_cell[i, 0, k], by_cell[i + 1, 0, k]
+            out[k] = row0 + fa * (row1 - row0)
+        return
+    j, fm = _cell(mach_grid, mach, clamps, 2)
+    for k in range(out.shape[0]):
+        row0 = by_cell[i, j, k] + fm * (by_cell[i, j + 1, k] - by_cell[i, j, k])
+        row1 = by_cell[i + 1, j, k] + fm * (by_cell[i + 1, j + 1, k] - by_cell[i + 1, j, k])
+        out[k] = row0 + fa * (row1 - row0)
+
+
 def _read_table(path):
     """(alpha_deg, mach, values[alpha, mach]) of one CSV file."""
     lines = [line.strip() for line in path.read_text().splitlines()]
@@ -85,8 +123,8 @@ class AeroDatabase:
 
     def __init__(self, alpha_rad, mach, values, name="custom"):
         """values[coefficient, alpha, mach] in the order of COEFFICIENT_NAMES."""
-        self.alpha_rad = np.asarray(alpha_rad, dtype=float)
-        self.mach = np.asarray(mach, dtype=float)
+        self.alpha_rad = np.ascontiguousarray(alpha_rad, dtype=float)
+        self.mach = np.ascontiguousarray(mach, dtype=float)
         _check_grid("alpha", self.alpha_rad, 2)
         _check_grid("mach", self.mach, 1)
         self.values = np.asarray(values, dtype=float)
@@ -95,10 +133,9 @@ class AeroDatabase:
             raise ValueError(f"values must have shape {expected}, got {self.values.shape}")
         self.name = name
         self.clamp_counts = {"alpha_low": 0, "alpha_high": 0, "mach_low": 0, "mach_high": 0}
-        # scalar fast path: breakpoints as lists (bisect), values as [alpha, mach, coef] rows
-        self._alpha_list = self.alpha_rad.tolist()
-        self._mach_list = self.mach.tolist()
+        # scalar fast path (compiled): values as [alpha, mach, coefficient] rows
         self._by_cell = np.ascontiguousarray(np.moveaxis(self.values, 0, -1))
+        self._clamps = np.zeros(len(CLAMP_KEYS), dtype=np.int64)
         self._lift_drag = self.values[[_CL, _CD]]
         self._trim = self.values[_TRIM_ROWS]
 
@@ -174,32 +211,29 @@ class AeroDatabase:
             raise ValueError("coefficients takes scalar alpha_rad and mach (use lift_drag for arrays)")
         return AeroCoefficients(*self.coefficient_vector(float(alpha), float(mach)).tolist())
 
-    def _scalar_weights(self, grid, x, low_key, high_key):
-        """Cell index and fraction of a float x on a breakpoint list, clamped; counts clamps."""
-        if x <= grid[0]:
-            if x < grid[0]:
-                self.clamp_counts[low_key] += 1
-            return 0, 0.0
-        if x >= grid[-1]:
-            if x > grid[-1]:
-                self.clamp_counts[high_key] += 1
-            return len(grid) - 2, 1.0
-        i = bisect.bisect_right(grid, x) - 1
-        return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+    @property
+    def kernel_tables(self):
+        """(alpha breakpoints [rad], Mach breakpoints, values[alpha, mach, coefficient]) for the
+        compiled models (interpolate_coefficients)."""
+        return self.alpha_rad, self.mach, self._by_cell
+
+    def add_clamps(self, clamps):
+        """Add a compiled model's clamp counts (CLAMP_KEYS order) to clamp_counts and zero them."""
+        for key, count in zip(CLAMP_KEYS, clamps.tolist()):
+            self.clamp_counts[key] += count
+        clamps[:] = 0
 
     def coefficient_vector(self, alpha_rad, mach):
         """All coefficients at a float (alpha [rad], Mach) as an array in COEFFICIENT_NAMES order.
 
         Fast path for the integrators (inputs are not validated)."""
-        i, fa = self._scalar_weights(self._alpha_list, alpha_rad, "alpha_low", "alpha_high")
-        cell = self._by_cell
-        if len(self._mach_list) == 1:
-            row0, row1 = cell[i, 0], cell[i + 1, 0]
-        else:
-            j, fm = self._scalar_weights(self._mach_list, mach, "mach_low", "mach_high")
-            row0 = cell[i, j] + fm * (cell[i, j + 1] - cell[i, j])
-            row1 = cell[i + 1, j] + fm * (cell[i + 1, j + 1] - cell[i + 1, j])
-        return row0 + fa * (row1 - row0)
+        out = np.empty(len(COEFFICIENT_NAMES))
+        clamps = self._clamps
+        interpolate_coefficients(self.alpha_rad, self.mach, self._by_cell, float(alpha_rad),
+                                 float(mach), out, clamps)
+        if clamps.any():
+            self.add_clamps(clamps)
+        return out
 
     def _interpolate(self, table, alpha_rad, mach):
         """Rows of `table[row, alpha, mach]` at broadcastable alpha [rad] and Mach arrays."""

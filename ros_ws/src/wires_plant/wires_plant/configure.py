@@ -3,8 +3,11 @@ import math
 
 from wires_plant.aero_database import AeroDatabase
 from wires_plant.environment import Environment
+from wires_plant.longitudinal import LongitudinalModel
+from wires_plant.longitudinal_plant import LongitudinalPlant
 from wires_plant.short_period import ShortPeriodPlant
 from wires_plant.sixdof import InitialCondition, SixDofPlant
+from wires_plant.trim import chapter4_environment, chapter4_trim
 from wires_plant.vehicle import VehicleParameters
 
 
@@ -19,10 +22,43 @@ def initial_condition(scenario) -> InitialCondition:
                                                    i.yaw_rate_dps)))
 
 
-def build_plant(scenario):
-    """(plant, environment) of a scenario's `plant` and `environment` sections: the 6-DOF plant
-    or the TM-600 short-period airframe (Table 1 derivatives, at plant.initial.altitude_m)."""
+def _check_calm(environment):
+    """The chapter-4 model has no wind input: refuse a scenario that asks for wind."""
+    if environment.wind.profile != "calm" and environment.wind.scale != 0.0:
+        raise ValueError("environment.wind: plant.model chapter4 has no wind input; "
+                         "set profile calm (or scale 0)")
+    if environment.gusts or environment.turbulence.enabled:
+        raise ValueError("environment.gusts / environment.turbulence: plant.model chapter4 has no "
+                         "wind input; set gusts [] and turbulence.enabled false")
+
+
+def chapter4_plant(scenario) -> LongitudinalPlant:
+    """The chapter-4 longitudinal plant (tables 4.4-2..4.4-4) started at the glide trim at
+    plant.initial.alpha_deg (4.4-3, 4.4-4, wires_plant.trim): airspeed and pitch come from the
+    trim (plant.initial.airspeed_mps / pitch_deg are not used), Q from pitch_rate_dps."""
     p = scenario.plant
+    i = p.initial
+    trim = chapter4_trim(math.radians(i.alpha_deg))
+    _, _, density = chapter4_environment()
+    x1 = (trim.airspeed_mps, trim.alpha_rad, math.radians(i.pitch_rate_dps), trim.pitch_rad)
+    return LongitudinalPlant(LongitudinalModel(), x1, i.altitude_m, density,
+                             heading_rad=math.radians(i.yaw_deg),
+                             latitude_rad=math.radians(i.latitude_deg),
+                             longitude_rad=math.radians(i.longitude_deg),
+                             substeps=p.integrator_substeps,
+                             surface_limits_rad=math.radians(scenario.actuators.elevon_travel_deg))
+
+
+def build_plant(scenario):
+    """(plant, environment) of a scenario's `plant` and `environment` sections: the 6-DOF plant,
+    the TM-600 short-period airframe (Table 1 derivatives, at plant.initial.altitude_m) or the
+    chapter-4 longitudinal airframe (calm air only)."""
+    p = scenario.plant
+    if p.model == "chapter4":
+        _check_calm(scenario.environment)
+        plant = chapter4_plant(scenario)
+        return plant, Environment.from_scenario(scenario.environment, plant.outputs().airspeed,
+                                                plant.heading)
     unsteady = bool(scenario.environment.gusts) or scenario.environment.turbulence.enabled
     sample_time_s = 1.0 / scenario.simulation.loop_rate_hz
     if p.model == "short_period":

@@ -10,17 +10,22 @@ Integration: fixed-step RK4 with `substeps` sub-steps per `step`; inside a step 
 as position + rate (t - t_k) (docs/DESIGN.md section 4), clipped to `surface_limits_rad` if given.
 The Cm_alphadot term uses alpha_dot of the air-relative acceleration; the wind's own time
 derivative enters only if `wind_rate_ned` is given (else the wind is frozen in that term).
+The equations are the compiled (numba) `rigid_body_rates`; wind and atmosphere stay Python
+callables evaluated per stage.
 """
 import dataclasses
 import math
 
 import numpy as np
+from numba import njit
 
-from wires_plant.aerodynamics import body_force, body_moment, force_coefficients
+from wires_plant.aero_database import interpolate_coefficients
+from wires_plant.aerodynamics import body_force_kernel, body_moment_kernel, force_coefficients_kernel
 from wires_plant.atmosphere import G0, clamp_altitude, us1976
 from wires_plant.frames import (flight_path_and_course, geodetic_rates, quat_from_euler,
                                 quat_rate, quat_to_dcm_rows, quat_to_euler,
                                 velocity_from_air_angles)
+from wires_plant.vehicle import MASS, angular_acceleration_kernel
 
 
 @dataclasses.dataclass(frozen=True)
@@ -176,56 +181,36 @@ class SixDofPlant:
 
     def _derivative(self, t, s, details=False):
         """State derivative (and, with details, the intermediate quantities for outputs)."""
-        vehicle = self.vehicle
-        (north, east, down, latitude, longitude, u, v, w,
-         qw, qx, qy, qz, p, q, r) = s.tolist()
-        rot = quat_to_dcm_rows((qw, qx, qy, qz))                   # body -> NED
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot
-        v_ned = (r00 * u + r01 * v + r02 * w, r10 * u + r11 * v + r12 * w, r20 * u + r21 * v + r22 * w)
-        position = np.array((north, east, down))
-        wn, we, wd = (float(x) for x in self.wind_ned(t, position))
-        wind_body = (r00 * wn + r10 * we + r20 * wd, r01 * wn + r11 * we + r21 * wd,
-                     r02 * wn + r12 * we + r22 * wd)
-        ua, va, wa = u - wind_body[0], v - wind_body[1], w - wind_body[2]
-        airspeed = math.sqrt(ua * ua + va * va + wa * wa)
-        if not airspeed > 1e-6:
-            raise ValueError(f"air-relative speed vanished at t = {t} s")
-        alpha, beta = math.atan2(wa, ua), math.asin(va / airspeed)                     # (A-9, A-10)
+        down = float(s[2])
+        position = s[0:3].copy()
+        wind = tuple(float(x) for x in self.wind_ned(t, position))
+        if self.wind_rate_ned is None:
+            has_rate, wind_rate = False, (0.0, 0.0, 0.0)
+        else:
+            has_rate, wind_rate = True, tuple(float(x) for x in self.wind_rate_ned(t, position))
         height, clamped = clamp_altitude(-down)
         atm = self.atmosphere(height)
-        mach = airspeed / atm.speed_of_sound_mps
-        left, right, rudder = self._surfaces(t)
-        controls = (0.5 * (right - left), 0.5 * (left + right), rudder)               # (5.4-1)
-        rates = (p, q, r)
-        c = self.db.coefficient_vector(alpha, mach).tolist()
-        cl, cd, cy = force_coefficients(c, beta, airspeed, rates, controls, vehicle)
-        dynamic_pressure = 0.5 * atm.density_kgm3 * airspeed * airspeed
-        fx, fy, fz = body_force(cl, cd, cy, alpha, dynamic_pressure, vehicle)
-        inv_m, g = 1.0 / vehicle.mass_kg, self.gravity
-        # (A-39-a), (A-42-a): ground-velocity derivative in body axes
-        u_dot = fx * inv_m + g * r20 - (q * w - r * v)
-        v_dot = fy * inv_m + g * r21 - (r * u - p * w)
-        w_dot = fz * inv_m + g * r22 - (p * v - q * u)
-        # air-relative acceleration: d/dt(R^T wind) = -omega x wind_body + R^T wind_rate
-        ua_dot = u_dot + (q * wind_body[2] - r * wind_body[1])
-        wa_dot = w_dot + (p * wind_body[1] - q * wind_body[0])
-        if self.wind_rate_ned is not None:
-            dn, de_, dd = (float(x) for x in self.wind_rate_ned(t, position))
-            ua_dot -= r00 * dn + r10 * de_ + r20 * dd
-            wa_dot -= r02 * dn + r12 * de_ + r22 * dd
-        alpha_dot = (ua * wa_dot - wa * ua_dot) / (ua * ua + wa * wa)                  # (A-68)
-        moment = body_moment(c, beta, airspeed, rates, controls, alpha_dot, (fx, fy, fz),
-                             dynamic_pressure, vehicle)
-        p_dot, q_dot, r_dot = vehicle.angular_acceleration(rates, moment)            # (A-39-b)
-        lat_dot, lon_dot, _ = geodetic_rates(latitude, -down, v_ned)
-        derivative = np.array((v_ned[0], v_ned[1], v_ned[2], lat_dot, lon_dot, u_dot, v_dot, w_dot)
-                              + quat_rate((qw, qx, qy, qz), rates) + (p_dot, q_dot, r_dot))
+        surfaces = self._surfaces(t)
+        derivative, extra = np.empty(15), np.empty(_EXTRA_SIZE)
+        db = self.db
+        clamps = db._clamps
+        ok = rigid_body_rates(s, *wind, has_rate, *wind_rate, atm.density_kgm3,
+                              atm.speed_of_sound_mps, self.gravity, *surfaces,
+                              self.vehicle.kernel_geometry, self.vehicle.inertia_kgm2,
+                              self.vehicle.inertia_inverse, *db.kernel_tables, derivative, extra,
+                              clamps)
+        if clamps.any():
+            db.add_clamps(clamps)
+        if not ok:
+            raise ValueError(f"air-relative speed vanished at t = {t} s")
         if not details:
             return derivative
+        (vn, ve, vd, airspeed, alpha, beta, mach, dynamic_pressure,
+         fx, fy, fz, ml, mm, mn) = extra.tolist()
         return derivative, dict(
-            v_ned=v_ned, wind=(wn, we, wd), airspeed=airspeed, alpha=alpha, beta=beta, mach=mach,
+            v_ned=(vn, ve, vd), wind=wind, airspeed=airspeed, alpha=alpha, beta=beta, mach=mach,
             dynamic_pressure=dynamic_pressure, density=atm.density_kgm3, height=-down,
-            clamped=clamped, force=(fx, fy, fz), moment=moment, surfaces=(left, right, rudder))
+            clamped=clamped, force=(fx, fy, fz), moment=(ml, mm, mn), surfaces=tuple(surfaces))
 
     # ------------------------------------------------------------------ outputs
     def outputs(self):
@@ -254,6 +239,72 @@ class SixDofPlant:
         if surfaces is not None:
             self._surface_state, self._t_k = (tuple(map(float, surfaces)), (0.0, 0.0, 0.0)), self.time
         return self._derivative(self.time, self.state)
+
+
+_quat_to_dcm_rows = njit(cache=True)(quat_to_dcm_rows)     # compiled from the one Python source
+_quat_rate = njit(cache=True)(quat_rate)
+_geodetic_rates = njit(cache=True)(geodetic_rates)
+_EXTRA_SIZE = 14   # v_ned[3], airspeed, alpha, beta, mach, dynamic pressure, force[3], moment[3]
+
+
+@njit(cache=True)
+def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, rate_d, density,
+                     speed_of_sound, gravity, left, right, rudder, geometry, inertia, inverse,
+                     alpha_grid, mach_grid, by_cell, derivative, extra, clamps):
+    """d/dt of the 15-state vector s into derivative, the intermediate quantities into extra
+    (_EXTRA_SIZE); False if the air-relative speed vanished. NED wind [m/s] and its rate at the
+    state's position, atmosphere at its height, surfaces [eL, eR, rudder] given; tables of
+    AeroDatabase.kernel_tables (clamps[4] counts their clamps), vehicle arrays of
+    VehicleParameters. The compiled single source of the plant's equations."""
+    down, latitude = s[2], s[3]
+    u, v, w = s[5], s[6], s[7]
+    quaternion = (s[8], s[9], s[10], s[11])
+    p, q, r = s[12], s[13], s[14]
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _quat_to_dcm_rows(quaternion)  # body -> NED
+    v_ned = (r00 * u + r01 * v + r02 * w, r10 * u + r11 * v + r12 * w, r20 * u + r21 * v + r22 * w)
+    wn, we, wd = wind_n, wind_e, wind_d
+    wind_body = (r00 * wn + r10 * we + r20 * wd, r01 * wn + r11 * we + r21 * wd,
+                 r02 * wn + r12 * we + r22 * wd)
+    ua, va, wa = u - wind_body[0], v - wind_body[1], w - wind_body[2]
+    airspeed = math.sqrt(ua * ua + va * va + wa * wa)
+    if not airspeed > 1e-6:
+        return False
+    alpha, beta = math.atan2(wa, ua), math.asin(va / airspeed)                         # (A-9, A-10)
+    mach = airspeed / speed_of_sound
+    da, de, dr = 0.5 * (right - left), 0.5 * (left + right), rudder                   # (5.4-1)
+    c = np.empty(by_cell.shape[2])
+    interpolate_coefficients(alpha_grid, mach_grid, by_cell, alpha, mach, c, clamps)
+    cl, cd, cy = force_coefficients_kernel(c, beta, airspeed, p, q, r, da, de, dr, geometry,
+                                           True, True, True)
+    dynamic_pressure = 0.5 * density * airspeed * airspeed
+    fx, fy, fz = body_force_kernel(cl, cd, cy, alpha, dynamic_pressure, geometry)
+    inv_m, g = 1.0 / geometry[MASS], gravity
+    # (A-39-a), (A-42-a): ground-velocity derivative in body axes
+    u_dot = fx * inv_m + g * r20 - (q * w - r * v)
+    v_dot = fy * inv_m + g * r21 - (r * u - p * w)
+    w_dot = fz * inv_m + g * r22 - (p * v - q * u)
+    # air-relative acceleration: d/dt(R^T wind) = -omega x wind_body + R^T wind_rate
+    ua_dot = u_dot + (q * wind_body[2] - r * wind_body[1])
+    wa_dot = w_dot + (p * wind_body[1] - q * wind_body[0])
+    if has_wind_rate:
+        ua_dot -= r00 * rate_n + r10 * rate_e + r20 * rate_d
+        wa_dot -= r02 * rate_n + r12 * rate_e + r22 * rate_d
+    alpha_dot = (ua * wa_dot - wa * ua_dot) / (ua * ua + wa * wa)                      # (A-68)
+    ml, mm, mn = body_moment_kernel(c, beta, airspeed, p, q, r, da, de, dr, alpha_dot,
+                                    fx, fy, fz, dynamic_pressure, geometry)
+    p_dot, q_dot, r_dot = angular_acceleration_kernel(inertia, inverse, p, q, r,
+                                                      ml, mm, mn)                       # (A-39-b)
+    lat_dot, lon_dot, _ = _geodetic_rates(latitude, -down, v_ned)
+    q_rate = _quat_rate(quaternion, (p, q, r))
+    values = (v_ned[0], v_ned[1], v_ned[2], lat_dot, lon_dot, u_dot, v_dot, w_dot,
+              q_rate[0], q_rate[1], q_rate[2], q_rate[3], p_dot, q_dot, r_dot)
+    for i in range(15):
+        derivative[i] = values[i]
+    details = (v_ned[0], v_ned[1], v_ned[2], airspeed, alpha, beta, mach, dynamic_pressure,
+               fx, fy, fz, ml, mm, mn)
+    for i in range(_EXTRA_SIZE):
+        extra[i] = details[i]
+    return True
 
 
 STATE_NAMES = ("north", "east", "down", "latitude", "longitude", "u", "v", "w",

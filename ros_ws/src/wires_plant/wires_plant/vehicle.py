@@ -5,10 +5,28 @@ import pathlib
 
 import numpy as np
 import yaml
+from numba import njit
 
 DATA_DIR = pathlib.Path(__file__).resolve().parent / "data"
 DEFAULT_FILE = DATA_DIR / "vehicle_wires015.yaml"
 CHAPTER4_FILE = DATA_DIR / "chapter4.yaml"
+
+# indices of VehicleParameters.kernel_geometry, the compiled models' vehicle array
+AREA, SPAN, CHORD, MASS, CG_DX, CG_DZ = range(6)
+
+
+@njit(cache=True)
+def angular_acceleration_kernel(inertia, inverse, p, q, r, moment_l, moment_m, moment_n):
+    """omega_dot = I^-1 (G - omega x I omega), (A-39-b) / (A-75-a), full inertia tensor."""
+    hx = inertia[0, 0] * p + inertia[0, 1] * q + inertia[0, 2] * r
+    hy = inertia[1, 0] * p + inertia[1, 1] * q + inertia[1, 2] * r
+    hz = inertia[2, 0] * p + inertia[2, 1] * q + inertia[2, 2] * r
+    gx = moment_l - (q * hz - r * hy)
+    gy = moment_m - (r * hx - p * hz)
+    gz = moment_n - (p * hy - q * hx)
+    return (inverse[0, 0] * gx + inverse[0, 1] * gy + inverse[0, 2] * gz,
+            inverse[1, 0] * gx + inverse[1, 1] * gy + inverse[1, 2] * gz,
+            inverse[2, 0] * gx + inverse[2, 1] * gy + inverse[2, 2] * gz)
 
 
 def _positive(name, value):
@@ -46,27 +64,25 @@ class VehicleParameters:
             raise ValueError("inertia_kgm2 must be positive definite")
         inertia.setflags(write=False)
         object.__setattr__(self, "inertia_kgm2", inertia)
-        # float rows for the integrators' scalar arithmetic (not dataclass fields)
-        object.__setattr__(self, "_inertia_rows", tuple(map(tuple, inertia.tolist())))
-        object.__setattr__(self, "_inverse_rows", tuple(map(tuple, np.linalg.inv(inertia).tolist())))
+        # arrays of the compiled models (not dataclass fields)
+        inverse = np.linalg.inv(inertia)
+        inverse.setflags(write=False)
+        object.__setattr__(self, "inertia_inverse", inverse)
         offset = tuple(float(v) for v in self.cg_offset_m)
         if len(offset) != 2 or not all(math.isfinite(v) for v in offset):
             raise ValueError("cg_offset_m must be two finite numbers (dx, dz) [m]")
         if max(abs(v) for v in offset) > self.body_length_m:
             raise ValueError("cg_offset_m must be within +-body_length_m")
         object.__setattr__(self, "cg_offset_m", offset)
+        geometry = np.array([self.wing_area_m2, self.span_m, self.mean_chord_m, self.mass_kg,
+                             *offset])                       # AREA, SPAN, CHORD, MASS, CG_DX, CG_DZ
+        geometry.setflags(write=False)
+        object.__setattr__(self, "kernel_geometry", geometry)
 
     def angular_acceleration(self, rates, moment):
         """omega_dot = I^-1 (G - omega x I omega), (A-39-b) / (A-75-a), full inertia tensor."""
-        p, q, r = rates
-        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = self._inertia_rows
-        hx, hy, hz = a00 * p + a01 * q + a02 * r, a10 * p + a11 * q + a12 * r, a20 * p + a21 * q + a22 * r
-        gx = moment[0] - (q * hz - r * hy)
-        gy = moment[1] - (r * hx - p * hz)
-        gz = moment[2] - (p * hy - q * hx)
-        (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = self._inverse_rows
-        return (b00 * gx + b01 * gy + b02 * gz, b10 * gx + b11 * gy + b12 * gz,
-                b20 * gx + b21 * gy + b22 * gz)
+        return angular_acceleration_kernel(self.inertia_kgm2, self.inertia_inverse,
+                                           *(float(v) for v in rates), *(float(v) for v in moment))
 
     @classmethod
     def load(cls, path=None):
