@@ -246,6 +246,26 @@ def test_condition_guard_near_singularity(vehicle, db):
     assert not normal["fallback_used"] and normal["condition_number"] < 1e4
 
 
+@pytest.mark.parametrize("x", STATES + [np.array([120.0, 40.0 * DEG, 2.0 * DEG, 0.1, 0.0, 0.0,
+                                                   5.0 * DEG, 30.0 * DEG])])
+def test_compiled_inversion_terms_equal_the_generic_differences(x, vehicle, db):
+    """AttitudeController.inversion_terms (compiled kernel) = relative_degree_two_terms on
+    airframe_derivative (same evaluations and central differences) to 1e-9 relative; the table
+    clamps of its 12 model evaluations are counted like those of the Python path."""
+    controller = AttitudeController(None, vehicle, db)
+    before = dict(db.clamp_counts)
+    compiled = controller.inversion_terms(x, AIR)
+    middle = dict(db.clamp_counts)
+    reference = relative_degree_two_terms(model(vehicle, db), x, 3)
+    for name in ("y", "y_dot", "drift", "decoupling", "feedthrough"):
+        got, want = getattr(compiled, name), getattr(reference, name)
+        assert np.max(np.abs(got - want)) <= 1e-9 * max(np.max(np.abs(want)), 1e-12), name
+    for key in before:
+        assert middle[key] - before[key] == db.clamp_counts[key] - middle[key]
+    if x[1] > 30 * DEG:
+        assert middle["alpha_high"] - before["alpha_high"] == 12
+
+
 def test_solve_guarded_damps_only_the_weak_direction():
     rotation = np.linalg.qr(np.random.default_rng(7).normal(size=(3, 3)))[0]
     matrix = rotation @ np.diag([2.0, 1.0, 1e-7]) @ rotation.T

@@ -69,6 +69,27 @@ def test_lift_drag_vectorised_matches_coefficients(db):
     assert isinstance(db.lift_drag(0.1, 0.7)[0], float)
 
 
+@pytest.mark.parametrize("which", ["wires015", "chapter4"])
+def test_compiled_lookup_matches_the_vectorised_interpolation(db, which):
+    """coefficient_vector (compiled interpolate_coefficients) = the numpy interpolation of every
+    table to 1e-12, inside and beyond the grid (also with a single Mach column); clamps counted."""
+    base = db if which == "wires015" else AeroDatabase.chapter4()
+    rng = np.random.default_rng(3)
+    alpha = rng.uniform(-15, 45, 40) * RAD
+    mach = rng.uniform(0.0, 3.5, 40)
+    expected = base._interpolate(base.values, alpha, mach)          # [coefficient, point]
+    before = dict(base.clamp_counts)
+    compiled = np.array([base.coefficient_vector(a, m) for a, m in zip(alpha, mach)]).T
+    scale = np.max(np.abs(expected), axis=1, keepdims=True) + 1e-300
+    assert np.max(np.abs(compiled - expected) / scale) < 1e-12
+    low, high = base.alpha_rad[[0, -1]]
+    assert base.clamp_counts["alpha_low"] - before["alpha_low"] == np.count_nonzero(alpha < low)
+    assert base.clamp_counts["alpha_high"] - before["alpha_high"] == np.count_nonzero(alpha > high)
+    if base.mach.size > 1:
+        assert (base.clamp_counts["mach_high"] - before["mach_high"]
+                == np.count_nonzero(mach > base.mach[-1]))
+
+
 def test_chapter4_database_is_the_exact_fit_at_every_mach():
     ch4 = AeroDatabase.chapter4()
     for alpha_deg in (0.0, 3.3, 5.0, 12.0, 17.77):

@@ -173,3 +173,18 @@ def test_outputs_and_bad_inputs(vehicle, db):
     with pytest.raises(ValueError, match="substeps"):
         SixDofPlant(vehicle, db, InitialCondition(0.6, -2.0, 5000.0, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0), substeps=0)
     assert isinstance(constant_atmosphere(1.0), Atmosphere)
+
+
+def test_compiled_derivative_counts_clamps_and_rejects_zero_airspeed(vehicle, db):
+    """Each derivative evaluation of the compiled model (4 per RK4 step, 1 for outputs) counts
+    its table clamps; a wind equal to the ground velocity stops the run with ValueError."""
+    initial = InitialCondition(0.6, -2.0, 5000.0, 150.0, math.radians(40.0), 0.0, 0.0, 0.5, 0.0)
+    plant = SixDofPlant(vehicle, db, initial, substeps=1)
+    before = db.clamp_counts["alpha_high"]
+    plant.step(0.01, HOLD)
+    plant.outputs()
+    assert db.clamp_counts["alpha_high"] - before == 5
+    velocity = quat_to_dcm(plant.state[8:12]) @ plant.state[5:8]
+    plant.wind_ned = lambda t, position: velocity
+    with pytest.raises(ValueError, match="vanished"):
+        plant.step(0.01, HOLD)
