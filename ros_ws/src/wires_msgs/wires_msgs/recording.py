@@ -50,14 +50,17 @@ class Recording:
 
 
 def recorded_scenario(recording: Recording):
-    """The scenario stored in the recording (the resolved text the run flew)."""
+    """The scenario stored in the recording (the resolved text the run flew); fields that a
+    newer schema added take the default scenario's values, so older recordings stay readable."""
     import yaml
-    from wires_msgs.scenario import scenario_from_dict
+    from wires_msgs.scenario import load_scenario, merge, scenario_from_dict
     name = recording.metadata.get("wires", {}).get("scenario_file")
     text = recording.attachments.get(name) if name else None
     if text is None:
         raise ValueError("recording holds no scenario attachment: cannot interpret it")
-    return scenario_from_dict(yaml.safe_load(text.decode("utf-8")))
+    data = load_scenario().to_dict()
+    merge(data, yaml.safe_load(text.decode("utf-8")))
+    return scenario_from_dict(data)
 
 
 def _extract(key, msg):

@@ -377,14 +377,15 @@ def _read(path: Path, chain=()) -> dict:
     if not isinstance(base, str):
         raise ScenarioError(f"{EXTENDS_KEY}: {base!r} is not a file name")
     merged = _read(path.parent / base, chain + (path,))
-    _merge(merged, data)
+    merge(merged, data)
     return merged
 
 
-def _merge(target: dict, changes: dict):
+def merge(target: dict, changes: dict):
+    """Deep-merge `changes` into `target` (mappings merged, other values replaced)."""
     for key, value in changes.items():
         if isinstance(value, dict) and isinstance(target.get(key), dict):
-            _merge(target[key], value)
+            merge(target[key], value)
         else:
             target[key] = value
 

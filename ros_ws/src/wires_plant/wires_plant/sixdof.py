@@ -158,11 +158,10 @@ class SixDofPlant:
         s, t = self.state, self.time
         for _ in range(self.substeps):
             k1 = self._derivative(t, s)
-            k2 = self._derivative(t + 0.5 * h, s + 0.5 * h * k1)
-            k3 = self._derivative(t + 0.5 * h, s + 0.5 * h * k2)
-            k4 = self._derivative(t + h, s + h * k3)
-            s = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-            s[8:12] /= math.sqrt(float(s[8:12] @ s[8:12]))
+            k2 = self._derivative(t + 0.5 * h, _shifted(s, 0.5 * h, k1))
+            k3 = self._derivative(t + 0.5 * h, _shifted(s, 0.5 * h, k2))
+            k4 = self._derivative(t + h, _shifted(s, h, k3))
+            s = _rk4_update(s, h, k1, k2, k3, k4)
             t += h
         self.state, self.time = s, self._t_k + dt
         self._check_state()
@@ -183,7 +182,8 @@ class SixDofPlant:
         """State derivative (and, with details, the intermediate quantities for outputs)."""
         down = float(s[2])
         position = s[0:3].copy()
-        wind = tuple(float(x) for x in self.wind_ned(t, position))
+        wn, we, wd = self.wind_ned(t, position)
+        wind = (float(wn), float(we), float(wd))
         if self.wind_rate_ned is None:
             has_rate, wind_rate = False, (0.0, 0.0, 0.0)
         else:
@@ -245,6 +245,20 @@ _quat_to_dcm_rows = njit(cache=True)(quat_to_dcm_rows)     # compiled from the o
 _quat_rate = njit(cache=True)(quat_rate)
 _geodetic_rates = njit(cache=True)(geodetic_rates)
 _EXTRA_SIZE = 14   # v_ned[3], airspeed, alpha, beta, mach, dynamic pressure, force[3], moment[3]
+
+
+@njit(cache=True)
+def _shifted(s, factor, k):
+    """s + factor k (an RK4 stage's state)."""
+    return s + factor * k
+
+
+@njit(cache=True)
+def _rk4_update(s, h, k1, k2, k3, k4):
+    """The RK4 step s + h/6 (k1 + 2 (k2 + k3) + k4), quaternion re-normalised."""
+    new = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    new[8:12] /= math.sqrt(new[8] ** 2 + new[9] ** 2 + new[10] ** 2 + new[11] ** 2)
+    return new
 
 
 @njit(cache=True)

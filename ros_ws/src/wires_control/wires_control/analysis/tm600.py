@@ -5,8 +5,11 @@ smallest |180 deg + angle L| over all gain crossovers (K_q = 1). Gust responses 
 models (2.7)/(2.9), the Dryden covariances (2.15)/(2.16) with the closed loops (3.18), (3.23),
 (4.6), (4.8), all built from the corrected B1 of REFERENCE A.2 (so a13, a23, a24, B5, h4, h6 come
 out corrected). Servo: first-order lag T_a de' = -de + u, TM-600 (2.4); T_a = 0 means no servo.
+`--fly` flies a scenario's SAS through the node graph in Dryden turbulence and compares sigma_q of
+the recording with the Lyapunov sigma_q of the same airframe, K_q, T_q, T_a and turbulence.
 """
 import math
+from dataclasses import replace
 
 import numpy as np
 from scipy import optimize
@@ -16,7 +19,7 @@ from scipy.signal import lsim
 from wires_control.sas import PitchSAS
 from wires_plant.gusts import OneMinusCosineGust
 from wires_plant.short_period import load_tm600_table1
-from wires_plant.turbulence import noise_intensity, vertical_shaping_filter
+from wires_plant.turbulence import mil_f_8785c_parameters, noise_intensity, vertical_shaping_filter
 
 Q_INDEX = 1   # q in x = [w, q, ...]
 MARGIN_CASES = {"no_servo": (0.0, 0.0), "Ta0.1": (0.1, 0.0), "Ta0.2": (0.2, 0.0), "Ta0.5": (0.5, 0.0),
@@ -221,6 +224,76 @@ def dryden_monte_carlo(case, configurations, seed=600, chains=64, duration_s=300
     return np.sqrt(sum_sq / ((steps - burn) * chains))
 
 
+# ---------------------------------------------------------------- a flown scenario
+FLY_BURN_IN_S = 5.0      # start transient left out of a recorded sigma (airframe starts at rest)
+
+
+def scenario_loop(scenario):
+    """(case, sas, T_a) a scenario flies: the table-1 airframe with the vertical Dryden sigma and
+    scale length the plant's turbulence has at plant.initial.altitude_m (MIL-F-8785C times
+    sigma_scale, wires_plant.turbulence), control.sas and the first-order servo time constant."""
+    if scenario.plant.model != "short_period" or scenario.control.law != "sas":
+        raise ValueError("plant.model / control.law: the TM-600 loop needs short_period and sas, "
+                         f"got {scenario.plant.model} / {scenario.control.law}")
+    if scenario.actuators.model != "first_order":
+        raise ValueError(f"actuators.model: {scenario.actuators.model!r}; TM-600 (2.4) is first_order")
+    turbulence = scenario.environment.turbulence
+    if not turbulence.enabled:
+        raise ValueError("environment.turbulence.enabled: false; sigma_q needs Dryden turbulence")
+    sigma, length = mil_f_8785c_parameters(scenario.plant.initial.altitude_m, turbulence.intensity,
+                                           turbulence.scale_length_m)
+    case = replace(load_tm600_table1(), dryden_sigma_mps=turbulence.sigma_scale * sigma[2],
+                   dryden_scale_length_m=length[2])
+    sas = PitchSAS(scenario.control.sas.gain_kq, scenario.control.sas.lead_tq_s)
+    return case, sas, scenario.actuators.time_constant_s
+
+
+def rms_sampling_error(A, b, c, intensity, duration_s):
+    """Relative standard deviation of the RMS over duration_s of y = c x, x' = A x + b n (white n
+    of intensity N, stationary): var(s^2) = (4/T) int_0^inf R(tau)^2 dtau for a long Gaussian
+    record, and with R(tau) = c e^{A tau} X c^T that integral is c Y c^T, where
+    A X + X A^T + N b b^T = 0 and A Y + Y A^T + X c^T c X = 0."""
+    if not (math.isfinite(duration_s) and duration_s > 0.0):
+        raise ValueError(f"duration_s must be finite and > 0 s, got {duration_s}")
+    X = solve_continuous_lyapunov(A, -intensity * np.outer(b, b))
+    Y = solve_continuous_lyapunov(A, -np.outer(X @ c, X @ c))
+    return math.sqrt(c @ Y @ c / duration_s) / (c @ X @ c)
+
+
+def sigma_q_sampling_error(case, sas, servo_time_constant, duration_s):
+    """rms_sampling_error of q in the closed loop (3.18)/(4.8) driven by the Dryden filter."""
+    A, b_de, b_n, intensity = dryden_model(case.derivatives, case.dryden_scale_length_m, case.dryden_sigma_mps)
+    Acl, bcl, C, _ = closed_loop(A, b_de, b_n, sas, servo_time_constant)
+    return rms_sampling_error(Acl, bcl, C[0], intensity, duration_s)
+
+
+def sigma_from_recording(recording, burn_in_s=FLY_BURN_IN_S):
+    """(sigma_q [rad/s], record length [s]): RMS of the recorded pitch rate (odometry) after
+    burn_in_s (the Lyapunov sigma is the RMS about the zero mean)."""
+    odometry = recording.series.get("odometry")
+    if odometry is None or len(odometry) == 0:
+        raise ValueError("recording has no odometry")
+    keep = odometry.t >= burn_in_s
+    if np.count_nonzero(keep) < 2:
+        raise ValueError(f"burn_in_s {burn_in_s} s leaves no record (record ends at {odometry.t[-1]} s)")
+    q = odometry["rates_body"][keep, Q_INDEX]
+    return float(np.sqrt(np.mean(q * q))), float(odometry.t[keep][-1] - odometry.t[keep][0])
+
+
+def compare_recording(recording, scenario, burn_in_s=FLY_BURN_IN_S):
+    """sigma_q of a recorded flight against the Lyapunov prediction (3.20) for the scenario."""
+    case, sas, servo_time_constant = scenario_loop(scenario)
+    measured, length = sigma_from_recording(recording, burn_in_s)
+    predicted = dryden_covariance(case, sas, servo_time_constant)[0]
+    error = sigma_q_sampling_error(case, sas, servo_time_constant, length)
+    return {"Kq": sas.gain_q, "Tq_s": sas.lead_time_s, "Ta_s": servo_time_constant,
+            "sigma_wg_mps": case.dryden_sigma_mps, "scale_length_m": case.dryden_scale_length_m,
+            "record_s": length, "sigma_q_measured_deg_s": math.degrees(measured),
+            "sigma_q_lyapunov_deg_s": math.degrees(predicted),
+            "relative_difference": measured / predicted - 1.0,
+            "relative_sampling_error_1sigma": error}
+
+
 # ---------------------------------------------------------------- the report
 def analyze(case=None, monte_carlo=True):
     """Every number of REFERENCE A.3 (plus extras) as a JSON-ready dict."""
@@ -278,10 +351,35 @@ def register(subparsers):
     parser = subparsers.add_parser("tm600", help="TM-600 short-period SAS analyses (REFERENCE A.3)")
     add_common_options(parser)
     parser.add_argument("--no-monte-carlo", action="store_true", help="skip the Monte-Carlo check")
+    parser.add_argument("--fly", action="store_true",
+                        help="fly the SAS through the node graph in Dryden turbulence and compare "
+                             "sigma_q of the recording with the Lyapunov sigma_q")
+    parser.add_argument("--scenario", default=None,
+                        help="scenario of --fly (default scenarios/tm600_dryden.yaml)")
+    parser.add_argument("--duration-s", type=float, default=None,
+                        help="simulated time of --fly [s] (default: the scenario's)")
     parser.set_defaults(func=_run)
 
 
+def _fly(args):
+    """Run plant, actuators, controller and recorder (ROS imported here only) and compare."""
+    import tempfile
+    from wires_bringup.graph import run_graph
+    from wires_msgs.recording import load_recording
+    from wires_msgs.scenario import SCENARIO_DIR, load_scenario
+    overrides = [] if args.duration_s is None else [f"simulation.duration_s={args.duration_s}"]
+    scenario = load_scenario(args.scenario or SCENARIO_DIR / "tm600_dryden.yaml", overrides)
+    scenario_loop(scenario)                              # fail before flying
+    run = run_graph(scenario, nodes=("plant", "actuators", "controller", "recorder"),
+                    out_dir=tempfile.mkdtemp(prefix="wires_tm600_"))
+    if not run.ok:
+        raise RuntimeError(f"flight failed: {run.terminated_reason}")
+    return {"bag_dir": run.bag_dir, **compare_recording(load_recording(run.bag_dir), scenario)}
+
+
 def _run(args):
+    if args.fly:
+        return _fly(args)
     result = analyze(monte_carlo=not args.no_monte_carlo)
     if args.plot:
         result["plots"] = write_plots(args.plot, load_tm600_table1(), result)

@@ -1,0 +1,151 @@
+"""Node processes killed mid-flight: the graph rides through and resumes (real time), a lockstep
+run stops with an error naming the missing input, a killed recorder leaves a readable recording
+and the run is reported incomplete."""
+import json
+import math
+import time
+
+import pytest
+
+from wires_bringup.fly import fly
+from wires_bringup.graph import NodeEvent, check_events, run_graph
+from wires_msgs.recording import load_recording
+from wires_msgs.scenario import load_scenario
+from wires_plant.frames import roll_for_velocity_bank
+from wires_plant.trim import sixdof_trim
+
+LOOP = ("plant", "actuators", "controller")
+# A trimmed straight glide at 8 km (wires_plant.trim): frozen surfaces keep the vehicle near
+# trim while the controller is down, so the restarted controller takes over a flyable state.
+TRIM_ALTITUDE_M, GUIDED_ALPHA_DEG = 8000.0, 12.0      # = guidance.alpha_schedule.low_alpha_deg
+GUIDED_BANK_DEG, SAFE_ALPHA_DEG = 15.0, 6.0
+KILL_CONTROLLER_S, KILL_GUIDANCE_S, RESTART_AFTER_S = 3.0, 8.0, 0.2
+ATTITUDE_TOLERANCE_DEG = 1.5
+
+
+def _trimmed_glide_overrides(trim):
+    return [f"plant.initial.altitude_m={TRIM_ALTITUDE_M}",
+            f"plant.initial.airspeed_mps={trim.airspeed_mps}",
+            f"plant.initial.alpha_deg={GUIDED_ALPHA_DEG}",
+            f"plant.initial.pitch_deg={math.degrees(trim.pitch_rad)}"]
+
+
+def _near(value, target, tolerance=ATTITUDE_TOLERANCE_DEG):
+    return abs(value - target) <= tolerance
+
+
+def test_killed_controller_and_guidance_are_restarted_and_the_flight_resumes(tmp_path):
+    """Real time (simulation.mode=realtime, factor 2), every node its own process, guidance law
+    `hold` (alpha schedule, constant bank: a guidance command that differs from the safe one in
+    both axes and costs no GA time). Real time, not lockstep: in lockstep the plant waits for
+    every step, so an outage only pauses the loop; in real time the flight goes on and what
+    the nodes do meanwhile is visible. The controller is killed (SIGKILL) at 3 s and started
+    again (the actuators hold position meanwhile); guidance is killed at 8 s and started again
+    (the restarted controller flies the safe command, wings level at control.safe_alpha_deg,
+    until the new guidance process answers: several seconds, it imports and sets up first).
+    The run stops once the vehicle tracks the guidance command again (bounded by duration_s).
+    """
+    trim = sixdof_trim(math.radians(GUIDED_ALPHA_DEG), TRIM_ALTITUDE_M)
+    guided_roll = math.degrees(roll_for_velocity_bank(          # what guidance commands
+        trim.alpha_rad, 0.0, trim.flight_path_rad, math.radians(GUIDED_BANK_DEG)))
+    scenario = load_scenario(None, _trimmed_glide_overrides(trim) + [
+        "simulation.mode=realtime", "simulation.realtime_factor=2",
+        "simulation.duration_s=60", "simulation.diagnostics_period_s=0.2",
+        "guidance.law=hold", f"guidance.hold_bank_deg={GUIDED_BANK_DEG}",
+        f"control.safe_alpha_deg={SAFE_ALPHA_DEG}", "control.safe_bank_deg=0"])
+    samples = []                                   # (t, roll_deg, alpha_deg) of the plant
+
+    def guided(sample):
+        return _near(sample[1], guided_roll, 3.0) and _near(sample[2], GUIDED_ALPHA_DEG)
+
+    def safe(sample):
+        return _near(sample[1], 0.0) and _near(sample[2], SAFE_ALPHA_DEG)
+
+    def resumed(time_s, _values):
+        """Safe command flown after the guidance kill, then 1 s of guided flight again."""
+        after = [s for s in samples if s[0] > KILL_GUIDANCE_S]
+        first_safe = next((i for i, s in enumerate(after) if safe(s)), None)
+        if first_safe is None:
+            return False
+        later = [s for s in after[first_safe:] if s[0] >= time_s - 1.0]
+        return len(later) >= 4 and all(guided(s) for s in later)
+
+    events = [(KILL_CONTROLLER_S, "kill", "controller"),
+              (KILL_CONTROLLER_S + RESTART_AFTER_S, "start", "controller"),
+              (KILL_GUIDANCE_S, "kill", "guidance"),
+              (KILL_GUIDANCE_S + RESTART_AFTER_S, "start", "guidance")]
+    result = run_graph(scenario, nodes=LOOP + ("guidance",), processes=True, out_dir=tmp_path,
+                       progress=lambda t, h, v: samples.append(
+                           (t, v["roll_deg"], v["alpha_deg"])),
+                       until=resumed, events=events)
+    assert result.ok and result.terminated_reason == "until", result.terminated_reason
+    assert [(e["action"], e["node"]) for e in result.events] == [(a, n) for _, a, n in events]
+    assert [e.get("returncode") for e in result.events if e["action"] == "kill"] == [-9, -9]
+    assert result.alive_at_end == {"actuators": True, "controller": True, "guidance": True}
+    # guided before the first kill, and the restarted controller still tracks it before 8 s
+    assert all(guided(s) for s in samples if 2.0 <= s[0] <= KILL_CONTROLLER_S)
+    assert all(guided(s) for s in samples
+               if KILL_GUIDANCE_S - 1.0 <= s[0] <= KILL_GUIDANCE_S)
+    controller, actuators = result.diagnostics["controller"], result.diagnostics["actuators"]
+    # the restarted controller flew the safe command for the guidance outage (stale > 0.5 s)
+    assert controller["safe_command_steps"] > 0
+    assert controller["attitude_command.stale_steps"] >= controller["safe_command_steps"]
+    assert controller["air_data.rejected"] == 0 and controller["steps"] > 0
+    # the actuators held position while the controller was down (after 0.5 s of staleness)
+    assert actuators["hold_steps"] > 0
+    assert actuators["surface_command.rejected"] == 0
+    assert result.diagnostics["guidance"]["published.attitude_command"] > 0
+    log = (tmp_path / "logs" / "guidance.log").read_text()
+    assert "restarted by the harness" in log
+
+
+def test_lockstep_stops_with_an_error_naming_the_missing_input(tmp_path):
+    """Lockstep, three processes: the controller is killed at 0.5 s; the plant waits for the
+    surface state of its step for simulation.input_timeout_s of wall time and ends the run with
+    an error naming it (no hang)."""
+    scenario = load_scenario(None, ["simulation.duration_s=30", "simulation.input_timeout_s=2"])
+    started = time.monotonic()
+    result = run_graph(scenario, nodes=LOOP, processes=True, out_dir=tmp_path,
+                       events=[(0.5, "kill", "controller")])
+    assert not result.ok
+    assert result.terminated_reason.startswith("error: no surface_state stamped")
+    assert "within 2.0 s" in result.terminated_reason
+    assert 0.5 <= result.final_time_s < 30.0
+    assert result.alive_at_end == {"actuators": True, "controller": False}
+    assert time.monotonic() - started < 120.0           # bounded: the run did not hang
+
+
+def test_killed_recorder_leaves_a_readable_recording_and_an_incomplete_run(tmp_path):
+    """Lockstep, every node its own process; the recorder is killed (SIGKILL) at 2 s. The flight
+    goes on (the recorder is not in the loop); fly recovers the unclosed recording and writes
+    summary.json with recording_complete: false."""
+    scenario = load_scenario(None, ["simulation.duration_s=4"])
+    summary = fly(scenario, tmp_path, processes=True, progress=False, report=False,
+                  events=[NodeEvent(2.0, "kill", "recorder")])
+    assert summary["terminated_reason"] == "duration"
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["recording_complete"] is False
+    assert not (tmp_path / "bag" / "metadata.yaml").exists()
+    recording = load_recording(tmp_path / "bag")
+    assert recording.complete is False
+    odometry = recording.series["odometry"]
+    # every flushed chunk (1 s of sim time each) is read back, in order, and nothing after
+    assert 1.0 <= odometry.t[-1] < 4.0
+    assert (odometry.t[1:] > odometry.t[:-1]).all()
+    assert on_disk["flight_time_s"] == pytest.approx(odometry.t[-1] - odometry.t[0])
+
+
+def test_events_are_checked():
+    nodes = LOOP + ("guidance",)
+    assert [e.time_s for e in check_events([(2, "start", "guidance"), (1, "kill", "guidance")],
+                                           nodes)] == [1, 2]
+    for events, message in [([(1, "kill", "plant")], "node must be one of"),
+                            ([(1, "restart", "guidance")], "action not one of"),
+                            ([(1, "start", "guidance")], "already running"),
+                            ([(1, "kill", "recorder")], "node must be one of"),
+                            ([(-1, "kill", "guidance")], "time_s must be"),
+                            ([(1, "stop", "guidance"), (2, "stop", "guidance")], "not running")]:
+        with pytest.raises(ValueError, match=message):
+            check_events(events, nodes)
+    with pytest.raises(ValueError, match="processes=True"):
+        run_graph(None, nodes=LOOP, events=[(1, "kill", "controller")])

@@ -1,0 +1,50 @@
+"""The thesis's chapter-5 results through the whole node graph (lockstep, one process): the
+return flights of tables 5.4-1/5.4-2 (attitude 1.0, 0.8, 0.4 Hz; actuators 4 Hz) reach the
+ground near the target with the target heading, none diverges, and along the 1.0 Hz flight the
+closed-loop eigenvalues stay near the ATF ones (section 5.3)."""
+import numpy as np
+import pytest
+
+from wires_bringup.fly import fly
+from wires_control.analysis.linearize import along_flight, load_flight
+from wires_msgs.scenario import SCENARIO_DIR, load_scenario
+
+CASES = {"1.0 Hz": "return_flight.yaml", "0.8 Hz": "return_flight_0p8hz.yaml",
+         "0.4 Hz": "return_flight_0p4hz.yaml"}
+MISS_LIMIT_M = 500.0
+HEADING_LIMIT_DEG = 5.0
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def flight(request, tmp_path_factory):
+    out = tmp_path_factory.mktemp(request.param.replace(" ", "_").replace(".", "p"))
+    summary = fly(load_scenario(SCENARIO_DIR / CASES[request.param]), out, progress=False,
+                  report=False)
+    return request.param, out, summary
+
+
+def test_return_flight_reaches_the_target_with_its_heading(flight):
+    case, _out, summary = flight
+    assert summary["terminated_reason"] == "ground", (case, summary["plant_reason"])
+    assert summary["recording_complete"]
+    assert summary["miss_distance_m"] < MISS_LIMIT_M, (case, summary["miss_distance_m"])
+    assert abs(summary["final_heading_error_deg"]) < HEADING_LIMIT_DEG, case
+    assert 200.0 < summary["flight_time_s"] < 600.0
+    assert summary["max_axial_load_factor"] < 2.0          # thesis: axial load at most ~2 g
+    assert summary["guidance"]["replans"] >= summary["flight_time_s"] // 20.0
+
+
+def test_closed_loop_eigenvalues_stay_near_the_atf(flight):
+    case, out, _summary = flight
+    if case != "1.0 Hz":
+        pytest.skip("checked on the default case (the linearization costs ~10 ms a sample)")
+    result = along_flight(load_flight(out), every_s=10.0)
+    atf = result["atf"]["alpha"]                            # the alpha axis: 4 poles
+    fast = np.array([sorted(row, key=abs)[-4:] for row in result["longitudinal"]])
+    assert np.all(fast.real < 0.0)                          # stable at every sample
+    # the ATF's repeated pair splits under the neglected C_L,de and C_L,q terms, but the
+    # closed-loop poles keep the ATF's centre (sum) and size (product): measured within 2 % and 3 %
+    np.testing.assert_allclose(fast.sum(axis=1).real, atf.sum().real, rtol=0.05)
+    np.testing.assert_allclose(np.abs(np.prod(fast, axis=1)), abs(np.prod(atf)), rtol=0.05)
+    lateral = result["lateral"]
+    assert np.all(lateral.real < 1e-6)
