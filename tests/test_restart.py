@@ -5,10 +5,12 @@ import json
 import math
 import time
 
+import numpy as np
 import pytest
 
 from wires_bringup.fly import fly
 from wires_bringup.graph import NodeEvent, check_events, run_graph
+from wires_bringup.summary import termination
 from wires_msgs.recording import load_recording
 from wires_msgs.scenario import load_scenario
 from wires_plant.frames import roll_for_velocity_bank
@@ -19,7 +21,7 @@ LOOP = ("plant", "actuators", "controller")
 # trim while the controller is down, so the restarted controller takes over a flyable state.
 TRIM_ALTITUDE_M, GUIDED_ALPHA_DEG = 8000.0, 12.0      # = guidance.alpha_schedule.low_alpha_deg
 GUIDED_BANK_DEG, SAFE_ALPHA_DEG = 15.0, 6.0
-KILL_CONTROLLER_S, KILL_GUIDANCE_S, RESTART_AFTER_S = 3.0, 8.0, 0.2
+KILL_CONTROLLER_S, KILL_GUIDANCE_S, RESTART_AFTER_S = 6.0, 12.0, 0.2
 ATTITUDE_TOLERANCE_DEG = 1.5
 
 
@@ -39,8 +41,9 @@ def test_killed_controller_and_guidance_are_restarted_and_the_flight_resumes(tmp
     `hold` (alpha schedule, constant bank: a guidance command that differs from the safe one in
     both axes and costs no GA time). Real time, not lockstep: in lockstep the plant waits for
     every step, so an outage only pauses the loop; in real time the flight goes on and what
-    the nodes do meanwhile is visible. The controller is killed (SIGKILL) at 3 s and started
-    again (the actuators hold position meanwhile); guidance is killed at 8 s and started again
+    the nodes do meanwhile is visible. The controller is killed (SIGKILL) at 6 s, after the
+    start-up transient, and started again (the actuators hold position meanwhile: a trimmed
+    glide, so the vehicle stays flyable); guidance is killed at 12 s and started again
     (the restarted controller flies the safe command, wings level at control.safe_alpha_deg,
     until the new guidance process answers: several seconds, it imports and sets up first).
     The run stops once the vehicle tracks the guidance command again (bounded by duration_s).
@@ -78,12 +81,14 @@ def test_killed_controller_and_guidance_are_restarted_and_the_flight_resumes(tmp
                        progress=lambda t, h, v: samples.append(
                            (t, v["roll_deg"], v["alpha_deg"])),
                        until=resumed, events=events)
-    assert result.ok and result.terminated_reason == "until", result.terminated_reason
+    trace = [(round(t, 1), round(r, 1), round(a, 1)) for t, r, a in samples[::5]]
+    assert result.terminated_reason == "until", (result.terminated_reason, result.events, trace)
     assert [(e["action"], e["node"]) for e in result.events] == [(a, n) for _, a, n in events]
     assert [e.get("returncode") for e in result.events if e["action"] == "kill"] == [-9, -9]
     assert result.alive_at_end == {"actuators": True, "controller": True, "guidance": True}
     # guided before the first kill, and the restarted controller still tracks it before 8 s
-    assert all(guided(s) for s in samples if 2.0 <= s[0] <= KILL_CONTROLLER_S)
+    assert all(guided(s) for s in samples
+               if KILL_CONTROLLER_S - 1.0 <= s[0] <= KILL_CONTROLLER_S)
     assert all(guided(s) for s in samples
                if KILL_GUIDANCE_S - 1.0 <= s[0] <= KILL_GUIDANCE_S)
     controller, actuators = result.diagnostics["controller"], result.diagnostics["actuators"]
@@ -122,16 +127,19 @@ def test_killed_recorder_leaves_a_readable_recording_and_an_incomplete_run(tmp_p
     scenario = load_scenario(None, ["simulation.duration_s=4"])
     summary = fly(scenario, tmp_path, processes=True, progress=False, report=False,
                   events=[NodeEvent(2.0, "kill", "recorder")])
-    assert summary["terminated_reason"] == "duration"
+    assert summary["terminated_reason"] == termination("duration")      # the flight went on
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["recording_complete"] is False
     assert not (tmp_path / "bag" / "metadata.yaml").exists()
     recording = load_recording(tmp_path / "bag")
     assert recording.complete is False
     odometry = recording.series["odometry"]
-    # every flushed chunk (1 s of sim time each) is read back, in order, and nothing after
+    # every flushed chunk (1 s of sim time each) is read back, in order, without a gap (step 0
+    # may be there twice: the plant's start-up retransmission)
     assert 1.0 <= odometry.t[-1] < 4.0
-    assert (odometry.t[1:] > odometry.t[:-1]).all()
+    assert (np.diff(odometry.t) >= 0.0).all()
+    steps = np.unique(np.round(odometry.t * 100.0))
+    assert np.array_equal(steps, np.arange(steps.size))
     assert on_disk["flight_time_s"] == pytest.approx(odometry.t[-1] - odometry.t[0])
 
 

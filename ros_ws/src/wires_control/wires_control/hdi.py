@@ -6,7 +6,9 @@ delta_r] once the inversion model neglects the surfaces' lift and drag (5.2-6). 
     y2_com = [L_G L_f h]^-1 (v - L_f^2 h)                                            (5.2-16)
 with v from the pseudo-inputs (5.2-19). The Lie derivatives are not re-derived here: they are
 computed from the one airframe model (wires_plant.airframe) by central differences, so the law
-follows the model exactly; tests compare them with the thesis's closed forms (5.2-14).
+follows the model exactly; tests compare them with the thesis's closed forms (5.2-14). The
+controller evaluates them with a compiled (numba) kernel on airframe.airframe_rates: the same
+12 model evaluations and differences as relative_degree_two_terms (tested equal to 1e-9).
 
 The generic function `relative_degree_two_terms` works for any state model x_dot = f(x) + G(x) u
 and any outputs that are states of relative degree 2; the chapter-4 single-input law is its
@@ -92,19 +94,21 @@ def _airframe_terms_kernel(x, density, speed_of_sound, gravity, geometry, inerti
                            state_scale, step, y_dot, drift, decoupling, feedthrough, clamps):
     """relative_degree_two_terms of the airframe model (airframe_rates) with the outputs
     OUTPUT_INDICES and the feedthrough neglected, compiled: the same evaluations and central
-    differences (test_hdi checks kernel == Python to 1e-9). Returns False if not finite."""
+    differences (test_hdi checks kernel == Python to 1e-9). Returns the number of table clamps,
+    -1 if the terms are not finite."""
     n, m = x.shape[0], 3
     f0, rate, point = np.empty(n), np.empty(n), np.empty(n)
     g = np.empty((n, m))
 
     def rates(state, da, de, dr, out):
-        airframe_rates(state, da, de, dr, density, speed_of_sound, gravity, geometry, inertia,
+        return airframe_rates(state, da, de, dr, density, speed_of_sound, gravity, geometry, inertia,
                        inverse, alpha_grid, mach_grid, by_cell, use_cl_de, use_cd_de, use_cl_q,
                        out, clamps)
 
-    rates(x, 0.0, 0.0, 0.0, f0)
+    clamped = rates(x, 0.0, 0.0, 0.0, f0)
     for i in range(m):
-        rates(x, 1.0 if i == 0 else 0.0, 1.0 if i == 1 else 0.0, 1.0 if i == 2 else 0.0, rate)
+        clamped += rates(x, 1.0 if i == 0 else 0.0, 1.0 if i == 1 else 0.0,
+                         1.0 if i == 2 else 0.0, rate)
         for k in range(n):
             g[k, i] = rate[k] - f0[k]
     for j in range(3):
@@ -123,12 +127,12 @@ def _airframe_terms_kernel(x, density, speed_of_sound, gravity, geometry, inerti
         tau = step / norm
         for k in range(n):
             point[k] = x[k] + tau * direction[k]
-        rates(point, 0.0, 0.0, 0.0, rate)
+        clamped += rates(point, 0.0, 0.0, 0.0, rate)
         for j in range(3):
             target[j] = rate[OUTPUT_INDICES[j]]
         for k in range(n):
             point[k] = x[k] - tau * direction[k]
-        rates(point, 0.0, 0.0, 0.0, rate)
+        clamped += rates(point, 0.0, 0.0, 0.0, rate)
         for j in range(3):
             target[j] = (target[j] - rate[OUTPUT_INDICES[j]]) / (2.0 * tau)
     for j in range(3):
@@ -136,8 +140,8 @@ def _airframe_terms_kernel(x, density, speed_of_sound, gravity, geometry, inerti
     for value in (y_dot, drift, decoupling.ravel()):
         for item in value:
             if not math.isfinite(item):
-                return False
-    return True
+                return -1
+    return clamped
 
 
 @njit(cache=True)
@@ -275,14 +279,14 @@ class AttitudeController:
         decoupling, feedthrough = np.empty((3, 3)), np.empty((3, 3))
         vehicle, db = self.vehicle, self.db
         clamps = db._clamps
-        finite = _airframe_terms_kernel(
+        status = _airframe_terms_kernel(
             x1, float(air.density), float(air.speed_of_sound), float(air.gravity),
             vehicle.kernel_geometry, vehicle.inertia_kgm2, vehicle.inertia_inverse,
             *db.kernel_tables, *self.options.flags, STATE_SCALE, DIFFERENCE_STEP, y_dot, drift,
             decoupling, feedthrough, clamps)
-        if clamps.any():
+        if status:
             db.add_clamps(clamps)
-        if not finite:
+        if status < 0:
             raise ValueError(f"x1: the inversion model is not finite at this state ({x1.tolist()})")
         return InversionTerms(y=x1[list(OUTPUT_INDICES)], y_dot=y_dot, drift=drift,
                               decoupling=decoupling, feedthrough=feedthrough)

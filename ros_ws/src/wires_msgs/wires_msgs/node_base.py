@@ -38,6 +38,9 @@ FUTURE_TOLERANCE_S = 1.0
 SPIN_SLICE_S = 0.1        # standalone: wall period of the stop checks
 FINAL_FLUSH_S = 0.2       # standalone: wall time for the last diagnostics to go out
 REJECT_LOG_PERIOD_S = 5.0  # wall period of the (throttled) rejection warnings in the log
+# Reader-side history of an input: deep, so that a burst (e.g. a flood of bad messages on a
+# keyless topic) queues instead of pushing the graph's own message out of a depth-10 queue.
+INPUT_DEPTH = 100
 
 
 def stamp_of(data) -> int:
@@ -164,7 +167,9 @@ class WiresNode(Node):
             if callback is not None:
                 self._guarded(callback, value)
 
-        self.create_subscription(topic.msg_type, topic.name, receive, qos_profile(topic))
+        qos = qos_profile(topic)
+        qos.depth = max(qos.depth, INPUT_DEPTH)
+        self.create_subscription(topic.msg_type, topic.name, receive, qos)
         return state
 
     def _reject(self, state: InputState, reason: str):

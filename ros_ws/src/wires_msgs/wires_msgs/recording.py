@@ -92,8 +92,13 @@ def readable_bag(run_dir: Path) -> tuple:
     """(bag folder to read, complete?): a recording that never closed is recovered first."""
     if (run_dir / "metadata.yaml").exists():
         return run_dir, True
-    if not any(run_dir.glob("*.mcap")):
+    mcaps = list(run_dir.glob("*.mcap"))
+    if not mcaps:
         raise FileNotFoundError(f"no recording (metadata.yaml or *.mcap) in {run_dir}")
+    recovered = run_dir.with_name(run_dir.name + "_recovered")     # recover()'s target
+    if (recovered / "metadata.yaml").exists() and \
+            (recovered / "metadata.yaml").stat().st_mtime >= max(p.stat().st_mtime for p in mcaps):
+        return recovered, False                  # recovered before (e.g. fly, then the report)
     return recover(run_dir), False
 
 

@@ -64,37 +64,41 @@ CLAMP_KEYS = ("alpha_low", "alpha_high", "mach_low", "mach_high")   # order of t
 
 @njit(cache=True)
 def _cell(grid, x, clamps, low):
-    """Cell index and fraction of x on the breakpoints `grid`, clamped; clamps[low] (below) or
-    clamps[low + 1] (above) counts a clamp."""
+    """(cell index, fraction, 1 if clamped else 0) of x on the breakpoints `grid`; clamps[low]
+    (below) or clamps[low + 1] (above) counts a clamp."""
     last = grid.shape[0] - 1
     if x <= grid[0]:
         if x < grid[0]:
             clamps[low] += 1
-        return 0, 0.0
+            return 0, 0.0, 1
+        return 0, 0.0, 0
     if x >= grid[last]:
         if x > grid[last]:
             clamps[low + 1] += 1
-        return last - 1, 1.0
+            return last - 1, 1.0, 1
+        return last - 1, 1.0, 0
     i = np.searchsorted(grid, x, side="right") - 1
-    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+    return i, (x - grid[i]) / (grid[i + 1] - grid[i]), 0
 
 
 @njit(cache=True)
 def interpolate_coefficients(alpha_grid, mach_grid, by_cell, alpha, mach, out, clamps):
     """All coefficients at (alpha [rad], Mach) into out (COEFFICIENT_NAMES order): linear in
-    alpha and Mach, clamped at the edges; clamps[4] (CLAMP_KEYS order) counts the clamps.
-    by_cell[alpha, mach, coefficient]; the compiled single source of the table look-up."""
-    i, fa = _cell(alpha_grid, alpha, clamps, 0)
+    alpha and Mach, clamped at the edges; clamps[4] (CLAMP_KEYS order) counts the clamps, the
+    number of this call's clamps is returned. by_cell[alpha, mach, coefficient]; the compiled
+    single source of the table look-up."""
+    i, fa, clamped = _cell(alpha_grid, alpha, clamps, 0)
     if mach_grid.shape[0] == 1:
         for k in range(out.shape[0]):
             row0, row1 = by_cell[i, 0, k], by_cell[i + 1, 0, k]
             out[k] = row0 + fa * (row1 - row0)
-        return
-    j, fm = _cell(mach_grid, mach, clamps, 2)
+        return clamped
+    j, fm, mach_clamped = _cell(mach_grid, mach, clamps, 2)
     for k in range(out.shape[0]):
         row0 = by_cell[i, j, k] + fm * (by_cell[i, j + 1, k] - by_cell[i, j, k])
         row1 = by_cell[i + 1, j, k] + fm * (by_cell[i + 1, j + 1, k] - by_cell[i + 1, j, k])
         out[k] = row0 + fa * (row1 - row0)
+    return clamped + mach_clamped
 
 
 def _read_table(path):
@@ -229,9 +233,8 @@ class AeroDatabase:
         Fast path for the integrators (inputs are not validated)."""
         out = np.empty(len(COEFFICIENT_NAMES))
         clamps = self._clamps
-        interpolate_coefficients(self.alpha_rad, self.mach, self._by_cell, float(alpha_rad),
-                                 float(mach), out, clamps)
-        if clamps.any():
+        if interpolate_coefficients(self.alpha_rad, self.mach, self._by_cell, float(alpha_rad),
+                                    float(mach), out, clamps):
             self.add_clamps(clamps)
         return out
 

@@ -47,15 +47,15 @@ INVERSION_OPTIONS = AirframeOptions(neglect=frozenset({"CL_de", "CD_de", "CL_q"}
 @njit(cache=True)
 def airframe_rates(x1, da, de, dr, density, speed_of_sound, gravity, geometry, inertia, inverse,
                    alpha_grid, mach_grid, by_cell, use_cl_de, use_cd_de, use_cl_q, out, clamps):
-    """d/dt of x1 into out (8,): the compiled single source of the airframe equations.
-    Tables of AeroDatabase.kernel_tables, clamps[4] counts their clamps; geometry, inertia and
+    """d/dt of x1 into out (8,): the compiled single source of the airframe equations; returns
+    the number of table clamps (AeroDatabase.kernel_tables, counted in clamps[4]); geometry, inertia and
     inverse of VehicleParameters (kernel_geometry, inertia_kgm2, inertia_inverse)."""
     airspeed, alpha, beta, p, q, r, roll, pitch = (x1[0], x1[1], x1[2], x1[3], x1[4], x1[5],
                                                    x1[6], x1[7])
     g = gravity
     c = np.empty(by_cell.shape[2])
-    interpolate_coefficients(alpha_grid, mach_grid, by_cell, alpha, airspeed / speed_of_sound,
-                             c, clamps)
+    clamped = interpolate_coefficients(alpha_grid, mach_grid, by_cell, alpha,
+                                       airspeed / speed_of_sound, c, clamps)
     cl, cd, cy = force_coefficients_kernel(c, beta, airspeed, p, q, r, da, de, dr, geometry,
                                            use_cl_de, use_cd_de, use_cl_q)
     dynamic_pressure = 0.5 * density * airspeed * airspeed
@@ -78,6 +78,7 @@ def airframe_rates(x1, da, de, dr, density, speed_of_sound, gravity, geometry, i
     out[3], out[4], out[5] = p_dot, q_dot, r_dot
     out[6] = p + (q * sr + r * cr) * math.tan(pitch)                                     # (A-58-c)
     out[7] = q * cr - r * sr
+    return clamped
 
 
 def airframe_derivative(x1, controls_ade, air, vehicle, db, options=PLANT_OPTIONS):
@@ -90,9 +91,8 @@ def airframe_derivative(x1, controls_ade, air, vehicle, db, options=PLANT_OPTION
     da, de, dr = (float(v) for v in controls_ade)
     out = np.empty(8)
     clamps = db._clamps
-    airframe_rates(x1, da, de, dr, float(air.density), float(air.speed_of_sound),
-                   float(air.gravity), vehicle.kernel_geometry, vehicle.inertia_kgm2,
-                   vehicle.inertia_inverse, *db.kernel_tables, *options.flags, out, clamps)
-    if clamps.any():
+    if airframe_rates(x1, da, de, dr, float(air.density), float(air.speed_of_sound),
+                      float(air.gravity), vehicle.kernel_geometry, vehicle.inertia_kgm2,
+                      vehicle.inertia_inverse, *db.kernel_tables, *options.flags, out, clamps):
         db.add_clamps(clamps)
     return out

@@ -1,13 +1,15 @@
-"""Plant node: owns simulation time, steps the plant (wires_plant.sixdof, or the TM-600
-short-period airframe of wires_plant.short_period) and publishes
+"""Plant node: owns simulation time, steps the plant of wires_plant.configure.build_plant
+(wires_plant.sixdof, the TM-600 short-period airframe of wires_plant.short_period or the
+chapter-4 longitudinal airframe of wires_plant.longitudinal_plant) and publishes
 clock, odometry, navsat, accel, air data and wind; consumes the surface state.
 
 Lockstep (docs/DESIGN.md section 4): publish step k stamped t_k, wait for the surface state
 stamped t_k, integrate to t_{k+1}, publish step k+1. The first step starts once the graph is
 wired (`expected_endpoints`: every contract topic has the publishers and subscribers the
-harness expects) and is re-sent every RETRANSMIT_S until answered (a lost start-up message
-cannot stall the run); a step left unanswered for simulation.input_timeout_s of wall time ends
-the run with an error naming the input. Real time: steps on a wall timer at
+harness expects). A step unanswered for half of simulation.input_timeout_s of wall time is
+re-sent once (a message lost at start-up or pushed out of a reader's queue by a flood cannot
+stall the run; the nodes answer a repeated stamp with their cached answer); a step left
+unanswered for simulation.input_timeout_s ends the run with an error naming the input. Real time: steps on a wall timer at
 loop_rate_hz x realtime_factor, with the latest surface state held.
 
 The run ends at simulation.terminal_altitude_m, simulation.duration_s or a plant error; the node
@@ -76,7 +78,7 @@ class PlantNode(WiresNode):
         self.on_finish = None                   # callable(PlantNode) once at the end
         self.last_outputs = None
         self._surface_hold = (np.zeros(3), np.zeros(3))
-        self._answered_once = False
+        self._retransmitted_ns = None           # the step re-sent last
         self._retransmits = 0
         self._created_wall = self._sent_wall = time.monotonic()
         self._timeout_s = sim.input_timeout_s
@@ -129,9 +131,12 @@ class PlantNode(WiresNode):
         if waited > self._timeout_s:
             self.finish(f"error: no surface_state stamped {self.stamp_ns * 1e-9:.6f} s "
                         f"within {self._timeout_s} s")
-        elif not self._answered_once and not self._retransmits and waited > 0.5 * self._timeout_s:
+        elif waited > 0.5 * self._timeout_s and self._retransmitted_ns != self.stamp_ns:
+            self._retransmitted_ns = self.stamp_ns
             self._retransmits += 1
+            sent = self._sent_wall
             self._publish_messages(self.last_outputs)
+            self._sent_wall = sent                      # the timeout counts from the first send
 
     def _realtime_step(self):
         if not self.finished:
@@ -143,7 +148,6 @@ class PlantNode(WiresNode):
         self._surface_hold = (value.position, value.velocity)
         if self.lockstep and self.started and not self.finished \
                 and value.stamp_ns == self.stamp_ns:
-            self._answered_once = True
             self._step(self._surface_hold)
 
     def _step(self, surface_state):

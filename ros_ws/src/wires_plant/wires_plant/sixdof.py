@@ -194,14 +194,14 @@ class SixDofPlant:
         derivative, extra = np.empty(15), np.empty(_EXTRA_SIZE)
         db = self.db
         clamps = db._clamps
-        ok = rigid_body_rates(s, *wind, has_rate, *wind_rate, atm.density_kgm3,
-                              atm.speed_of_sound_mps, self.gravity, *surfaces,
-                              self.vehicle.kernel_geometry, self.vehicle.inertia_kgm2,
-                              self.vehicle.inertia_inverse, *db.kernel_tables, derivative, extra,
-                              clamps)
-        if clamps.any():
+        status = rigid_body_rates(s, *wind, has_rate, *wind_rate, atm.density_kgm3,
+                                  atm.speed_of_sound_mps, self.gravity, *surfaces,
+                                  self.vehicle.kernel_geometry, self.vehicle.inertia_kgm2,
+                                  self.vehicle.inertia_inverse, *db.kernel_tables, derivative,
+                                  extra, clamps)
+        if status:
             db.add_clamps(clamps)
-        if not ok:
+        if status < 0:
             raise ValueError(f"air-relative speed vanished at t = {t} s")
         if not details:
             return derivative
@@ -266,7 +266,7 @@ def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, r
                      speed_of_sound, gravity, left, right, rudder, geometry, inertia, inverse,
                      alpha_grid, mach_grid, by_cell, derivative, extra, clamps):
     """d/dt of the 15-state vector s into derivative, the intermediate quantities into extra
-    (_EXTRA_SIZE); False if the air-relative speed vanished. NED wind [m/s] and its rate at the
+    (_EXTRA_SIZE); returns the number of table clamps, -1 if the air-relative speed vanished. NED wind [m/s] and its rate at the
     state's position, atmosphere at its height, surfaces [eL, eR, rudder] given; tables of
     AeroDatabase.kernel_tables (clamps[4] counts their clamps), vehicle arrays of
     VehicleParameters. The compiled single source of the plant's equations."""
@@ -282,12 +282,12 @@ def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, r
     ua, va, wa = u - wind_body[0], v - wind_body[1], w - wind_body[2]
     airspeed = math.sqrt(ua * ua + va * va + wa * wa)
     if not airspeed > 1e-6:
-        return False
+        return -1
     alpha, beta = math.atan2(wa, ua), math.asin(va / airspeed)                         # (A-9, A-10)
     mach = airspeed / speed_of_sound
     da, de, dr = 0.5 * (right - left), 0.5 * (left + right), rudder                   # (5.4-1)
     c = np.empty(by_cell.shape[2])
-    interpolate_coefficients(alpha_grid, mach_grid, by_cell, alpha, mach, c, clamps)
+    clamped = interpolate_coefficients(alpha_grid, mach_grid, by_cell, alpha, mach, c, clamps)
     cl, cd, cy = force_coefficients_kernel(c, beta, airspeed, p, q, r, da, de, dr, geometry,
                                            True, True, True)
     dynamic_pressure = 0.5 * density * airspeed * airspeed
@@ -318,7 +318,7 @@ def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, r
                fx, fy, fz, ml, mm, mn)
     for i in range(_EXTRA_SIZE):
         extra[i] = details[i]
-    return True
+    return clamped
 
 
 STATE_NAMES = ("north", "east", "down", "latitude", "longitude", "u", "v", "w",

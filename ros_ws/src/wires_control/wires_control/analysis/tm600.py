@@ -291,7 +291,7 @@ def compare_recording(recording, scenario, burn_in_s=FLY_BURN_IN_S):
             "record_s": length, "sigma_q_measured_deg_s": math.degrees(measured),
             "sigma_q_lyapunov_deg_s": math.degrees(predicted),
             "relative_difference": measured / predicted - 1.0,
-            "relative_sampling_error_1sigma": error}
+            "relative_sampling_error_1sigma": float(error)}
 
 
 # ---------------------------------------------------------------- the report
