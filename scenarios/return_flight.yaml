@@ -9,6 +9,8 @@ simulation:
   mode: lockstep               # lockstep (deterministic handshake) | realtime (wall-clock timer)
   realtime_factor: 1.0         # [-] realtime mode only: sim seconds per wall second, > 0
   terminal_altitude_m: 0.0     # [m] stop when the altitude falls below this
+  divergence_angle_deg: 80.0   # [deg] |alpha| or |beta| beyond this (or a non-finite state)
+                               #   ends the run as diverged, 1..90
   input_timeout_s: 10.0        # [s] wall time a lockstep node waits for an input before failing
   stale_after_s: 0.5           # [s] sim time after which a held input counts as stale
   diagnostics_period_s: 1.0    # [s] sim-time period of every node's diagnostics

@@ -113,3 +113,13 @@ def test_the_chapter4_plant_refuses_wind():
                                         "environment.wind.scale=1"])
     with pytest.raises(ValueError, match="environment.wind"):
         build_plant(scenario)
+
+
+def test_a_diverging_loop_ends_the_run_as_diverged():
+    """1:1 beyond a 30 deg divergence angle: the plant stops the run; the summary says so."""
+    from wires_bringup.summary import termination
+    run = run_graph(_scenario(1.0, "simulation.divergence_angle_deg=30", "simulation.duration_s=10"),
+                    nodes=("plant", "actuators", "controller"))
+    assert run.terminated_reason.startswith("diverged: |alpha|"), run.terminated_reason
+    assert run.final_time_s < 10.0
+    assert termination(run.terminated_reason) == "diverged"

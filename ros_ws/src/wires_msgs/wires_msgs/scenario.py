@@ -142,6 +142,7 @@ SCHEMA = {
         "mode": Choice(("lockstep", "realtime")),
         "realtime_factor": _positive("-", 1000.0),
         "terminal_altitude_m": Number("m", -1000.0, 100_000.0),
+        "divergence_angle_deg": Number("deg", 1.0, 90.0),
         "input_timeout_s": _positive("s", 3600.0),
         "stale_after_s": _positive("s", 3600.0),
         "diagnostics_period_s": _positive("s", 3600.0),

@@ -71,6 +71,7 @@ class PlantNode(WiresNode):
         self.stamp_ns = 0
         self.end_ns = seconds_to_ns(sim.duration_s)
         self.terminal_altitude = sim.terminal_altitude_m
+        self.divergence_angle = math.radians(sim.divergence_angle_deg)
         self.finished = False
         self.terminated_reason = ""
         self.started = False
@@ -166,6 +167,10 @@ class PlantNode(WiresNode):
         except ValueError as error:
             self.finish(f"error: plant outputs: {error}")
             return
+        divergence = self.divergence(out)
+        if divergence:
+            self.finish(f"diverged: {divergence}")
+            return
         self.last_outputs = out
         self.environment.set_air_path(out.airspeed, out.course)   # frozen-field gusts/turbulence
         self._publish_messages(out)
@@ -175,6 +180,17 @@ class PlantNode(WiresNode):
             self.finish("duration")
         else:
             self.advance(self.stamp_ns)
+
+    def divergence(self, out) -> str:
+        """Why the flight has left the envelope ('' while it has not)."""
+        values = (out.airspeed, out.alpha, out.beta, out.altitude, *out.rates_body)
+        if not all(map(math.isfinite, values)):
+            return "non-finite plant state"
+        for name, angle in (("alpha", out.alpha), ("beta", out.beta)):
+            if abs(angle) > self.divergence_angle:
+                return (f"|{name}| = {math.degrees(abs(angle)):.1f} deg beyond "
+                        f"simulation.divergence_angle_deg = {math.degrees(self.divergence_angle):g}")
+        return ""
 
     def _publish_messages(self, out):
         stamp = self.stamp_ns
