@@ -1,11 +1,12 @@
 """`./scripts/bench plant|guidance|fly [--json]`: rates and ratios, never pass/fail."""
 import argparse
-import json
 import statistics
 import sys
 import time
 
 import numpy as np
+
+from wires_control.analysis.cli import print_result
 
 
 def bench_plant(args) -> dict:
@@ -70,12 +71,7 @@ def main(argv=None):
     parser.add_argument("--duration-s", type=float, default=None,
                         help="fly: shorten the flight to this simulated time")
     args = parser.parse_args(argv)
-    result = BENCHES[args.what](args)
-    if args.json:
-        print(json.dumps(result, indent=2))
-    else:
-        for key, value in result.items():
-            print(f"{key}: {value}")
+    print_result(BENCHES[args.what](args), args.json)
     return 0
 
 

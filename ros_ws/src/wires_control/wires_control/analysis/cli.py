@@ -22,13 +22,7 @@ def build_parser():
     parser = argparse.ArgumentParser(prog="analyze", description=__doc__.splitlines()[0])
     subparsers = parser.add_subparsers(dest="what", required=True)
     for module_name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as error:
-            if error.name != module_name:
-                raise
-            continue  # analysis not built yet
-        module.register(subparsers)
+        importlib.import_module(module_name).register(subparsers)
     return parser
 
 
@@ -38,15 +32,19 @@ def add_common_options(subparser):
     subparser.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
 
 
-def main(argv=None):
-    args = build_parser().parse_args(argv)
-    result = args.func(args)
-    if args.json:
+def print_result(result: dict, as_json: bool):
+    """A command's result: JSON (machine-readable) or one `key: value` line per entry."""
+    if as_json:
         json.dump(result, sys.stdout, indent=2, sort_keys=False)
         sys.stdout.write("\n")
     else:
         for key, value in result.items():
             print(f"{key}: {value}")
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    print_result(args.func(args), args.json)
     return 0
 
 
