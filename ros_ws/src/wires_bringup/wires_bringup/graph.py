@@ -399,6 +399,9 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
         for name in order:     # one at a time: each is discovered before the next starts
             launch(name)
             _wait_discovered(observer, executor, name, processes[name])
+            if processes[name].poll() is not None:
+                raise RuntimeError(f"{name} exited at start-up with code "
+                                   f"{processes[name].returncode} (log {log_dir / (name + '.log')})")
         start = end = None
         last_progress = -1.0
         plant = processes["plant"]

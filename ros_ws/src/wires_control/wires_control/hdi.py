@@ -101,9 +101,9 @@ def _airframe_terms_kernel(x, density, speed_of_sound, gravity, geometry, inerti
     g = np.empty((n, m))
 
     def rates(state, da, de, dr, out):
-        return airframe_rates(state, da, de, dr, density, speed_of_sound, gravity, geometry, inertia,
-                       inverse, alpha_grid, mach_grid, by_cell, use_cl_de, use_cd_de, use_cl_q,
-                       out, clamps)
+        return airframe_rates(state, da, de, dr, density, speed_of_sound, gravity, geometry,
+                              inertia, inverse, alpha_grid, mach_grid, by_cell, use_cl_de,
+                              use_cd_de, use_cl_q, out, clamps)
 
     clamped = rates(x, 0.0, 0.0, 0.0, f0)
     for i in range(m):

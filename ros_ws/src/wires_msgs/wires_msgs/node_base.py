@@ -109,6 +109,7 @@ class WiresNode(Node):
         self._stale_after_ns = seconds_to_ns(scenario.simulation.stale_after_s)
         self._future_ns = seconds_to_ns(FUTURE_TOLERANCE_S)
         self._newest_ns = None                   # newest stamp accepted on any input
+        self.halted = False                      # halt(): inputs ignored, timers gone
         if self.DIAGNOSTICS_KEY:
             self.publisher(self.DIAGNOSTICS_KEY)
 
@@ -137,6 +138,8 @@ class WiresNode(Node):
         self.inputs[key] = state
 
         def receive(msg):
+            if self.halted:
+                return
             try:
                 value = decode(msg)
                 stamp = stamp_of(value)
@@ -171,6 +174,13 @@ class WiresNode(Node):
         qos.depth = max(qos.depth, INPUT_DEPTH)
         self.create_subscription(topic.msg_type, topic.name, receive, qos)
         return state
+
+    def halt(self):
+        """Stop working (the end of a standalone run): ignore every input and cancel every timer,
+        so the last diagnostics describe the node's final state."""
+        self.halted = True
+        for timer in list(self.timers):
+            self.destroy_timer(timer)
 
     def _reject(self, state: InputState, reason: str):
         state.reject(reason)
@@ -234,7 +244,8 @@ class WiresNode(Node):
 
 def run_standalone(node_class, args=None):
     """`main()` of a node: spin (EventsExecutor) until SIGINT/SIGTERM or `node.finished`, then
-    publish a last diagnostics (final counters) and clean up; returns the exit code."""
+    halt it, publish a last diagnostics (final state and counters: nothing changes them while
+    it goes out) and clean up; returns the exit code."""
     from rclpy.experimental import EventsExecutor
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -248,6 +259,7 @@ def run_standalone(node_class, args=None):
         never = Future()
         while not stop.is_set() and not getattr(node, "finished", False):
             executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE_S)
+        node.halt()
         if node.DIAGNOSTICS_KEY:
             node.publish_diagnostics("stopped")
             executor.spin_until_future_complete(never, timeout_sec=FINAL_FLUSH_S)

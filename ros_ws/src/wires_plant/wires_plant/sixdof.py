@@ -266,10 +266,11 @@ def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, r
                      speed_of_sound, gravity, left, right, rudder, geometry, inertia, inverse,
                      alpha_grid, mach_grid, by_cell, derivative, extra, clamps):
     """d/dt of the 15-state vector s into derivative, the intermediate quantities into extra
-    (_EXTRA_SIZE); returns the number of table clamps, -1 if the air-relative speed vanished. NED wind [m/s] and its rate at the
-    state's position, atmosphere at its height, surfaces [eL, eR, rudder] given; tables of
-    AeroDatabase.kernel_tables (clamps[4] counts their clamps), vehicle arrays of
-    VehicleParameters. The compiled single source of the plant's equations."""
+    (_EXTRA_SIZE); returns the number of table clamps, -1 if the air-relative speed vanished.
+    NED wind [m/s] and its rate at the state's position, atmosphere at its height, surfaces
+    [eL, eR, rudder] given; tables of AeroDatabase.kernel_tables (clamps[4] counts their
+    clamps), vehicle arrays of VehicleParameters. The compiled single source of the plant's
+    equations."""
     down, latitude = s[2], s[3]
     u, v, w = s[5], s[6], s[7]
     quaternion = (s[8], s[9], s[10], s[11])
