@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 from wires_bringup.graph import DomainLease
 from wires_msgs.contract import (TOPICS, decode_diagnostics, decode_named_values,
                                  encode_named_values, qos_profile)
-from wires_msgs.node_base import WiresNode
+from wires_msgs.node_base import INPUT_DEPTH, WiresNode
 from wires_msgs.scenario import SCENARIO_DIR, load_scenario
 
 AIR = [80.0, 0.1, 0.0, 0.27, 283.0, 0.088, 20000.0, -0.1, -1.57]
@@ -141,3 +141,74 @@ def test_scenario_comes_from_the_parameters(graph):
     assert probe.step_ns == 10_000_000 and probe.dt == pytest.approx(0.01)
     default = add(Probe(context=context, node_name="probe_default"))
     assert default.scenario == load_scenario()
+
+
+def _air_publisher(executor, add, context):
+    source = add(Node("source", context=context))
+    topic = TOPICS["air_data"]
+    publisher = source.create_publisher(topic.msg_type, topic.name, qos_profile(topic))
+    _spin_until(executor, lambda: publisher.get_subscription_count() >= 1)
+    return publisher
+
+
+def test_negative_stamps_and_a_fresh_node(graph):
+    """A fresh node (a restart mid-flight) takes the stamp of its first message, whatever it is;
+    then its sim time bounds the future; negative stamps are never valid."""
+    context, executor, add = graph
+    probe = add(Probe(scenario=load_scenario(), context=context))
+    publisher = _air_publisher(executor, add, context)
+    state = probe.air
+    for stamp in (-S, 400 * S, 402 * S, 400 * S + S // 2):
+        publisher.publish(encode_named_values("air_data", stamp, AIR))
+    _spin_until(executor, lambda: state.received + state.rejected == 4)
+    assert probe.calls == [400 * S, 400 * S + S // 2]
+    assert state.rejected == 2 and "beyond the sim time" in state.last_reason
+    publisher.publish(encode_named_values("air_data", -S, AIR))
+    _spin_until(executor, lambda: state.rejected == 3)
+    assert "before the simulation start" in state.last_reason
+
+
+def test_a_burst_of_bad_messages_does_not_push_out_a_good_one(graph):
+    """Fifty bad messages published in one burst (the node not spinning) and one good one: the
+    input's deep reader queue (INPUT_DEPTH) keeps them all, every one is counted."""
+    context, executor, add = graph
+    probe = add(Probe(scenario=load_scenario(), context=context))
+    publisher = _air_publisher(executor, add, context)
+    bad = [80.0, 3.0] + AIR[2:]                                    # alpha beyond +-pi/2
+    for i in range(50):
+        publisher.publish(encode_named_values("air_data", (i + 1) * S // 100, bad))
+    publisher.publish(encode_named_values("air_data", S, AIR))
+    pass
+    _spin_until(executor, lambda: probe.air.received + probe.air.rejected == 51)
+    assert probe.air.rejected == 50 and probe.calls == [S]
+
+
+def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(graph):
+    context, executor, add = graph
+    probe = add(Probe(scenario=load_scenario(), context=context))
+    listener = add(Node("listener", context=context))
+    received = []
+    topic = TOPICS["diagnostics_control"]
+    listener.create_subscription(topic.msg_type, topic.name,
+                                 lambda m: received.append(decode_diagnostics(m)),
+                                 qos_profile(topic))
+    publisher = _air_publisher(executor, add, context)
+    _spin_until(executor, lambda: probe.publisher("diagnostics_control")
+                .get_subscription_count() >= 1)
+    publisher.publish(encode_named_values("air_data", S, AIR))
+    publisher.publish(encode_named_values("air_data", 2 * S, [math.inf] + AIR[1:]))
+    _spin_until(executor, lambda: probe.air.rejected == 1)
+    probe.advance(S)
+    _spin_until(executor, lambda: len(received) == 1)
+    status = received[0]["wires/probe"]
+    assert status["air_data.rejected"] == "1" and status["air_data.received"] == "1"
+    assert "non-finite" in status["air_data.last_reject_reason"]
+    assert status["level"] == 1 and "air_data" in status["message"]          # WARN
+    probe.create_timer(0.01, lambda: None)
+    probe.halt()
+    assert probe.halted and not list(probe.timers)
+    publisher.publish(encode_named_values("air_data", 3 * S, AIR))
+    end = time.monotonic() + 0.5
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.02)
+    assert probe.air.received == 1 and probe.calls == [S]                      # ignored

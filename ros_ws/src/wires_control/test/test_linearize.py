@@ -174,7 +174,7 @@ def test_pid_adds_integrator_states(vehicle, thesis_db):
     assert worst < 1e-4 * OMEGA
 
 
-def test_bad_input_and_unfinished_reader(vehicle, thesis_db):
+def test_bad_input_and_missing_recording(vehicle, thesis_db):
     with pytest.raises(ValueError):
         lin.closed_loop_eigenvalues(np.zeros((2, 7)), AIR, None, vehicle=vehicle, db=thesis_db)
     with pytest.raises(ValueError):
@@ -182,13 +182,13 @@ def test_bad_input_and_unfinished_reader(vehicle, thesis_db):
     with pytest.raises(ValueError):
         lin.closed_loop_eigenvalues(np.ones((1, 8)), AIR, None, vehicle=vehicle, db=thesis_db,
                                     subsystems=("vertical",))
-    with pytest.raises(NotImplementedError, match="load_flight"):
+    with pytest.raises(FileNotFoundError, match="no recording"):
         lin.load_flight("/nonexistent/run")
 
 
 def test_cli_runs_on_arrays_from_load_flight(vehicle, thesis_db, monkeypatch, tmp_path, capsys):
     """`analyze linearize RUN_DIR --json --plot DIR` with load_flight replaced by arrays (the
-    run-folder reader is the integration engineer's part)."""
+    reader of a real run folder is exercised by tests/test_return_flights.py)."""
     from wires_control.analysis import cli
     x = trim_state(vehicle, thesis_db)
     flight = lin.Flight(times=np.array([0.0, 0.5, 1.0]), states_x1=np.array([x, x, x]),
