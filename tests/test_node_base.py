@@ -178,7 +178,7 @@ def test_a_burst_of_bad_messages_does_not_push_out_a_good_one(graph):
     for i in range(50):
         publisher.publish(encode_named_values("air_data", (i + 1) * S // 100, bad))
     publisher.publish(encode_named_values("air_data", S, AIR))
-    pass
+    assert INPUT_DEPTH >= 51
     _spin_until(executor, lambda: probe.air.received + probe.air.rejected == 51)
     assert probe.air.rejected == 50 and probe.calls == [S]
 

@@ -40,7 +40,7 @@ FINAL_FLUSH_S = 0.2       # standalone: wall time for the last diagnostics to go
 REJECT_LOG_PERIOD_S = 5.0  # wall period of the (throttled) rejection warnings in the log
 # Reader-side history of an input: deep, so that a burst (e.g. a flood of bad messages on a
 # keyless topic) queues instead of pushing the graph's own message out of a depth-10 queue.
-INPUT_DEPTH = 10
+INPUT_DEPTH = 100
 
 
 def stamp_of(data) -> int:
