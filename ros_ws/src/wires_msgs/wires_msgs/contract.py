@@ -6,6 +6,8 @@ Every topic uses a standard ROS 2 message. "Named values" topics are sensor_msgs
 stored in every message, so a recording explains itself. Angles in radians, SI units, stamps from
 the simulation clock (integer nanoseconds, see timebase).
 
+Encoders fill `msg` in place when given one (a node re-uses one message per topic: building
+ROS message objects costs more than filling them) and return it.
 Decoders validate what they receive and raise ContractError with the reason; a node counts the
 rejection, reports it in its diagnostics and keeps its last good value.
 """
@@ -19,7 +21,7 @@ from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, NavSatFix, NavSatStatus
 
-from wires_msgs.timebase import ns_to_time, time_to_ns
+from wires_msgs.timebase import NS_PER_S, ns_to_time, time_to_ns
 
 MAP_FRAME = "map_ned"
 BODY_FRAME = "base_link_frd"
@@ -146,8 +148,8 @@ class PlanData:
 # ---------------------------------------------------------------- validation helpers
 
 def _finite(name: str, values) -> np.ndarray:
-    array = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(array)):
+    array = np.array(values, dtype=float)
+    if not math.isfinite(array.sum()):          # any NaN or inf makes the sum non-finite
         raise ContractError(f"{name}: non-finite value {array.tolist()}")
     return array
 
@@ -164,6 +166,11 @@ def _check_ranges(names, values, ranges, what):
             raise ContractError(f"{what}.{name} = {value:.6g} outside [{low:.6g}, {high:.6g}]")
 
 
+def _set_stamp(header, stamp_ns: int):
+    """Stamp a header in place (no Time object per message)."""
+    header.stamp.sec, header.stamp.nanosec = divmod(int(stamp_ns), NS_PER_S)
+
+
 def _vec3(v) -> tuple:
     return (v.x, v.y, v.z)
 
@@ -174,8 +181,10 @@ def _set_vec3(target, values):
 
 # ---------------------------------------------------------------- clock
 
-def encode_clock(stamp_ns: int) -> Clock:
-    return Clock(clock=ns_to_time(stamp_ns))
+def encode_clock(stamp_ns: int, msg=None) -> Clock:
+    msg = msg if msg is not None else Clock()
+    msg.clock.sec, msg.clock.nanosec = divmod(int(stamp_ns), NS_PER_S)
+    return msg
 
 
 def decode_clock(msg: Clock) -> int:
@@ -184,9 +193,9 @@ def decode_clock(msg: Clock) -> int:
 
 # ---------------------------------------------------------------- odometry
 
-def encode_odometry(data: OdometryData) -> Odometry:
-    msg = Odometry()
-    msg.header.stamp = ns_to_time(data.stamp_ns)
+def encode_odometry(data: OdometryData, msg=None) -> Odometry:
+    msg = msg if msg is not None else Odometry()
+    _set_stamp(msg.header, data.stamp_ns)
     msg.header.frame_id = MAP_FRAME
     msg.child_frame_id = BODY_FRAME
     _set_vec3(msg.pose.pose.position, data.position_ned)
@@ -203,7 +212,7 @@ def decode_odometry(msg: Odometry) -> OdometryData:
     _check_frame(msg.child_frame_id, BODY_FRAME, "odometry child")
     p, o = msg.pose.pose.position, msg.pose.pose.orientation
     quaternion = _finite("odometry.orientation", (o.w, o.x, o.y, o.z))
-    norm = float(np.linalg.norm(quaternion))
+    norm = math.sqrt(o.w * o.w + o.x * o.x + o.y * o.y + o.z * o.z)
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise ContractError(f"odometry.orientation: quaternion norm {norm:.6g} is not 1")
     return OdometryData(
@@ -217,9 +226,9 @@ def decode_odometry(msg: Odometry) -> OdometryData:
 
 # ---------------------------------------------------------------- navsat
 
-def encode_navsat(data: NavSatData) -> NavSatFix:
-    msg = NavSatFix()
-    msg.header.stamp = ns_to_time(data.stamp_ns)
+def encode_navsat(data: NavSatData, msg=None) -> NavSatFix:
+    msg = msg if msg is not None else NavSatFix()
+    _set_stamp(msg.header, data.stamp_ns)
     msg.header.frame_id = BODY_FRAME
     msg.status.status = NavSatStatus.STATUS_FIX
     msg.status.service = NavSatStatus.SERVICE_GPS
@@ -241,9 +250,9 @@ def decode_navsat(msg: NavSatFix) -> NavSatData:
 
 # ---------------------------------------------------------------- accel
 
-def encode_accel(data: AccelData) -> AccelStamped:
-    msg = AccelStamped()
-    msg.header.stamp = ns_to_time(data.stamp_ns)
+def encode_accel(data: AccelData, msg=None) -> AccelStamped:
+    msg = msg if msg is not None else AccelStamped()
+    _set_stamp(msg.header, data.stamp_ns)
     msg.header.frame_id = BODY_FRAME
     _set_vec3(msg.accel.linear, data.specific_force_body)
     _set_vec3(msg.accel.angular, data.angular_accel_body)
@@ -259,9 +268,9 @@ def decode_accel(msg: AccelStamped) -> AccelData:
 
 # ---------------------------------------------------------------- wind
 
-def encode_wind(stamp_ns: int, wind_ned) -> Vector3Stamped:
-    msg = Vector3Stamped()
-    msg.header.stamp = ns_to_time(stamp_ns)
+def encode_wind(stamp_ns: int, wind_ned, msg=None) -> Vector3Stamped:
+    msg = msg if msg is not None else Vector3Stamped()
+    _set_stamp(msg.header, stamp_ns)
     msg.header.frame_id = MAP_FRAME
     _set_vec3(msg.vector, wind_ned)
     return msg
@@ -275,12 +284,14 @@ def decode_wind(msg: Vector3Stamped) -> tuple:
 
 # ---------------------------------------------------------------- named values
 
-def encode_named_values(topic_key: str, stamp_ns: int, position, velocity=None) -> JointState:
+def encode_named_values(topic_key: str, stamp_ns: int, position, velocity=None,
+                        msg=None) -> JointState:
     topic = TOPICS[topic_key]
-    msg = JointState()
-    msg.header.stamp = ns_to_time(stamp_ns)
-    msg.header.frame_id = topic.frame_id
-    msg.name = list(topic.names)
+    if msg is None:
+        msg = JointState()
+        msg.header.frame_id = topic.frame_id
+        msg.name = list(topic.names)
+    _set_stamp(msg.header, stamp_ns)
     msg.position = [float(v) for v in position]
     if velocity is not None:
         msg.velocity = [float(v) for v in velocity]

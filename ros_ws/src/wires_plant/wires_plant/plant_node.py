@@ -71,6 +71,7 @@ class PlantNode(WiresNode):
         self.stamp_ns = 0
         self.end_ns = seconds_to_ns(sim.duration_s)
         self.terminal_altitude = sim.terminal_altitude_m
+        self._messages = {}
         self.divergence_angle = math.radians(sim.divergence_angle_deg)
         self.finished = False
         self.terminated_reason = ""
@@ -193,18 +194,21 @@ class PlantNode(WiresNode):
         return ""
 
     def _publish_messages(self, out):
-        stamp = self.stamp_ns
-        self.publish("clock", encode_clock(stamp))
-        self.publish("odometry", encode_odometry(OdometryData(
-            stamp, out.position_ned, out.quaternion_wxyz, out.velocity_body, out.rates_body)))
-        self.publish("navsat", encode_navsat(NavSatData(
-            stamp, out.latitude_rad, out.longitude_rad, out.height_m)))
-        self.publish("accel", encode_accel(AccelData(
-            stamp, out.specific_force_body, out.angular_accel_body)))
-        self.publish("air_data", encode_named_values("air_data", stamp, (
+        stamp, msgs = self.stamp_ns, self._messages       # one message object per topic, refilled
+        msgs["clock"] = encode_clock(stamp, msgs.get("clock"))
+        msgs["odometry"] = encode_odometry(OdometryData(
+            stamp, out.position_ned, out.quaternion_wxyz, out.velocity_body, out.rates_body),
+            msgs.get("odometry"))
+        msgs["navsat"] = encode_navsat(NavSatData(
+            stamp, out.latitude_rad, out.longitude_rad, out.height_m), msgs.get("navsat"))
+        msgs["accel"] = encode_accel(AccelData(
+            stamp, out.specific_force_body, out.angular_accel_body), msgs.get("accel"))
+        msgs["air_data"] = encode_named_values("air_data", stamp, (
             out.airspeed, out.alpha, out.beta, out.mach, out.dynamic_pressure, out.density,
-            out.altitude, out.flight_path_angle, out.course)))
-        self.publish("wind", encode_wind(stamp, out.wind_ned))
+            out.altitude, out.flight_path_angle, out.course), msg=msgs.get("air_data"))
+        msgs["wind"] = encode_wind(stamp, out.wind_ned, msgs.get("wind"))
+        for key in ("clock", "odometry", "navsat", "accel", "air_data", "wind"):
+            self.publish(key, msgs[key])
         self._sent_wall = time.monotonic()
 
     def advance(self, now_ns):

@@ -1,0 +1,105 @@
+"""Stale inputs: the actuators hold position when the commands stop (and say so in their
+diagnostics); a lockstep graph missing an input stops with an error naming it after the input
+timeout, having re-sent the unanswered step once."""
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from wires_bringup.graph import DomainLease, run_graph
+from wires_control.actuators_node import ActuatorsNode
+from wires_control.configure import servo_bank
+from wires_msgs.contract import (TOPICS, decode_diagnostics, decode_named_values,
+                                 encode_named_values, qos_profile)
+from wires_msgs.scenario import load_scenario
+
+STEP_NS = 10_000_000                       # 100 Hz
+COMMAND = [0.1, -0.1, 0.05]                # [rad]
+
+
+@pytest.fixture
+def ros():
+    lease = DomainLease()
+    context = Context()
+    rclpy.init(context=context, domain_id=lease.id)
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+
+    yield context, executor, add
+    for node in nodes:
+        node.destroy_node()
+    rclpy.shutdown(context=context)
+    lease.release()
+
+
+def _spin_until(executor, condition, timeout=10.0):
+    end = time.monotonic() + timeout
+    while not condition() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.01)
+    assert condition()
+
+
+def test_actuators_hold_position_when_the_commands_stop(ros):
+    """Real time, commands every step from 0 to 0.2 s, then none until 0.9 s: the servos follow
+    the last command until it is stale (0.5 s later, at 0.7 s), then hold the position they had
+    there; the answer at 0.9 s is the core servo bank driven the same way, bit for bit. While no
+    command comes the wall watchdog reports the stale input."""
+    context, executor, add = ros
+    scenario = load_scenario(None, ["simulation.mode=realtime", "simulation.stale_after_s=0.5",
+                                    "simulation.diagnostics_period_s=0.2"])
+    actuators = add(ActuatorsNode(scenario=scenario, context=context))
+    harness = add(Node("harness", context=context))
+    command_topic, state_topic = TOPICS["surface_command"], TOPICS["surface_state"]
+    diagnostics_topic = TOPICS["diagnostics_actuators"]
+    commands = harness.create_publisher(command_topic.msg_type, command_topic.name,
+                                        qos_profile(command_topic))
+    states, diagnostics = [], []
+    harness.create_subscription(state_topic.msg_type, state_topic.name,
+                                lambda m: states.append(decode_named_values("surface_state", m)),
+                                qos_profile(state_topic))
+    harness.create_subscription(diagnostics_topic.msg_type, diagnostics_topic.name,
+                                lambda m: diagnostics.append(decode_diagnostics(m)),
+                                qos_profile(diagnostics_topic))
+    _spin_until(executor, lambda: commands.get_subscription_count() >= 1
+                and actuators.publisher("surface_state").get_subscription_count() >= 1)
+    stamps = [k * STEP_NS for k in range(21)] + [90 * STEP_NS]
+    for stamp in stamps:
+        commands.publish(encode_named_values("surface_command", stamp, COMMAND))
+        _spin_until(executor, lambda: len(states) and states[-1].stamp_ns == stamp)
+    reference = servo_bank(scenario)
+    for _ in range(70):                                  # 0 .. 0.69 s: the last command
+        reference.step(0.01, np.array(COMMAND))
+    held = reference.state.position.copy()               # stale at 0.70 s: hold here
+    for _ in range(20):
+        reference.step(0.01, held)
+    final = states[-1]
+    assert np.array_equal(final.position, reference.state.position)
+    assert np.array_equal(final.velocity, reference.state.rate)
+    assert actuators.diagnostic_values()["hold_steps"] == 20
+    # the servos stay near the held position instead of going on toward the command
+    assert np.all(np.abs(final.position - held) < 0.5 * np.abs(np.array(COMMAND) - held))
+    _spin_until(executor, lambda: diagnostics and diagnostics[-1]["wires/actuators"]
+                ["holding"] == "True")
+    status = diagnostics[-1]["wires/actuators"]
+    assert status["level"] == 1 and "surface_command" in status["message"]       # WARN
+    assert int(status["surface_command.stale_steps"]) >= 1
+
+
+def test_lockstep_without_an_answer_stops_with_an_error_naming_the_input():
+    """Plant and actuators only: nobody commands the actuators, so step 0 is never answered;
+    the plant re-sends it once, at half the timeout, then stops with an error."""
+    scenario = load_scenario(None, ["simulation.input_timeout_s=1", "simulation.duration_s=5"])
+    result = run_graph(scenario, nodes=("plant", "actuators"))
+    assert not result.ok
+    assert result.terminated_reason == "error: no surface_state stamped 0.000000 s within 1.0 s"
+    assert result.steps == 0 and result.diagnostics["plant"]["retransmits"] == 1
+    assert result.diagnostics["actuators"]["surface_command.received"] == 0
