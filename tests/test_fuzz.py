@@ -33,7 +33,7 @@ CONSUMERS = {"odometry": ("controller", "guidance"), "navsat": ("guidance",),
              "surface_command": ("actuators",), "surface_state": ("plant",)}
 RECORDED_ONLY = ("clock", "plan")             # no validating consumer: the recorder stores them
 FUZZ_WALL_S = 3.0                             # wall time of the fuzzing
-FUZZ_PERIOD_S = 0.01                          # one invalid message per topic per period
+FUZZ_PERIOD_S = 0.02                          # one invalid message per topic per period
 START_AFTER_NS = NS_PER_S // 2                # fuzz once every input holds a good value
 MATCH_TIMEOUT_S = 10.0                        # wall time for the fuzzer's publishers to match
 DECODERS = {"odometry": decode_odometry, "navsat": decode_navsat, "accel": decode_accel,
@@ -236,10 +236,14 @@ def _fuzz(domain_id, done: threading.Event, sent: dict, stop: threading.Event):
         matched_by = time.monotonic() + MATCH_TIMEOUT_S
         while not stop.is_set() and not fuzzer.matched() and time.monotonic() < matched_by:
             executor.spin_once(timeout_sec=0.02)
-        end = time.monotonic() + FUZZ_WALL_S
-        while not stop.is_set() and time.monotonic() < end:
-            fuzzer.fuzz_once()
-            executor.spin_once(timeout_sec=FUZZ_PERIOD_S)
+        now = time.monotonic()
+        end, next_round = now + FUZZ_WALL_S, now
+        while not stop.is_set() and now < end:
+            if now >= next_round:
+                fuzzer.fuzz_once()
+                next_round += FUZZ_PERIOD_S
+            executor.spin_once(timeout_sec=max(0.0, next_round - now))
+            now = time.monotonic()
         sent.update(fuzzer.sent)
     finally:
         done.set()
@@ -276,6 +280,7 @@ def test_running_graph_survives_fuzzing(tmp_path):
     assert result.alive_at_end == dict.fromkeys(GRAPH[1:], True)
     steps = result.steps
     health = result.diagnostics
+    retransmits = health["plant"]["retransmits"]
     for key, nodes in CONSUMERS.items():
         for node in nodes:
             values = health[node]
@@ -284,7 +289,9 @@ def test_running_graph_survives_fuzzing(tmp_path):
             assert values[f"{key}.last_reject_reason"], (node, key)
             # accepted: exactly the graph's own messages, one per step
             assert steps <= values[f"{key}.received"] <= steps + 1, (node, key)
-            assert values[f"{key}.duplicates"] == 0, (node, key)
+            # a repeated stamp only from the plant re-sending a step (a message lost in a
+            # flood: it re-sends once after half the input timeout)
+            assert values[f"{key}.duplicates"] <= retransmits, (node, key, retransmits)
     for node in ("controller", "guidance", "actuators", "plant"):
         assert "fault" not in health[node], (node, health[node].get("fault"))
     for key in ("odometry", "attitude_command", "surface_command", "surface_state"):

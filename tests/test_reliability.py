@@ -1,6 +1,7 @@
-"""Stale inputs: the actuators hold position when the commands stop (and say so in their
-diagnostics); a lockstep graph missing an input stops with an error naming it after the input
+"""Stale inputs: the controller holds the last good attitude command, then flies the safe one;
+the actuators hold position when the commands stop (and say so in their diagnostics); a lockstep graph missing an input stops with an error naming it after the input
 timeout, having re-sent the unanswered step once."""
+import math
 import time
 
 import numpy as np
@@ -13,9 +14,13 @@ from rclpy.node import Node
 from wires_bringup.graph import DomainLease, run_graph
 from wires_control.actuators_node import ActuatorsNode
 from wires_control.configure import servo_bank
-from wires_msgs.contract import (TOPICS, decode_diagnostics, decode_named_values,
-                                 encode_named_values, qos_profile)
+from wires_control.controller_node import ControllerNode
+from wires_msgs.contract import (TOPICS, AccelData, OdometryData, decode_diagnostics,
+                                 decode_named_values, encode_accel, encode_named_values,
+                                 encode_odometry, qos_profile)
 from wires_msgs.scenario import load_scenario
+from wires_plant.frames import quat_from_euler
+from wires_plant.trim import sixdof_trim
 
 STEP_NS = 10_000_000                       # 100 Hz
 COMMAND = [0.1, -0.1, 0.05]                # [rad]
@@ -103,3 +108,57 @@ def test_lockstep_without_an_answer_stops_with_an_error_naming_the_input():
     assert result.terminated_reason == "error: no surface_state stamped 0.000000 s within 1.0 s"
     assert result.steps == 0 and result.diagnostics["plant"]["retransmits"] == 1
     assert result.diagnostics["actuators"]["surface_command.received"] == 0
+
+
+def test_controller_holds_the_last_good_command_then_flies_the_safe_one(ros):
+    """Real time, inputs every 10 ms from a trimmed glide, one attitude command at 0 s and a
+    bad (NaN) one at 0.2 s: the bad one is rejected and the good one held until it is stale
+    (simulation.stale_after_s = 0.5 s), then the safe command: exactly the steps after 0.5 s;
+    a fresh command ends it."""
+    context, executor, add = ros
+    scenario = load_scenario(None, ["simulation.mode=realtime", "simulation.stale_after_s=0.5"])
+    controller = add(ControllerNode(scenario=scenario, context=context, wait_for_guidance=False))
+    harness = add(Node("harness", context=context))
+    publishers = {key: harness.create_publisher(TOPICS[key].msg_type, TOPICS[key].name,
+                                                qos_profile(TOPICS[key]))
+                  for key in ("odometry", "air_data", "accel", "attitude_command")}
+    _spin_until(executor, lambda: all(p.get_subscription_count() >= 1
+                                      for p in publishers.values()))
+    trim = sixdof_trim(math.radians(12.0), 8000.0)
+    quaternion = quat_from_euler(0.0, trim.pitch_rad, 0.0)
+    velocity = trim.airspeed_mps * np.array([math.cos(trim.alpha_rad), 0.0,
+                                             math.sin(trim.alpha_rad)])
+    speed_of_sound = trim.airspeed_mps / trim.mach
+    air = [trim.airspeed_mps, trim.alpha_rad, 0.0, trim.mach,
+           0.5 * trim.density_kgm3 * trim.airspeed_mps ** 2, trim.density_kgm3, 8000.0,
+           trim.flight_path_rad, 0.0]
+    assert speed_of_sound > 0.0
+
+    def command(stamp, values):
+        publishers["attitude_command"].publish(
+            encode_named_values("attitude_command", stamp, values))
+
+    def step(k):
+        stamp = k * STEP_NS
+        publishers["air_data"].publish(encode_named_values("air_data", stamp, air))
+        publishers["accel"].publish(encode_accel(AccelData(stamp, np.zeros(3), np.zeros(3))))
+        _spin_until(executor, lambda: controller.air_data.has(stamp) and controller.accel.has(stamp))
+        publishers["odometry"].publish(encode_odometry(OdometryData(
+            stamp, np.array([0.0, 0.0, -8000.0]), np.array(quaternion), velocity, np.zeros(3))))
+        _spin_until(executor, lambda: controller.diagnostic_values()["steps"] == k + 1)
+        assert not controller.fault
+
+    command(0, [trim.alpha_rad, 0.0, 0.3])
+    _spin_until(executor, lambda: controller.command.received == 1)
+    for k in range(151):                                   # 0 .. 1.5 s
+        if k == 20:
+            command(k * STEP_NS, [math.nan, 0.0, 0.3])
+            _spin_until(executor, lambda: controller.command.rejected == 1)
+        step(k)
+    assert controller.command.value.stamp_ns == 0                 # the last good one held
+    assert controller.diagnostic_values()["safe_command_steps"] == 100   # 0.51 .. 1.50 s
+    command(151 * STEP_NS, [trim.alpha_rad, 0.0, 0.3])
+    _spin_until(executor, lambda: controller.command.received == 2)
+    for k in range(151, 161):
+        step(k)
+    assert controller.diagnostic_values()["safe_command_steps"] == 100

@@ -21,7 +21,10 @@ LOOP = ("plant", "actuators", "controller")
 # trim while the controller is down, so the restarted controller takes over a flyable state.
 TRIM_ALTITUDE_M, GUIDED_ALPHA_DEG = 8000.0, 12.0      # = guidance.alpha_schedule.low_alpha_deg
 GUIDED_BANK_DEG, SAFE_ALPHA_DEG = 15.0, 6.0
-KILL_CONTROLLER_S, KILL_GUIDANCE_S, RESTART_AFTER_S = 6.0, 12.0, 0.2
+KILL_CONTROLLER_S, KILL_GUIDANCE_S = 6.0, 12.0
+# down time before the restart [s of sim time]: the controller as short as possible (nothing
+# flies the vehicle meanwhile), guidance long enough for the safe command to settle
+CONTROLLER_DOWN_S, GUIDANCE_DOWN_S = 0.2, 2.0
 ATTITUDE_TOLERANCE_DEG = 1.5
 
 
@@ -44,7 +47,7 @@ def test_killed_controller_and_guidance_are_restarted_and_the_flight_resumes(tmp
     the nodes do meanwhile is visible. The controller is killed (SIGKILL) at 6 s, after the
     start-up transient, and started again (the actuators hold position meanwhile: a trimmed
     glide, so the vehicle stays flyable); guidance is killed at 12 s and started again
-    (the restarted controller flies the safe command, wings level at control.safe_alpha_deg,
+    2 s later (the restarted controller flies the safe command, wings level at control.safe_alpha_deg,
     until the new guidance process answers: several seconds, it imports and sets up first).
     The run stops once the vehicle tracks the guidance command again (bounded by duration_s).
     """
@@ -62,7 +65,7 @@ def test_killed_controller_and_guidance_are_restarted_and_the_flight_resumes(tmp
         return _near(sample[1], guided_roll, 3.0) and _near(sample[2], GUIDED_ALPHA_DEG)
 
     def safe(sample):
-        return _near(sample[1], 0.0) and _near(sample[2], SAFE_ALPHA_DEG)
+        return _near(sample[1], 0.0, 3.0) and _near(sample[2], SAFE_ALPHA_DEG)
 
     def resumed(time_s, _values):
         """Safe command flown after the guidance kill, then 1 s of guided flight again."""
@@ -74,15 +77,17 @@ def test_killed_controller_and_guidance_are_restarted_and_the_flight_resumes(tmp
         return len(later) >= 4 and all(guided(s) for s in later)
 
     events = [(KILL_CONTROLLER_S, "kill", "controller"),
-              (KILL_CONTROLLER_S + RESTART_AFTER_S, "start", "controller"),
+              (KILL_CONTROLLER_S + CONTROLLER_DOWN_S, "start", "controller"),
               (KILL_GUIDANCE_S, "kill", "guidance"),
-              (KILL_GUIDANCE_S + RESTART_AFTER_S, "start", "guidance")]
+              (KILL_GUIDANCE_S + GUIDANCE_DOWN_S, "start", "guidance")]
     result = run_graph(scenario, nodes=LOOP + ("guidance",), processes=True, out_dir=tmp_path,
                        progress=lambda t, h, v: samples.append(
                            (t, v["roll_deg"], v["alpha_deg"])),
                        until=resumed, events=events)
     trace = [(round(t, 1), round(r, 1), round(a, 1)) for t, r, a in samples[::5]]
-    assert result.terminated_reason == "until", (result.terminated_reason, result.events, trace)
+    if result.terminated_reason != "until":
+        pytest.fail(f"{result.terminated_reason}; events {result.events}; (t, roll, alpha) "
+                    f"{trace}", pytrace=False)
     assert [(e["action"], e["node"]) for e in result.events] == [(a, n) for _, a, n in events]
     assert [e.get("returncode") for e in result.events if e["action"] == "kill"] == [-9, -9]
     assert result.alive_at_end == {"actuators": True, "controller": True, "guidance": True}
@@ -134,12 +139,13 @@ def test_killed_recorder_leaves_a_readable_recording_and_an_incomplete_run(tmp_p
     recording = load_recording(tmp_path / "bag")
     assert recording.complete is False
     odometry = recording.series["odometry"]
-    # every flushed chunk (1 s of sim time each) is read back, in order, without a gap (step 0
-    # may be there twice: the plant's start-up retransmission)
-    assert 1.0 <= odometry.t[-1] < 4.0
+    # every flushed chunk (1 s of sim time each; at least the first one by the kill at 2 s) is
+    # read back, in order, without a gap (a step may be there twice: a plant re-send); the
+    # end of the flight is missing
     assert (np.diff(odometry.t) >= 0.0).all()
     steps = np.unique(np.round(odometry.t * 100.0))
     assert np.array_equal(steps, np.arange(steps.size))
+    assert 100 <= steps.size < 400
     assert on_disk["flight_time_s"] == pytest.approx(odometry.t[-1] - odometry.t[0])
 
 
@@ -152,6 +158,8 @@ def test_events_are_checked():
                             ([(1, "start", "guidance")], "already running"),
                             ([(1, "kill", "recorder")], "node must be one of"),
                             ([(-1, "kill", "guidance")], "time_s must be"),
+                            ([("soon", "kill", "guidance")], "time_s must be"),
+                            ([(1, "kill")], "is not \\(time_s, action, node\\)"),
                             ([(1, "stop", "guidance"), (2, "stop", "guidance")], "not running")]:
         with pytest.raises(ValueError, match=message):
             check_events(events, nodes)

@@ -105,17 +105,25 @@ class NodeEvent:
 def check_events(events, nodes) -> list:
     """NodeEvents (from NodeEvent or (time_s, action, node) tuples) sorted by time; every event
     must act on a running node (kill/stop) or a stopped one (start), never on the plant."""
-    parsed = sorted((e if isinstance(e, NodeEvent) else NodeEvent(*e) for e in events),
-                    key=lambda e: e.time_s)
-    running = set(nodes)
-    for event in parsed:
+    parsed = []
+    for event in events:
+        if not isinstance(event, NodeEvent):
+            if not isinstance(event, (tuple, list)) or len(event) != 3:
+                raise ValueError(f"events: {event!r} is not (time_s, action, node)")
+            event = NodeEvent(*event)
         where = f"events: {event}"
+        if isinstance(event.time_s, bool) or not isinstance(event.time_s, (int, float)) \
+                or not 0.0 <= event.time_s < float("inf"):
+            raise ValueError(f"{where}: time_s must be a number >= 0 s")
         if event.action not in EVENT_ACTIONS:
             raise ValueError(f"{where}: action not one of {list(EVENT_ACTIONS)}")
         if event.node not in nodes or event.node == "plant":
             raise ValueError(f"{where}: node must be one of {[n for n in nodes if n != 'plant']}")
-        if not (isinstance(event.time_s, (int, float)) and event.time_s >= 0.0):
-            raise ValueError(f"{where}: time_s must be a number >= 0 s")
+        parsed.append(event)
+    parsed.sort(key=lambda e: e.time_s)
+    running = set(nodes)
+    for event in parsed:
+        where = f"events: {event}"
         if event.action == "start":
             if event.node in running:
                 raise ValueError(f"{where}: {event.node} is already running")

@@ -38,8 +38,10 @@ FUTURE_TOLERANCE_S = 1.0
 SPIN_SLICE_S = 0.1        # standalone: wall period of the stop checks
 FINAL_FLUSH_S = 0.2       # standalone: wall time for the last diagnostics to go out
 REJECT_LOG_PERIOD_S = 5.0  # wall period of the (throttled) rejection warnings in the log
-# Reader-side history of an input: deep, so that a burst (e.g. a flood of bad messages on a
-# keyless topic) queues instead of pushing the graph's own message out of a depth-10 queue.
+# Lockstep reader-side history of an input: deep, so that a burst (e.g. a flood of bad messages
+# on a keyless topic) queues instead of pushing the step's own message out of a depth-10 queue.
+# Real time keeps the contract depth: a starved node should drop old samples, not work through
+# a backlog of stale ones.
 INPUT_DEPTH = 100
 
 
@@ -171,7 +173,8 @@ class WiresNode(Node):
                 self._guarded(callback, value)
 
         qos = qos_profile(topic)
-        qos.depth = max(qos.depth, INPUT_DEPTH)
+        if self.lockstep:
+            qos.depth = max(qos.depth, INPUT_DEPTH)
         self.create_subscription(topic.msg_type, topic.name, receive, qos)
         return state
 
