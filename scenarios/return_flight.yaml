@@ -22,6 +22,8 @@ plant:
   vehicle_file: ""             # vehicle YAML ("" = shipped WIRES#015, table 5.4-3)
   aero_database_dir: ""        # aero CSV directory ("" = shipped representative database)
   integrator_substeps: 1       # [-] RK4 sub-steps per loop step, 1..1000
+  navsat_rate_hz: 10.0         # [Hz] navsat (GNSS fix) rate, a divisor of loop_rate_hz
+  wind_rate_hz: 10.0           # [Hz] wind (steady + gusts) topic rate, a divisor of loop_rate_hz
   initial:                     # table 5.4-1
     latitude_deg: 35.3474722   # [deg] 35 deg 20' 50.9" N
     longitude_deg: -117.8091944  # [deg] 117 deg 48' 33.1" W

@@ -10,6 +10,7 @@ simulation:
 
 plant:
   model: short_period
+  wind_rate_hz: 100.0          # [Hz] the gust recorded at every step (sigma_wg check)
   initial:
     altitude_m: 1000.0         # [m] MIL-F-8785C light: sigma_w = 2.22 m/s (table 1: 2.0 m/s)
 

@@ -31,6 +31,7 @@ CONSUMERS = {"odometry": ("controller", "guidance"), "navsat": ("guidance",),
              "accel": ("controller",), "air_data": ("controller", "guidance"),
              "wind": ("guidance",), "attitude_command": ("controller",),
              "surface_command": ("actuators",), "surface_state": ("plant",)}
+SAMPLE_EVERY = {"navsat": 10, "wind": 10}    # default 10 Hz samples of the 100 Hz loop
 RECORDED_ONLY = ("clock", "plan")             # no validating consumer: the recorder stores them
 FUZZ_WALL_S = 3.0                             # wall time of the fuzzing
 FUZZ_PERIOD_S = 0.02                          # one invalid message per topic per period
@@ -287,8 +288,11 @@ def test_running_graph_survives_fuzzing(tmp_path):
             # rejected: only fuzz messages (at most what was sent), most of what was sent
             assert 0.5 * sent[key] <= values[f"{key}.rejected"] <= sent[key], (node, key, values)
             assert values[f"{key}.last_reject_reason"], (node, key)
-            # accepted: exactly the graph's own messages, one per step
-            assert steps <= values[f"{key}.received"] <= steps + 1, (node, key)
+            # accepted: exactly the graph's own messages, one per step (one per sample step
+            # of navsat and wind, and the last step)
+            every = SAMPLE_EVERY.get(key, 1)
+            count = steps // every + 1                       # sent for the steps 0 .. steps
+            assert count - 1 <= values[f"{key}.received"] <= count + (every > 1), (node, key)
             # a repeated stamp only from the plant re-sending a step (a message lost in a
             # flood: it re-sends once after half the input timeout)
             assert values[f"{key}.duplicates"] <= retransmits, (node, key, retransmits)

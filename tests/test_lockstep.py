@@ -19,6 +19,7 @@ GRAPH = LOOP + ("guidance", "recorder")
 # diagnostics that carry wall-clock values (replan time, recorder flush state)
 WALL_CLOCK_TOPICS = {TOPICS["diagnostics_recorder"].name, TOPICS["diagnostics_guidance"].name}
 DATA_TOPICS = [t.name for key, t in TOPICS.items() if not key.startswith("diagnostics")]
+SAMPLE_EVERY = {"navsat": 10, "wind": 10}     # default 10 Hz samples of the 100 Hz loop
 
 
 def _scenario(duration_s, *overrides):
@@ -53,11 +54,14 @@ def test_every_step_is_answered_at_its_own_stamp(two_recorded_runs):
     assert result.steps == steps and result.final_time_s == pytest.approx(3.0, abs=1e-12)
     bag = _bag(result)
     expected = np.arange(steps + 1, dtype=np.int64) * (NS_PER_S // 100)
+    sampled = {TOPICS[key].name: every for key, every in SAMPLE_EVERY.items()}
     for topic in DATA_TOPICS:
         if topic == TOPICS["plan"].name:                 # one plan at t = 0 (replan every 20 s)
             assert _stamps(bag[topic]).tolist() == [0], topic
             continue
-        assert np.array_equal(_stamps(bag[topic]), expected), topic
+        # navsat and wind at 10 Hz: every 10th step (step 300, the last, is one of them)
+        every = sampled.get(topic, 1)
+        assert np.array_equal(_stamps(bag[topic]), expected[::every]), topic
     for name in ("/clock", "/wires/plant/odometry", "/wires/guidance/attitude_command",
                  "/wires/control/surface_command", "/wires/actuators/surface_state"):
         assert result.message_counts[name] == steps + 1
@@ -114,3 +118,15 @@ def test_separate_processes_match_the_in_process_run(tmp_path):
         assert float(final_separate[key]) == pytest.approx(final_together[key], rel=1e-15), key
     assert progress and progress[-1][0] == pytest.approx(1.0)
     assert (tmp_path / "logs" / "plant.log").exists()
+
+
+def test_sampled_outputs_come_at_their_rate_and_at_the_last_step():
+    """navsat at 20 Hz and wind at 10 Hz of a 100 Hz loop that ends at 0.55 s (step 55): the
+    samples of the steps 0, 5 (10), ..., and the final step 55 also for the wind."""
+    scenario = _scenario(0.55, "plant.navsat_rate_hz=20", "plant.wind_rate_hz=10")
+    result = run_graph(scenario, nodes=("plant", "actuators", "controller"))
+    assert result.ok and result.steps == 55, result.terminated_reason
+    counts = result.message_counts
+    assert counts[TOPICS["odometry"].name] == 56
+    assert counts[TOPICS["navsat"].name] == 12              # steps 0, 5, .., 55
+    assert counts[TOPICS["wind"].name] == 6 + 1             # steps 0, 10, .., 50 and 55

@@ -25,7 +25,8 @@ SAMPLED_LOOP_ALLOWANCE = 0.01
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory):
     scenario = load_scenario(SCENARIO, [f"simulation.duration_s={DURATION_S}",
-                                        f"simulation.loop_rate_hz={LOOP_RATE_HZ}"])
+                                        f"simulation.loop_rate_hz={LOOP_RATE_HZ}",
+                                        f"plant.wind_rate_hz={LOOP_RATE_HZ}"])   # every step
     run = run_graph(scenario, nodes=("plant", "actuators", "controller", "recorder"),
                     out_dir=tmp_path_factory.mktemp("tm600"))
     assert run.ok and run.terminated_reason == "duration", run.terminated_reason

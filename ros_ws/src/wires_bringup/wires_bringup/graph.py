@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import fcntl
 import functools
+import gc
 import itertools
 import os
 import signal
@@ -264,6 +265,7 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
         for name in nodes:
             created[name] = _make_node(name, scenario, context, nodes, bag_dir)
             executor.add_node(created[name])
+        gc.freeze()     # the set-up's objects are never scanned again by the cyclic collector
         plant = created["plant"]
         plant.ready_check = functools.partial(_all_matched, created, expected_endpoints(nodes))
         until_s = _until_time(until)

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from wires_guidance.kernels import series_values
+from wires_guidance.kernels import series_value, series_values
 from wires_guidance.point_mass import CHI, EAST, NORTH
 
 
@@ -55,6 +55,12 @@ class BankSeries:
         t = np.ascontiguousarray(np.broadcast_to(t[:, None] if t.ndim == 1 else t,
                                                  (t.shape[0], genes.shape[0])))
         return series_values(genes, t, float(self.bank_limit_rad))   # (C-2-b), kernels.py
+
+    def bank_at(self, genes, t) -> float:
+        """Bank [rad] of one individual's genes (n_genes,) at one time t [s] (C-2-b)."""
+        phase = float(genes[-1]) * float(t)
+        return float(series_value(genes, math.cos(phase), math.sin(phase),
+                                  float(self.bank_limit_rad)))
 
     def shift(self, genes, delay_s):
         """Genes of the same bank history started `delay_s` later: Phi_new(t) = Phi(t + delay).

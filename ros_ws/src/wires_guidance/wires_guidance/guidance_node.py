@@ -2,8 +2,9 @@
 through the GA planner (wires_guidance.planner) and the 0.4 s command filter; publishes the plan
 as nav_msgs/Path and diagnostics (fitness terms, predicted miss, replan wall time).
 
-Lockstep (docs/DESIGN.md section 4): answers the inputs stamped t_k with the command stamped
-t_k; at a replan time it first re-plans, synchronously, so the loop waits for the plan. Real
+Lockstep (docs/DESIGN.md section 4): answers the inputs stamped t_k (navsat and wind: their
+latest sample at or before t_k, they come at a lower rate) with the command stamped t_k; at a
+replan time it first re-plans, synchronously, so the loop waits for the plan. Real
 time: answers every odometry at once with the current plan while re-plans run in a worker
 thread, so the command stream never blocks. Before the first plan (real time) and with law
 `hold` the command is the alpha schedule with guidance.hold_bank_deg.
@@ -21,7 +22,8 @@ from wires_guidance.point_mass import GlideState
 from wires_msgs.contract import (PlanData, decode_named_values, decode_navsat, decode_odometry,
                                  decode_wind, encode_named_values, encode_plan)
 from wires_msgs.node_base import WiresNode, run_standalone, stamp_of
-from wires_msgs.timebase import seconds_to_ns
+from wires_msgs.scenario import SAMPLED_OUTPUTS, steps_per_sample
+from wires_msgs.timebase import sample_stamp_ns, seconds_to_ns
 from wires_plant.environment import Environment
 from wires_plant.frames import quat_to_dcm, quat_to_euler, roll_for_velocity_bank
 
@@ -53,17 +55,34 @@ class GuidanceNode(WiresNode):
         self._answered = (None, None)
         self._replans = 0
         self._replan_error = ""
+        loop_rate = self.scenario.simulation.loop_rate_hz
+        self._sample_every = {key: steps_per_sample(loop_rate, self.scenario.plant[field])
+                              for key, field in SAMPLED_OUTPUTS.items()}
         self.publisher("attitude_command")
         self.publisher("plan")
         decoders = {"odometry": decode_odometry, "navsat": decode_navsat,
                     "air_data": functools.partial(decode_named_values, "air_data"),
                     "wind": decode_wind}
-        for key in INPUTS:
-            self.subscribe(key, decoders[key], self._on_input, on_duplicate=self._resend)
+        stale_after_s = self.scenario.simulation.stale_after_s
+        for key in INPUTS:                  # a sampled input is stale after two missed samples
+            stale_s = max(stale_after_s, 2.0 * self._sample_every.get(key, 0) * self.dt)
+            self.subscribe(key, decoders[key], self._on_input, stale_after_s=stale_s,
+                           on_duplicate=self._resend)
 
     def waiting_for(self, stamp_ns) -> list:
-        """Inputs not yet held at stamp_ns (for lockstep timeout messages)."""
-        return [key for key in INPUTS if not self.inputs[key].has(stamp_ns)]
+        """Inputs not yet held for the step stamped stamp_ns: the sample of that stamp (sampled
+        topics: the latest sample at or before it, or a newer one)."""
+        missing = []
+        for key in INPUTS:
+            held = self.inputs[key].stamp_ns
+            every = self._sample_every.get(key)
+            if every is None:
+                ready = held == stamp_ns
+            else:
+                ready = held is not None and held >= sample_stamp_ns(stamp_ns, self.step_ns, every)
+            if not ready:
+                missing.append(key)
+        return missing
 
     # ------------------------------------------------------------ inputs
 

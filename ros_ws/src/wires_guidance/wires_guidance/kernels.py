@@ -12,7 +12,7 @@ All functions are compiled with cache=True (on-disk cache, compiled once per mac
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 # columns of the altitude table (rows on a uniform altitude grid)
 AIR_QSM, AIR_INV_SOUND, WIND_N, WIND_E, SHEAR_N, SHEAR_E = range(6)
@@ -271,7 +271,7 @@ def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n
         valid[i] = _finite(y)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)   # individuals in parallel: each writes only its own column
 def integrate_population(initial, initial_bank, genes, bank_limit, lag, sub_bounds, step, n_steps,
                          terminal, switch_altitude, tables, record):
     """Glide of every individual (genes (N, n_genes)) from the state `initial` (6,).
@@ -293,7 +293,7 @@ def integrate_population(initial, initial_bank, genes, bank_limit, lag, sub_boun
     valid = np.ones(n, dtype=np.bool_)
     states = np.empty((n_steps + 1 if record else 0, 6, n))
     rows = np.zeros(n, dtype=np.int64)
-    for i in range(n):
+    for i in prange(n):
         _glide(i, initial, genes[i], errors[i], bank_limit, lag, transient, sub_bounds, step,
                n_steps, terminal, switch_altitude, tables, record, landing_time, landing_state,
                path_length, landed, valid, states, rows)

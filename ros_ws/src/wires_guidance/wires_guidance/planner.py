@@ -177,7 +177,7 @@ class Plan:
 
     def bank(self, t):
         """Planned bank [rad] at simulation time t (C-2-b)."""
-        return float(self.bank_series.bank(self.genes[None], [self._relative(t)])[0, 0])
+        return self.bank_series.bank_at(self.genes, self._relative(t))
 
     def command(self, t, altitude_m=None):
         """(alpha, bank) [rad] at simulation time t; alpha from the schedule at `altitude_m`

@@ -64,6 +64,9 @@ def _error(overrides=(), data=None) -> str:
     ("control.neglect=[CL_de, CL_x]", "control.neglect: 'CL_x' not one of"),
     ("control.omega_hz=.nan", "control.omega_hz: nan is not finite"),
     ("simulation.loop_rate_hz=300", "simulation.loop_rate_hz: 300 Hz does not give a whole"),
+    ("plant.navsat_rate_hz=30", "plant.navsat_rate_hz: rate 30 Hz does not divide the loop rate"),
+    ("plant.wind_rate_hz=200", "plant.wind_rate_hz: rate 200 Hz must be > 0 and <= the loop"),
+    ("plant.wind_rate_hz=0", "plant.wind_rate_hz: 0 outside (0, 10000] Hz"),
 ])
 def test_bad_values_are_rejected_naming_field_and_range(override, expected):
     assert expected in _error([override])

@@ -18,6 +18,7 @@ diagnostics are identical run to run in lockstep).
 """
 from __future__ import annotations
 
+import gc
 import signal
 import threading
 import traceback
@@ -259,6 +260,7 @@ def run_standalone(node_class, args=None):
         node = node_class()
         executor = EventsExecutor(context=node.context)
         executor.add_node(node)
+        gc.freeze()     # the set-up's objects are never scanned again by the cyclic collector
         never = Future()
         while not stop.is_set() and not getattr(node, "finished", False):
             executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE_S)

@@ -17,11 +17,12 @@ import threading
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
 from wires_msgs.recorder import BagWriter, TopicSpec, stamp_from_cdr
@@ -179,10 +180,11 @@ def main(args=None):
     node = None
     try:
         node = RecorderNode()
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor(context=node.context)   # the cheapest wake-up per message
         executor.add_node(node)
+        never = Future()
         while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=STOP_POLL_S)
+            executor.spin_until_future_complete(never, timeout_sec=STOP_POLL_S)
     finally:
         if node is not None:
             node.destroy_node()              # closes the bag

@@ -133,6 +133,8 @@ def _positive(unit, high, **kw):
 
 
 SURFACES = ("elevon_left", "elevon_right", "rudder")
+# plant outputs sent at their own rate (a divisor of the loop rate): topic key -> plant field
+SAMPLED_OUTPUTS = {"navsat": "navsat_rate_hz", "wind": "wind_rate_hz"}
 _ZETA = Number("-", 0.0, 5.0, open_low=True)
 
 SCHEMA = {
@@ -153,6 +155,8 @@ SCHEMA = {
         "vehicle_file": Text(),
         "aero_database_dir": Text(),
         "integrator_substeps": Number("-", 1, 1000, integer=True),
+        "navsat_rate_hz": _positive("Hz", 10000.0),
+        "wind_rate_hz": _positive("Hz", 10000.0),
         "initial": {
             "latitude_deg": _deg(-90.0, 90.0),
             "longitude_deg": _deg(-180.0, 180.0),
@@ -423,6 +427,16 @@ def apply_override(data: dict, override: str):
     node[keys[-1]] = value
 
 
+def steps_per_sample(loop_rate_hz: float, rate_hz: float) -> int:
+    """Loop steps between two samples of a topic published at `rate_hz` (a whole number >= 1)."""
+    if not 0 < rate_hz <= loop_rate_hz:
+        raise ValueError(f"rate {rate_hz:g} Hz must be > 0 and <= the loop rate {loop_rate_hz:g} Hz")
+    ratio = loop_rate_hz / rate_hz
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise ValueError(f"rate {rate_hz:g} Hz does not divide the loop rate {loop_rate_hz:g} Hz")
+    return int(round(ratio))
+
+
 def _check_consistency(scenario: Section):
     """Rules that involve more than one field."""
     rate = scenario.simulation.loop_rate_hz
@@ -430,6 +444,11 @@ def _check_consistency(scenario: Section):
     if abs(period_ns - round(period_ns)) > 1e-6:
         raise ScenarioError(f"simulation.loop_rate_hz: {rate:g} Hz does not give a whole-"
                             "nanosecond step (use e.g. 50, 100, 200, 250, 400, 500, 1000)")
+    for field in SAMPLED_OUTPUTS.values():
+        try:
+            steps_per_sample(rate, scenario.plant[field])
+        except ValueError as error:
+            raise ScenarioError(f"plant.{field}: {error}") from None
 
 
 def load_scenario(path=None, overrides=()) -> Scenario:

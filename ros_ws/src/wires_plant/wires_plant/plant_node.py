@@ -1,7 +1,9 @@
 """Plant node: owns simulation time, steps the plant of wires_plant.configure.build_plant
 (wires_plant.sixdof, the TM-600 short-period airframe of wires_plant.short_period or the
 chapter-4 longitudinal airframe of wires_plant.longitudinal_plant) and publishes
-clock, odometry, navsat, accel, air data and wind; consumes the surface state.
+clock, odometry, navsat, accel, air data and wind; consumes the surface state. Navsat and wind
+go out every plant.navsat_rate_hz / plant.wind_rate_hz (the steps k that are multiples of their
+sample period, and the final step), the others at every step.
 
 Lockstep (docs/DESIGN.md section 4): publish step k stamped t_k, wait for the surface state
 stamped t_k, integrate to t_{k+1}, publish step k+1. The first step starts once the graph is
@@ -26,6 +28,7 @@ from wires_msgs.contract import (AccelData, NavSatData, OdometryData, TOPICS, de
                                  encode_accel, encode_clock, encode_named_values, encode_navsat,
                                  encode_odometry, encode_wind)
 from wires_msgs.node_base import WiresNode, run_standalone
+from wires_msgs.scenario import SAMPLED_OUTPUTS, steps_per_sample
 from wires_msgs.timebase import seconds_to_ns
 from wires_plant.configure import build_plant
 
@@ -72,6 +75,8 @@ class PlantNode(WiresNode):
         self.end_ns = seconds_to_ns(sim.duration_s)
         self.terminal_altitude = sim.terminal_altitude_m
         self._messages = {}
+        self.sample_every = {key: steps_per_sample(sim.loop_rate_hz, self.scenario.plant[field])
+                             for key, field in SAMPLED_OUTPUTS.items()}
         self.divergence_angle = math.radians(sim.divergence_angle_deg)
         self.finished = False
         self.terminated_reason = ""
@@ -174,11 +179,15 @@ class PlantNode(WiresNode):
             return
         self.last_outputs = out
         self.environment.set_air_path(out.airspeed, out.course)   # frozen-field gusts/turbulence
-        self._publish_messages(out)
         if out.altitude <= self.terminal_altitude:
-            self.finish("terminal_altitude")
+            end = "terminal_altitude"
         elif self.stamp_ns >= self.end_ns:
-            self.finish("duration")
+            end = "duration"
+        else:
+            end = ""
+        self._publish_messages(out, final=bool(end))
+        if end:
+            self.finish(end)
         else:
             self.advance(self.stamp_ns)
 
@@ -193,22 +202,27 @@ class PlantNode(WiresNode):
                         f"simulation.divergence_angle_deg = {math.degrees(self.divergence_angle):g}")
         return ""
 
-    def _publish_messages(self, out):
+    def _publish_messages(self, out, final=False):
+        """The outputs of step k (navsat and wind on their sample steps and at the end)."""
         stamp, msgs = self.stamp_ns, self._messages       # one message object per topic, refilled
+        sampled = {key: final or self.k % every == 0 for key, every in self.sample_every.items()}
         msgs["clock"] = encode_clock(stamp, msgs.get("clock"))
         msgs["odometry"] = encode_odometry(OdometryData(
             stamp, out.position_ned, out.quaternion_wxyz, out.velocity_body, out.rates_body),
             msgs.get("odometry"))
-        msgs["navsat"] = encode_navsat(NavSatData(
-            stamp, out.latitude_rad, out.longitude_rad, out.height_m), msgs.get("navsat"))
+        if sampled["navsat"]:
+            msgs["navsat"] = encode_navsat(NavSatData(
+                stamp, out.latitude_rad, out.longitude_rad, out.height_m), msgs.get("navsat"))
         msgs["accel"] = encode_accel(AccelData(
             stamp, out.specific_force_body, out.angular_accel_body), msgs.get("accel"))
         msgs["air_data"] = encode_named_values("air_data", stamp, (
             out.airspeed, out.alpha, out.beta, out.mach, out.dynamic_pressure, out.density,
             out.altitude, out.flight_path_angle, out.course), msg=msgs.get("air_data"))
-        msgs["wind"] = encode_wind(stamp, out.wind_ned, msgs.get("wind"))
-        for key in ("clock", "odometry", "navsat", "accel", "air_data", "wind"):
-            self.publish(key, msgs[key])
+        if sampled["wind"]:
+            msgs["wind"] = encode_wind(stamp, out.wind_ned, msgs.get("wind"))
+        for key in self.OUTPUT_KEYS:
+            if sampled.get(key, True):
+                self.publish(key, msgs[key])
         self._sent_wall = time.monotonic()
 
     def advance(self, now_ns):
