@@ -14,7 +14,6 @@ simulation:
   input_timeout_s: 10.0        # [s] wall time a lockstep node waits for an input before failing
   stale_after_s: 0.5           # [s] sim time after which a held input counts as stale
   diagnostics_period_s: 1.0    # [s] sim-time period of every node's diagnostics
-  seed: 1                      # [-] master seed, 0..2^32-1
 
 plant:
   model: sixdof                # sixdof (thesis appendix A) | short_period (TM-600 airframe)
@@ -124,7 +123,6 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
   wind_shear: true             # steady-wind gradient terms in the prediction
   hold_bank_deg: 0.0           # [deg] bank command of law: hold (alpha from the schedule)
 
-recording:
-  enabled: true
+recording:                     # the MCAP bag of every run (read by the recorder)
   compression: zstd            # zstd | lz4 | none
   chunk_size_bytes: 1048576    # [B] MCAP chunk size

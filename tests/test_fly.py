@@ -5,11 +5,13 @@ import subprocess
 import sys
 
 import pytest
+from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 
 from wires_bringup.fly import fly
 from wires_bringup.report import write_report
 from wires_msgs.contract import TOPICS
+from wires_msgs.recording import load_recording, recorded_scenario
 from wires_msgs.scenario import load_scenario
 
 SHORT_FLIGHT_S = 30.0
@@ -60,11 +62,19 @@ def test_report_renders_from_the_recording(short_run):
 
 
 def test_short_flight_as_separate_processes(tmp_path):
-    scenario = load_scenario(None, ["simulation.duration_s=3.0"])
+    """The recorder process stores the resolved scenario (overrides included) and writes the
+    chunks with its recording.compression."""
+    scenario = load_scenario(None, ["simulation.duration_s=3.0", "recording.compression=lz4"])
     summary = fly(scenario, tmp_path, processes=True, progress=False, report=False)
     assert summary["terminated_reason"] == "timeout"
     assert summary["mode"] == "processes"
     assert summary["message_counts"][TOPICS["surface_state"].name] >= 300
+    recorded = recorded_scenario(load_recording(tmp_path / "bag"))
+    assert recorded == scenario
+    (mcap_path,) = (tmp_path / "bag").glob("*.mcap")
+    with open(mcap_path, "rb") as stream:
+        chunks = make_reader(stream).get_summary().chunk_indexes
+    assert chunks and {chunk.compression for chunk in chunks} == {"lz4"}
 
 
 def test_malformed_scenario_is_rejected_naming_the_field(tmp_path):

@@ -39,7 +39,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 from wires_msgs.contract import TOPICS, decode_diagnostics, qos_profile
-from wires_msgs.scenario import Scenario, load_scenario, scenario_text
+from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns
 
 NODE_NAMES = ("plant", "actuators", "controller", "guidance", "recorder")
@@ -233,8 +233,7 @@ def _make_node(name, scenario, context, nodes, bag_dir):
         from wires_guidance.guidance_node import GuidanceNode
         return GuidanceNode(scenario=scenario, context=context)
     from wires_msgs.recorder_node import RecorderNode
-    return RecorderNode(output_dir=str(bag_dir), scenario_text=scenario_text(scenario),
-                        context=context)
+    return RecorderNode(output_dir=str(bag_dir), scenario=scenario, context=context)
 
 
 def _all_matched(created, endpoints) -> bool:
@@ -335,10 +334,10 @@ def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=()) -
     """Command line of one node process."""
     command = [str(executable(name)), "--ros-args", "-p", f"scenario_file:={scenario.source}"]
     overrides = list(scenario.overrides) + list(extra_overrides)
-    if name == "recorder":
-        return command + ["-p", f"output_dir:={bag_dir}"]
     if overrides:
         command += ["-p", f"overrides:={_yaml_list(overrides)}"]
+    if name == "recorder":
+        return command + ["-p", f"output_dir:={bag_dir}"]
     if name == "plant":
         endpoints = expected_endpoints(nodes)
         command += ["-p", "expected_endpoints:=" + _yaml_list(

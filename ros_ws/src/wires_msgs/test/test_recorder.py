@@ -25,6 +25,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from wires_msgs import contract as c
+from wires_msgs.scenario import DEFAULT_SCENARIO, load_scenario
 from wires_msgs.recorder import (BagWriter, TopicSpec, read_messages_tolerant, recover,
                                  stamp_from_cdr)
 from wires_msgs.recorder_node import RecorderNode
@@ -385,8 +386,9 @@ class RecorderProcess:
 
 @pytest.fixture
 def scenario_file(tmp_path):
+    """A scenario of the recorder process: the default one with a field changed."""
     path = tmp_path / "kill_scenario.yaml"
-    path.write_text(SCENARIO_TEXT)
+    path.write_text(f"extends: {DEFAULT_SCENARIO}\nsimulation:\n  duration_s: 5.0\n")
     return path
 
 
@@ -412,8 +414,8 @@ def test_killed_recorder_leaves_every_flushed_message(context, tmp_path, scenari
     assert len(clock) >= 200                                # every message before the last flush
     assert [c.decode_clock(deserialize_message(m.data, c.TOPICS["clock"].msg_type))
             for m in clock] == [k * KILL_STEP_NS for k in range(len(clock))]   # in order
-    assert attachments[0].name == "kill_scenario.yaml"
-    assert attachments[0].data.decode() == SCENARIO_TEXT
+    assert attachments[0].name == "kill_scenario.yaml"             # stored resolved
+    assert yaml.safe_load(attachments[0].data) == load_scenario(scenario_file).to_dict()
     with Reader(recover(bag_dir)) as reader:                # made whole again for rosbags
         assert reader.message_count == len(messages)
 

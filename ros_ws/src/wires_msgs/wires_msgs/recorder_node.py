@@ -4,8 +4,8 @@ Subscriptions are raw (serialized CDR bytes, nothing is deserialized); each mess
 its own simulation stamp (header stamp, or the clock message's time for /clock). Publishes its
 message counts on TOPICS['diagnostics_recorder'] every `diagnostics_period_s` of steady time.
 
-Parameters: output_dir (bag directory; default `recording_<UTC date-time>`), scenario_file (its
-text is stored in the bag), diagnostics_period_s, chunk_duration_s (sim time per chunk), and
+Parameters: output_dir (bag directory; default `recording_<UTC date-time>`), scenario_file and
+overrides (the resolved scenario is stored in the bag), diagnostics_period_s, chunk_duration_s (sim time per chunk), and
 use_sim_time (accepted; the recording's times come from the messages either way).
 The bag is closed (summary + metadata.yaml) by close(), destroy_node(), the context's shutdown,
 SIGINT or SIGTERM.
@@ -17,6 +17,7 @@ import threading
 
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -26,6 +27,7 @@ from rclpy.task import Future
 
 from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
 from wires_msgs.recorder import BagWriter, TopicSpec, stamp_from_cdr
+from wires_msgs.scenario import Scenario, load_scenario, scenario_text as resolved_scenario_text
 from wires_msgs.timebase import seconds_to_ns
 
 NODE_NAME = "recorder"
@@ -49,12 +51,15 @@ def _stamped_first(msg_type) -> bool:
 
 
 class RecorderNode(Node):
-    """Records every topic of the contract. Keyword arguments override the ROS parameters;
-    `scenario_text` (not a parameter) is stored as given instead of reading scenario_file."""
+    """Records every topic of the contract. Keyword arguments override the ROS parameters.
+    The scenario (`scenario`, or scenario_file with its `overrides`) is stored resolved in the
+    bag and gives recording.compression and recording.chunk_size_bytes; `scenario_text` (not a
+    parameter) is stored as given instead, with the default compression and chunk size."""
 
     def __init__(self, output_dir: str = None, scenario_text: str = None,
                  scenario_file: str = None, context=None, use_sim_time: bool = None,
-                 diagnostics_period_s: float = None, chunk_duration_s: float = None):
+                 diagnostics_period_s: float = None, chunk_duration_s: float = None,
+                 scenario: Scenario = None):
         overrides = {"output_dir": _text(output_dir), "scenario_file": _text(scenario_file),
                      "use_sim_time": use_sim_time, "diagnostics_period_s": diagnostics_period_s,
                      "chunk_duration_s": chunk_duration_s}
@@ -63,13 +68,24 @@ class RecorderNode(Node):
             if value is not None])
         self.declare_parameter("output_dir", "")
         self.declare_parameter("scenario_file", "")
+        self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY)
         self.declare_parameter("diagnostics_period_s", 1.0)
         self.declare_parameter("chunk_duration_s", 1.0)
         bag_dir = self.get_parameter("output_dir").value or (
             "recording_" + datetime.now(timezone.utc).strftime("%Y_%m_%d-%H_%M_%S"))
         scenario_path = self.get_parameter("scenario_file").value
-        if scenario_text is None:
-            scenario_text = _read_scenario(scenario_path)
+        if scenario is None and scenario_text is None and scenario_path:
+            try:
+                scenario_overrides = self.get_parameter("overrides").value or ()
+            except ParameterUninitializedException:          # not given
+                scenario_overrides = ()
+            scenario = load_scenario(scenario_path, list(scenario_overrides))
+        bag_options = {}
+        if scenario is not None:
+            scenario_path = str(scenario.source)
+            scenario_text = resolved_scenario_text(scenario)
+            bag_options = {"compression": scenario.recording.compression,
+                           "chunk_bytes": scenario.recording.chunk_size_bytes}
         period_s = float(self.get_parameter("diagnostics_period_s").value)
         if not period_s > 0:
             raise ValueError(f"diagnostics_period_s must be > 0, got {period_s}")
@@ -86,9 +102,9 @@ class RecorderNode(Node):
         self.rejected = 0                 # messages too short to hold a stamp
         self.writer = BagWriter(
             bag_dir, [TopicSpec(t.name, t.type_name, t.depth) for t in TOPICS.values()],
-            scenario_text=scenario_text,
+            scenario_text=scenario_text or "",
             scenario_name=Path(scenario_path).name if scenario_path else "scenario.yaml",
-            chunk_duration_ns=seconds_to_ns(chunk_duration_s))
+            chunk_duration_ns=seconds_to_ns(chunk_duration_s), **bag_options)
         self.context.on_shutdown(self.close)
         diagnostics = TOPICS["diagnostics_recorder"]
         self._diagnostics = self.create_publisher(diagnostics.msg_type, diagnostics.name,
@@ -156,15 +172,6 @@ class RecorderNode(Node):
 def _text(path):
     """A path argument as the string parameter it overrides (None stays None)."""
     return None if path is None else str(path)
-
-
-def _read_scenario(path: str) -> str:
-    if not path:
-        return ""
-    try:
-        return Path(path).read_text()
-    except OSError as error:
-        raise ValueError(f"scenario_file '{path}': cannot read ({error})") from error
 
 
 def main(args=None):

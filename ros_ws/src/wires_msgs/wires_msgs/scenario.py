@@ -148,7 +148,6 @@ SCHEMA = {
         "input_timeout_s": _positive("s", 3600.0),
         "stale_after_s": _positive("s", 3600.0),
         "diagnostics_period_s": _positive("s", 3600.0),
-        "seed": Number("-", 0, 2**32 - 1, integer=True),
     },
     "plant": {
         "model": Choice(("sixdof", "short_period", "chapter4")),
@@ -269,7 +268,6 @@ SCHEMA = {
         "hold_bank_deg": _deg(-90.0, 90.0),
     },
     "recording": {
-        "enabled": Flag(),
         "compression": Choice(("zstd", "lz4", "none")),
         "chunk_size_bytes": Number("B", 1024, 2**30, integer=True),
     },
