@@ -108,9 +108,12 @@ def test_separate_processes_match_the_in_process_run(tmp_path):
                          progress=lambda t, h, v: progress.append((t, h)))
     assert separate.ok, separate.terminated_reason
     assert separate.mode == "processes" and separate.steps == 100
-    for name in ("/wires/plant/odometry", "/wires/control/surface_command",
-                 "/wires/actuators/surface_state"):
-        assert separate.message_counts[name] == 101, name
+    # one message per step; a step the plant had to re-send (a message lost while the
+    # processes' readers were still matching its writers) goes out again, and so its answers
+    retransmits = int(separate.diagnostics["plant"]["retransmits"])
+    assert separate.message_counts["/wires/plant/odometry"] == 101 + retransmits
+    for name in ("/wires/control/surface_command", "/wires/actuators/surface_state"):
+        assert 101 <= separate.message_counts[name] <= 101 + retransmits, name
     together = run_graph(scenario, nodes=LOOP)
     final_separate = separate.diagnostics["plant"]
     final_together = together.diagnostics["plant"]
