@@ -133,3 +133,16 @@ def test_sampled_outputs_come_at_their_rate_and_at_the_last_step():
     assert counts[TOPICS["odometry"].name] == 56
     assert counts[TOPICS["navsat"].name] == 12              # steps 0, 5, .., 55
     assert counts[TOPICS["wind"].name] == 6 + 1             # steps 0, 10, .., 50 and 55
+
+
+def test_guidance_takes_a_slow_navsat_as_fresh_until_two_samples_are_missed():
+    """navsat at 1 Hz over 2.5 s (stale_after_s 0.5 s): guidance answers every step with the
+    latest fix (samples at 0, 1, 2 s and the final 2.5 s) and never counts it stale."""
+    scenario = _scenario(2.5, "plant.navsat_rate_hz=1")
+    result = run_graph(scenario, nodes=("plant", "actuators", "controller", "guidance"))
+    assert result.ok and result.steps == 250, result.terminated_reason
+    guidance = result.diagnostics["guidance"]
+    assert guidance["navsat.received"] == 4
+    assert guidance["navsat.stale_steps"] == 0
+    assert guidance["odometry.received"] == 251
+    assert result.message_counts[TOPICS["attitude_command"].name] == 251

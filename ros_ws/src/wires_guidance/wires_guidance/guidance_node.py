@@ -4,7 +4,8 @@ as nav_msgs/Path and diagnostics (fitness terms, predicted miss, replan wall tim
 
 Lockstep (docs/DESIGN.md section 4): answers the inputs stamped t_k (navsat and wind: their
 latest sample at or before t_k, they come at a lower rate) with the command stamped t_k; at a
-replan time it first re-plans, synchronously, so the loop waits for the plan. Real
+replan time it first re-plans, synchronously, so the loop waits for the plan (a replan time
+off the sample grid starts from samples at most one sample period old). Real
 time: answers every odometry at once with the current plan while re-plans run in a worker
 thread, so the command stream never blocks. Before the first plan (real time) and with law
 `hold` the command is the alpha schedule with guidance.hold_bank_deg.
@@ -22,7 +23,7 @@ from wires_guidance.point_mass import GlideState
 from wires_msgs.contract import (PlanData, decode_named_values, decode_navsat, decode_odometry,
                                  decode_wind, encode_named_values, encode_plan)
 from wires_msgs.node_base import WiresNode, run_standalone, stamp_of
-from wires_msgs.scenario import SAMPLED_OUTPUTS, steps_per_sample
+from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import sample_stamp_ns, seconds_to_ns
 from wires_plant.environment import Environment
 from wires_plant.frames import quat_to_dcm, quat_to_euler, roll_for_velocity_bank
@@ -55,9 +56,7 @@ class GuidanceNode(WiresNode):
         self._answered = (None, None)
         self._replans = 0
         self._replan_error = ""
-        loop_rate = self.scenario.simulation.loop_rate_hz
-        self._sample_every = {key: steps_per_sample(loop_rate, self.scenario.plant[field])
-                              for key, field in SAMPLED_OUTPUTS.items()}
+        self._sample_every = sample_steps(self.scenario)
         self.publisher("attitude_command")
         self.publisher("plan")
         decoders = {"odometry": decode_odometry, "navsat": decode_navsat,

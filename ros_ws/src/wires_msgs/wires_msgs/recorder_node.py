@@ -5,8 +5,9 @@ its own simulation stamp (header stamp, or the clock message's time for /clock).
 message counts on TOPICS['diagnostics_recorder'] every `diagnostics_period_s` of steady time.
 
 Parameters: output_dir (bag directory; default `recording_<UTC date-time>`), scenario_file and
-overrides (the resolved scenario is stored in the bag), diagnostics_period_s, chunk_duration_s (sim time per chunk), and
-use_sim_time (accepted; the recording's times come from the messages either way).
+overrides (the resolved scenario is stored in the bag), diagnostics_period_s, chunk_duration_s
+(sim time per chunk), and use_sim_time (accepted; the recording's times come from the messages
+either way).
 The bag is closed (summary + metadata.yaml) by close(), destroy_node(), the context's shutdown,
 SIGINT or SIGTERM.
 """

@@ -435,6 +435,18 @@ def steps_per_sample(loop_rate_hz: float, rate_hz: float) -> int:
     return int(round(ratio))
 
 
+def sample_steps(scenario: Section) -> dict:
+    """{topic key: loop steps per sample} of the plant outputs sent at their own rate."""
+    rate = scenario.simulation.loop_rate_hz
+    steps = {}
+    for key, field in SAMPLED_OUTPUTS.items():
+        try:
+            steps[key] = steps_per_sample(rate, scenario.plant[field])
+        except ValueError as error:
+            raise ScenarioError(f"plant.{field}: {error}") from None
+    return steps
+
+
 def _check_consistency(scenario: Section):
     """Rules that involve more than one field."""
     rate = scenario.simulation.loop_rate_hz
@@ -442,11 +454,7 @@ def _check_consistency(scenario: Section):
     if abs(period_ns - round(period_ns)) > 1e-6:
         raise ScenarioError(f"simulation.loop_rate_hz: {rate:g} Hz does not give a whole-"
                             "nanosecond step (use e.g. 50, 100, 200, 250, 400, 500, 1000)")
-    for field in SAMPLED_OUTPUTS.values():
-        try:
-            steps_per_sample(rate, scenario.plant[field])
-        except ValueError as error:
-            raise ScenarioError(f"plant.{field}: {error}") from None
+    sample_steps(scenario)
 
 
 def load_scenario(path=None, overrides=()) -> Scenario:

@@ -28,7 +28,7 @@ from wires_msgs.contract import (AccelData, NavSatData, OdometryData, TOPICS, de
                                  encode_accel, encode_clock, encode_named_values, encode_navsat,
                                  encode_odometry, encode_wind)
 from wires_msgs.node_base import WiresNode, run_standalone
-from wires_msgs.scenario import SAMPLED_OUTPUTS, steps_per_sample
+from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import seconds_to_ns
 from wires_plant.configure import build_plant
 
@@ -75,8 +75,7 @@ class PlantNode(WiresNode):
         self.end_ns = seconds_to_ns(sim.duration_s)
         self.terminal_altitude = sim.terminal_altitude_m
         self._messages = {}
-        self.sample_every = {key: steps_per_sample(sim.loop_rate_hz, self.scenario.plant[field])
-                             for key, field in SAMPLED_OUTPUTS.items()}
+        self.sample_every = sample_steps(self.scenario)
         self.divergence_angle = math.radians(sim.divergence_angle_deg)
         self.finished = False
         self.terminated_reason = ""
