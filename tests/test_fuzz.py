@@ -20,7 +20,7 @@ from wires_msgs.contract import (AIR_DATA_RANGES, ATTITUDE_COMMAND_RANGES, MAP_F
                                  decode_accel, decode_clock, decode_named_values, decode_navsat,
                                  decode_odometry, decode_wind, encode_accel, encode_clock,
                                  encode_named_values, encode_navsat, encode_odometry, encode_plan,
-                                 encode_wind, PlanData, qos_profile)
+                                 encode_wind, PlanData, qos_profile, to_message)
 from wires_msgs.node_base import FUTURE_TOLERANCE_S
 from wires_msgs.scenario import load_scenario
 from wires_msgs.timebase import NS_PER_S, ns_to_time
@@ -79,7 +79,7 @@ def _named(key, rng, now_ns):
     elif fault == "rate":
         velocity = ([_outside(rng, -100.0, 100.0)] * len(names) if rng.random() < 0.5
                     else velocity[:-1])
-    msg = encode_named_values(key, _stamp(fault, now_ns), position, velocity)
+    msg = to_message(key, encode_named_values(key, _stamp(fault, now_ns), position, velocity))
     if fault == "frame":
         msg.header.frame_id = rng.choice(["", MAP_FRAME, "base_link", "\u00e9\u00e9"])
     elif fault == "names":
@@ -103,9 +103,9 @@ def _odometry(rng, now_ns):
     elif fault == "quaternion":
         scale = float(rng.choice([0.0, 0.5, 2.0, 1e6]))
         quaternion = [scale * q for q in quaternion]
-    msg = encode_odometry(OdometryData(_stamp(fault, now_ns), np.array(position),
-                                       np.array(quaternion), np.array(velocity),
-                                       np.array(rates)))
+    msg = to_message("odometry", encode_odometry(OdometryData(
+        _stamp(fault, now_ns), np.array(position), np.array(quaternion), np.array(velocity),
+        np.array(rates))))
     if fault == "frame":
         msg.header.frame_id = "base_link_frd"
     elif fault == "child_frame":
@@ -115,7 +115,8 @@ def _odometry(rng, now_ns):
 
 def _navsat(rng, now_ns):
     fault = rng.choice(["range", "non_finite", "frame", *STAMP_FAULTS])
-    msg = encode_navsat(NavSatData(_stamp(fault, now_ns), 0.6, -2.0, 20000.0))
+    msg = to_message("navsat", encode_navsat(NavSatData(_stamp(fault, now_ns), 0.6, -2.0,
+                                                        20000.0)))
     if fault == "range":
         if rng.random() < 0.5:
             msg.latitude = _outside(rng, -90.0, 90.0)
@@ -134,8 +135,8 @@ def _vector_topic(key, rng, now_ns):
     if fault == "non_finite":
         values[int(rng.integers(3))] = float(rng.choice([math.nan, math.inf, -math.inf]))
     stamp = _stamp(fault, now_ns)
-    msg = (encode_wind(stamp, values) if key == "wind"
-           else encode_accel(AccelData(stamp, np.array(values), np.array(values))))
+    msg = to_message(key, encode_wind(stamp, values) if key == "wind"
+                     else encode_accel(AccelData(stamp, np.array(values), np.array(values))))
     if fault == "frame":
         msg.header.frame_id = "base_link_frd" if key == "wind" else MAP_FRAME
     return msg

@@ -13,7 +13,7 @@ from rclpy.parameter import Parameter
 
 from wires_bringup.graph import DomainLease
 from wires_msgs.contract import (TOPICS, decode_diagnostics, decode_named_values,
-                                 encode_named_values, qos_profile)
+                                 encode_named_values, qos_profile, to_message)
 from wires_msgs.node_base import INPUT_DEPTH, WiresNode
 from wires_msgs.scenario import SCENARIO_DIR, load_scenario
 
@@ -79,6 +79,7 @@ def test_inputs_are_validated_and_never_raise(graph):
     def send(stamp_ns, values=AIR, names=None):
         msg = encode_named_values("air_data", stamp_ns, values)
         if names is not None:
+            msg = to_message("air_data", msg)
             msg.name = names
         before = state.received + state.rejected + state.duplicates
         publisher.publish(msg)

@@ -42,7 +42,6 @@ class ControllerNode(WiresNode):
 
     def __init__(self, scenario=None, context=None, wait_for_guidance=None, **kwargs):
         super().__init__(scenario, context, **kwargs)
-        self._command_msg = None            # re-used outgoing message
         self.declare_parameter("wait_for_guidance", True)
         if wait_for_guidance is None:
             wait_for_guidance = self.get_parameter("wait_for_guidance").value
@@ -134,8 +133,7 @@ class ControllerNode(WiresNode):
             surfaces, _, saturated = limit_surfaces((0.0, self.sas.command(q, q_dot), 0.0),
                                                     self.limit)
             self._counts["saturated_steps"] += int(np.any(saturated))
-        msg = self._command_msg = encode_named_values("surface_command", stamp, surfaces,
-                                                      msg=self._command_msg)
+        msg = encode_named_values("surface_command", stamp, surfaces)
         self.publish("surface_command", msg)
         self._answered = (stamp, msg)
         self._counts["steps"] += 1

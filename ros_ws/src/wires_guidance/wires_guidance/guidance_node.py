@@ -39,7 +39,6 @@ class GuidanceNode(WiresNode):
 
     def __init__(self, scenario=None, context=None, **kwargs):
         super().__init__(scenario, context, **kwargs)
-        self._command_msg = None            # re-used outgoing message
         g = self.scenario.guidance
         self.config = guidance_config(self.scenario)
         self.schedule = self.config.alpha_schedule
@@ -159,8 +158,7 @@ class GuidanceNode(WiresNode):
         self.filter.update([alpha, bank], self.dt)
         # the plan banks the velocity (mu of C-1); the controller tracks the Euler roll (5.2-1)
         roll_f = roll_for_velocity_bank(alpha_f, 0.0, flight_path, bank_f)
-        msg = self._command_msg = encode_named_values(
-            "attitude_command", stamp_ns, (alpha_f, 0.0, roll_f), msg=self._command_msg)
+        msg = encode_named_values("attitude_command", stamp_ns, (alpha_f, 0.0, roll_f))
         self.publish("attitude_command", msg)
         self._answered = (stamp_ns, msg)
         self.advance(stamp_ns)

@@ -1,11 +1,15 @@
 """Contract round trips (encode -> CDR -> decode gives the input back) and rejections."""
 import math
+import struct
 
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from rosbags.typesys import Stores, get_typestore
 
 from wires_msgs import contract as c
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 STAMP_NS = 12_345_678_901        # 12.345678901 s: exercises both sec and nanosec
 # float64 survives CDR exactly; only the quaternion re-normalisation and the navsat
@@ -13,9 +17,15 @@ STAMP_NS = 12_345_678_901        # 12.345678901 s: exercises both sec and nanose
 ULP_TOL = 1e-15
 
 
-def _wire(msg):
-    """The message after a trip over the wire (CDR serialization)."""
-    return deserialize_message(serialize_message(msg), type(msg))
+def _wire(msg, key=None):
+    """The message after a trip over the wire. CDR bytes of topic `key` (a per-step encoder's
+    output) come back as the message rclpy reads from them, after rosbags (an independent
+    reader that checks the exact size) has read them too; the decoders then read rclpy's own
+    serialization of it. A message object goes through rclpy's CDR."""
+    if key is None:
+        return deserialize_message(serialize_message(msg), type(msg))
+    TYPESTORE.deserialize_cdr(msg, c.TOPICS[key].type_name)
+    return c.to_message(key, msg)
 
 
 def _odometry(**changes):
@@ -37,12 +47,12 @@ def test_topics_cover_the_contract():
 
 
 def test_clock_round_trip():
-    assert c.decode_clock(_wire(c.encode_clock(STAMP_NS))) == STAMP_NS
+    assert c.decode_clock(_wire(c.encode_clock(STAMP_NS), "clock")) == STAMP_NS
 
 
 def test_odometry_round_trip():
     data = _odometry()
-    back = c.decode_odometry(_wire(c.encode_odometry(data)))
+    back = c.decode_odometry(_wire(c.encode_odometry(data), "odometry"))
     assert back.stamp_ns == STAMP_NS
     np.testing.assert_array_equal(back.position_ned, data.position_ned)
     np.testing.assert_allclose(back.quaternion_wxyz, data.quaternion_wxyz, rtol=0, atol=ULP_TOL)
@@ -52,7 +62,7 @@ def test_odometry_round_trip():
 
 def test_navsat_round_trip():
     data = c.NavSatData(STAMP_NS, math.radians(35.68), math.radians(139.77), 14_050.5)
-    back = c.decode_navsat(_wire(c.encode_navsat(data)))
+    back = c.decode_navsat(_wire(c.encode_navsat(data), "navsat"))
     assert back.stamp_ns == STAMP_NS
     assert back.latitude_rad == pytest.approx(data.latitude_rad, rel=0, abs=ULP_TOL)
     assert back.longitude_rad == pytest.approx(data.longitude_rad, rel=0, abs=ULP_TOL)
@@ -61,14 +71,14 @@ def test_navsat_round_trip():
 
 def test_accel_round_trip():
     data = c.AccelData(STAMP_NS, np.array([-1.5, 0.25, -9.5]), np.array([0.1, -0.2, 0.05]))
-    back = c.decode_accel(_wire(c.encode_accel(data)))
+    back = c.decode_accel(_wire(c.encode_accel(data), "accel"))
     assert back.stamp_ns == STAMP_NS
     np.testing.assert_array_equal(back.specific_force_body, data.specific_force_body)
     np.testing.assert_array_equal(back.angular_accel_body, data.angular_accel_body)
 
 
 def test_wind_round_trip():
-    stamp, wind = c.decode_wind(_wire(c.encode_wind(STAMP_NS, [5.0, -3.5, 0.25])))
+    stamp, wind = c.decode_wind(_wire(c.encode_wind(STAMP_NS, [5.0, -3.5, 0.25]), "wind"))
     assert stamp == STAMP_NS
     np.testing.assert_array_equal(wind, [5.0, -3.5, 0.25])
 
@@ -80,7 +90,7 @@ def test_wind_round_trip():
     ("surface_state", [0.05, -0.02, 0.01], [0.5, -1.0, 0.0]),
 ])
 def test_named_values_round_trip(key, position, velocity):
-    msg = _wire(c.encode_named_values(key, STAMP_NS, position, velocity))
+    msg = _wire(c.encode_named_values(key, STAMP_NS, position, velocity), key)
     assert tuple(msg.name) == c.TOPICS[key].names          # the names travel with the values
     back = c.decode_named_values(key, msg)
     assert back.stamp_ns == STAMP_NS
@@ -110,8 +120,9 @@ def test_diagnostics_round_trip():
 # ---------------------------------------------------------------- rejections
 
 def _expect_rejection(decode, msg, words):
+    """`decode` rejects `msg` (CDR bytes or a message object, which it serializes)."""
     with pytest.raises(c.ContractError) as info:
-        decode(_wire(msg))
+        decode(msg)
     assert all(word in str(info.value) for word in words), str(info.value)
 
 
@@ -127,14 +138,14 @@ def test_rejects_non_unit_quaternion():
 
 def test_accepts_quaternion_within_tolerance_and_normalises():
     q = np.array([1.0 + 0.5 * c.QUATERNION_NORM_TOLERANCE, 0.0, 0.0, 0.0])
-    back = c.decode_odometry(_wire(c.encode_odometry(_odometry(quaternion_wxyz=q))))
+    back = c.decode_odometry(_wire(c.encode_odometry(_odometry(quaternion_wxyz=q)), "odometry"))
     assert np.linalg.norm(back.quaternion_wxyz) == pytest.approx(1.0, abs=ULP_TOL)
 
 
 @pytest.mark.parametrize("field, value", [("header.frame_id", "map"),
                                           ("child_frame_id", "base_link")])
 def test_rejects_wrong_odometry_frames(field, value):
-    msg = c.encode_odometry(_odometry())
+    msg = c.to_message("odometry", c.encode_odometry(_odometry()))
     if field == "child_frame_id":
         msg.child_frame_id = value
     else:
@@ -143,19 +154,20 @@ def test_rejects_wrong_odometry_frames(field, value):
 
 
 def test_rejects_wrong_wind_frame():
-    msg = c.encode_wind(STAMP_NS, [1.0, 2.0, 3.0])
+    msg = c.to_message("wind", c.encode_wind(STAMP_NS, [1.0, 2.0, 3.0]))
     msg.header.frame_id = c.BODY_FRAME
     _expect_rejection(c.decode_wind, msg, ["wind", c.MAP_FRAME])
 
 
 def test_rejects_swapped_names():
-    msg = c.encode_named_values("air_data", STAMP_NS, AIR_DATA)
+    msg = c.to_message("air_data", c.encode_named_values("air_data", STAMP_NS, AIR_DATA))
     msg.name[1], msg.name[2] = msg.name[2], msg.name[1]
     _expect_rejection(lambda m: c.decode_named_values("air_data", m), msg, ["names"])
 
 
 def test_rejects_missing_value():
-    msg = c.encode_named_values("attitude_command", STAMP_NS, [0.1, 0.0, 0.2])
+    msg = c.to_message("attitude_command",
+                       c.encode_named_values("attitude_command", STAMP_NS, [0.1, 0.0, 0.2]))
     msg.position = [0.1, 0.0]
     _expect_rejection(lambda m: c.decode_named_values("attitude_command", m), msg,
                       ["2 positions for 3 names"])
@@ -201,3 +213,23 @@ def test_rejects_non_finite_accel_and_plan():
 
 def test_contract_error_is_a_value_error():
     assert issubclass(c.ContractError, ValueError)
+
+
+def test_rejects_truncated_and_foreign_bytes():
+    data = c.encode_odometry(_odometry())
+    _expect_rejection(c.decode_odometry, data[:200], ["odometry", "truncated"])
+    _expect_rejection(c.decode_odometry, b"\x07" + data[1:], ["odometry", "encapsulation"])
+    _expect_rejection(c.decode_accel, c.encode_clock(STAMP_NS), ["accel"])
+    named = c.encode_named_values("air_data", STAMP_NS, AIR_DATA)
+    _expect_rejection(lambda m: c.decode_named_values("air_data", m), named[:-80], ["air_data"])
+
+
+def test_big_endian_wind_decodes():
+    """A reader follows the encapsulation's byte order (big-endian takes the field-by-field
+    path; the one-piece head match is for little-endian)."""
+    frame = c.MAP_FRAME.encode() + b"\x00"
+    payload = struct.pack(">iII", 12, 345_678_901, len(frame)) + frame
+    payload += bytes(-len(payload) % 8) + struct.pack(">3d", 1.0, 2.0, 3.0)
+    stamp, wind = c.decode_wind(b"\x00\x00\x00\x00" + payload)
+    assert stamp == STAMP_NS
+    np.testing.assert_array_equal(wind, [1.0, 2.0, 3.0])

@@ -26,8 +26,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from wires_msgs import contract as c
 from wires_msgs.scenario import DEFAULT_SCENARIO, load_scenario
-from wires_msgs.recorder import (BagWriter, TopicSpec, read_messages_tolerant, recover,
-                                 stamp_from_cdr)
+from wires_msgs.cdr import stamp_from_cdr
+from wires_msgs.recorder import BagWriter, TopicSpec, read_messages_tolerant, recover
 from wires_msgs.recorder_node import RecorderNode
 
 DOMAIN_ID = 120 + os.getpid() % 100          # own graph per test process (0..232 allowed)
@@ -103,6 +103,11 @@ def make_messages(k: int) -> dict:
     return messages
 
 
+def as_object(key, msg):
+    """The ROS message object of what make_messages gives (per-step topics: CDR bytes)."""
+    return c.to_message(key, msg) if isinstance(msg, bytes) else msg
+
+
 def assert_same(ros_msg, bag_msg, path="msg"):
     """Field-by-field equality of an rclpy message and a rosbags-deserialized one."""
     for field in ros_msg.get_fields_and_field_types():
@@ -147,8 +152,8 @@ def recorded_bag(context, tmp_path):
     for k in range(ROUNDS):
         messages = make_messages(k)
         for key in PUBLISHED_KEYS:
-            publishers[key].publish(messages[key])
-        sent.append(messages)
+            publishers[key].publish(messages[key])       # the encoders' bytes as they are
+        sent.append({key: as_object(key, msg) for key, msg in messages.items()})
         spin_until(executor, lambda: all(
             recorder.message_counts[c.TOPICS[key].name] == k + 1 for key in PUBLISHED_KEYS),
             f"round {k} recorded")
@@ -182,7 +187,8 @@ def test_recording_reads_back_with_rosbags(recorded_bag):
         assert [t for t, _, _ in records] == [k * ROUND_STEP_NS for k in range(ROUNDS)]
         for k, (_, raw, _) in enumerate(records):
             expected = sent[k][key]
-            # (bytes may differ in CDR padding, which is unspecified: compare the values)
+            # (bytes may differ in CDR padding, which is unspecified: compare the values;
+            # rosbags' reader also checks that the size is exact)
             assert deserialize_message(raw, topic.msg_type) == expected
             assert_same(expected, TYPESTORE.deserialize_cdr(raw, conn.msgtype), topic.name)
     own = received[c.TOPICS["diagnostics_recorder"].name]
@@ -252,7 +258,7 @@ def test_metadata_and_mcap_summary(recorded_bag):
 
 def test_every_contract_type_carries_its_stamp_at_byte_4():
     for key, message in make_messages(3).items():
-        assert stamp_from_cdr(serialize_message(message)) == 3 * ROUND_STEP_NS, key
+        assert stamp_from_cdr(serialize_message(as_object(key, message))) == 3 * ROUND_STEP_NS, key
     big_endian = b"\x00\x00\x00\x00" + struct.pack(">iI", 3, 5)     # CDR_BE encapsulation
     assert stamp_from_cdr(big_endian) == 3_000_000_005
     with pytest.raises(ValueError, match="at least 12"):
@@ -263,7 +269,7 @@ def test_every_contract_type_carries_its_stamp_at_byte_4():
 
 def _write_clock(writer, steps, step_ns=KILL_STEP_NS):
     for k in range(steps):
-        writer.write("/clock", serialize_message(c.encode_clock(k * step_ns)), k * step_ns)
+        writer.write("/clock", c.encode_clock(k * step_ns), k * step_ns)
 
 
 @pytest.mark.parametrize("compression", ["zstd", "lz4"])
@@ -284,7 +290,7 @@ def test_chunks_span_at_most_the_chunk_duration(tmp_path, compression):
 
 
 def test_chunks_close_on_size(tmp_path):
-    payload = len(serialize_message(c.encode_clock(0)))
+    payload = len(c.encode_clock(0))
     with BagWriter(tmp_path / "bag", [TopicSpec("/clock", "rosgraph_msgs/msg/Clock")],
                    chunk_bytes=10 * payload) as writer:
         _write_clock(writer, 95, step_ns=1000)          # 95 us of sim time: size decides
@@ -412,7 +418,7 @@ def test_killed_recorder_leaves_every_flushed_message(context, tmp_path, scenari
     clock = [m for m in messages if channels[m.channel_id].topic == "/clock"]
     assert len(messages) >= reported_flushed
     assert len(clock) >= 200                                # every message before the last flush
-    assert [c.decode_clock(deserialize_message(m.data, c.TOPICS["clock"].msg_type))
+    assert [c.decode_clock(m.data)
             for m in clock] == [k * KILL_STEP_NS for k in range(len(clock))]   # in order
     assert attachments[0].name == "kill_scenario.yaml"             # stored resolved
     assert yaml.safe_load(attachments[0].data) == load_scenario(scenario_file).to_dict()

@@ -6,10 +6,14 @@ Every topic uses a standard ROS 2 message. "Named values" topics are sensor_msgs
 stored in every message, so a recording explains itself. Angles in radians, SI units, stamps from
 the simulation clock (integer nanoseconds, see timebase).
 
-Encoders fill `msg` in place when given one (a node re-uses one message per topic: building
-ROS message objects costs more than filling them) and return it.
-Decoders validate what they receive and raise ContractError with the reason; a node counts the
-rejection, reports it in its diagnostics and keeps its last good value.
+The per-step topics (clock, odometry, navsat, accel, air data, wind, the named values) travel as
+CDR bytes (wires_msgs.cdr): their encoders return the serialized message, which rclpy publishes
+as it is, and the nodes subscribe raw, so no ROS message object is built on the hot path. The
+plan and the diagnostics, a few per second, are message objects. `to_message(key, data)` gives
+the ROS message of CDR bytes (for tests and tools).
+Decoders take CDR bytes or a message object, validate what they receive and raise ContractError
+with the reason; a node counts the rejection, reports it in its diagnostics and keeps its last
+good value.
 """
 from dataclasses import dataclass, field
 import math
@@ -19,9 +23,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState, NavSatFix, NavSatStatus
 
-from wires_msgs.timebase import NS_PER_S, ns_to_time, time_to_ns
+from wires_msgs.cdr import CdrError, CdrHead, CdrReader, CdrWriter
+from wires_msgs.timebase import ns_to_time, time_to_ns
 
 MAP_FRAME = "map_ned"
 BODY_FRAME = "base_link_frd"
@@ -154,6 +160,25 @@ def _finite(name: str, values) -> np.ndarray:
     return array
 
 
+# The constant fields after the stamp of each per-step message (frame ids, names): written
+# once, and matched in one piece by the decoders before they parse field by field.
+_HEADS = {
+    "odometry": CdrHead(lambda w: w.string(MAP_FRAME).string(BODY_FRAME)),
+    "navsat": CdrHead(lambda w: w.string(BODY_FRAME)),
+    "accel": CdrHead(lambda w: w.string(BODY_FRAME)),
+    "wind": CdrHead(lambda w: w.string(MAP_FRAME)),
+    **{key: CdrHead(lambda w, topic=TOPICS[key]: w.string(topic.frame_id).strings(topic.names))
+       for key in ("air_data", "attitude_command", "surface_command", "surface_state")},
+}
+
+
+def _frame_ids(key: str, reader: CdrReader, count: int = 1) -> tuple:
+    """The frame ids after the stamp: the contract's (matched in one piece) or as sent."""
+    if reader.skip(_HEADS[key]):
+        return (TOPICS[key].frame_id, BODY_FRAME)[:count]
+    return tuple(reader.string() for _ in range(count))
+
+
 def _check_frame(msg_frame: str, expected: str, what: str):
     if msg_frame != expected:
         raise ContractError(f"{what}: frame_id '{msg_frame}' (expected '{expected}')")
@@ -166,11 +191,6 @@ def _check_ranges(names, values, ranges, what):
             raise ContractError(f"{what}.{name} = {value:.6g} outside [{low:.6g}, {high:.6g}]")
 
 
-def _set_stamp(header, stamp_ns: int):
-    """Stamp a header in place (no Time object per message)."""
-    header.stamp.sec, header.stamp.nanosec = divmod(int(stamp_ns), NS_PER_S)
-
-
 def _vec3(v) -> tuple:
     return (v.x, v.y, v.z)
 
@@ -179,123 +199,149 @@ def _set_vec3(target, values):
     target.x, target.y, target.z = (float(x) for x in values)
 
 
-# ---------------------------------------------------------------- clock
+def _reader(key: str, msg) -> CdrReader:
+    """A reader of `msg` on topic `key`: CDR bytes (a raw subscription), or a message object
+    of the topic's type (serialized first)."""
+    if isinstance(msg, TOPICS[key].msg_type):
+        msg = serialize_message(msg)
+    try:
+        return CdrReader(msg)
+    except CdrError as error:
+        raise ContractError(f"{key}: {error}") from None
 
-def encode_clock(stamp_ns: int, msg=None) -> Clock:
-    msg = msg if msg is not None else Clock()
-    msg.clock.sec, msg.clock.nanosec = divmod(int(stamp_ns), NS_PER_S)
+
+def _fields(key: str, read):
+    """`read()` with a CdrError (truncated or malformed bytes) reported as a ContractError."""
+    try:
+        return read()
+    except CdrError as error:
+        raise ContractError(f"{key}: {error}") from None
+
+
+def _as_message(key: str, msg):
+    """A message object of topic `key` (CDR bytes are deserialized)."""
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        return deserialize_message(bytes(msg), TOPICS[key].msg_type)
     return msg
 
 
-def decode_clock(msg: Clock) -> int:
-    return time_to_ns(msg.clock)
+def to_message(key: str, data: bytes):
+    """The ROS message object of CDR bytes published on contract topic `key`."""
+    return deserialize_message(data, TOPICS[key].msg_type)
+
+
+# ---------------------------------------------------------------- clock
+
+def encode_clock(stamp_ns: int) -> bytes:
+    """rosgraph_msgs/Clock."""
+    return CdrWriter().time(stamp_ns).data()
+
+
+def decode_clock(msg) -> int:
+    reader = _reader("clock", msg)
+    return _fields("clock", reader.time)
 
 
 # ---------------------------------------------------------------- odometry
 
-def encode_odometry(data: OdometryData, msg=None) -> Odometry:
-    msg = msg if msg is not None else Odometry()
-    _set_stamp(msg.header, data.stamp_ns)
-    msg.header.frame_id = MAP_FRAME
-    msg.child_frame_id = BODY_FRAME
-    _set_vec3(msg.pose.pose.position, data.position_ned)
-    w, x, y, z = (float(v) for v in data.quaternion_wxyz)
-    o = msg.pose.pose.orientation
-    o.w, o.x, o.y, o.z = w, x, y, z
-    _set_vec3(msg.twist.twist.linear, data.velocity_body)
-    _set_vec3(msg.twist.twist.angular, data.rates_body)
-    return msg
+def encode_odometry(data: OdometryData) -> bytes:
+    """nav_msgs/Odometry: pose.pose (position, orientation x y z w), twist.twist (linear,
+    angular); covariances zero."""
+    w, x, y, z = data.quaternion_wxyz
+    return (_HEADS["odometry"].start(data.stamp_ns)
+            .doubles((*data.position_ned, x, y, z, w)).zeros(36)
+            .doubles((*data.velocity_body, *data.rates_body)).zeros(36).data())
 
 
-def decode_odometry(msg: Odometry) -> OdometryData:
-    _check_frame(msg.header.frame_id, MAP_FRAME, "odometry")
-    _check_frame(msg.child_frame_id, BODY_FRAME, "odometry child")
-    p, o = msg.pose.pose.position, msg.pose.pose.orientation
-    quaternion = _finite("odometry.orientation", (o.w, o.x, o.y, o.z))
-    norm = math.sqrt(o.w * o.w + o.x * o.x + o.y * o.y + o.z * o.z)
+def decode_odometry(msg) -> OdometryData:
+    r = _reader("odometry", msg)
+
+    def read():
+        head = (r.time(), *_frame_ids("odometry", r, 2), r.doubles(7))
+        r.doubles(36)                                   # pose covariance
+        return (*head, r.doubles(6))
+
+    stamp, frame, child, pose, twist = _fields("odometry", read)
+    _check_frame(frame, MAP_FRAME, "odometry")
+    _check_frame(child, BODY_FRAME, "odometry child")
+    x, y, z, w = pose[3:7]
+    quaternion = _finite("odometry.orientation", (w, x, y, z))
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise ContractError(f"odometry.orientation: quaternion norm {norm:.6g} is not 1")
     return OdometryData(
-        stamp_ns=time_to_ns(msg.header.stamp),
-        position_ned=_finite("odometry.position", (p.x, p.y, p.z)),
+        stamp_ns=stamp,
+        position_ned=_finite("odometry.position", pose[0:3]),
         quaternion_wxyz=quaternion / norm,
-        velocity_body=_finite("odometry.twist.linear", _vec3(msg.twist.twist.linear)),
-        rates_body=_finite("odometry.twist.angular", _vec3(msg.twist.twist.angular)),
+        velocity_body=_finite("odometry.twist.linear", twist[0:3]),
+        rates_body=_finite("odometry.twist.angular", twist[3:6]),
     )
 
 
 # ---------------------------------------------------------------- navsat
 
-def encode_navsat(data: NavSatData, msg=None) -> NavSatFix:
-    msg = msg if msg is not None else NavSatFix()
-    _set_stamp(msg.header, data.stamp_ns)
-    msg.header.frame_id = BODY_FRAME
-    msg.status.status = NavSatStatus.STATUS_FIX
-    msg.status.service = NavSatStatus.SERVICE_GPS
-    msg.latitude = math.degrees(data.latitude_rad)
-    msg.longitude = math.degrees(data.longitude_rad)
-    msg.altitude = float(data.height_m)
-    msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
-    return msg
+def encode_navsat(data: NavSatData) -> bytes:
+    """sensor_msgs/NavSatFix: status FIX / GPS, latitude and longitude [deg], altitude [m],
+    covariance unknown."""
+    return (_HEADS["navsat"].start(data.stamp_ns)
+            .int8(NavSatStatus.STATUS_FIX).uint16(NavSatStatus.SERVICE_GPS)
+            .doubles((math.degrees(data.latitude_rad), math.degrees(data.longitude_rad),
+                      float(data.height_m))).zeros(9)
+            .uint8(NavSatFix.COVARIANCE_TYPE_UNKNOWN).data())
 
 
-def decode_navsat(msg: NavSatFix) -> NavSatData:
-    _check_frame(msg.header.frame_id, BODY_FRAME, "navsat")
-    lat, lon, height = _finite("navsat", (msg.latitude, msg.longitude, msg.altitude))
+def decode_navsat(msg) -> NavSatData:
+    r = _reader("navsat", msg)
+    stamp, (frame,), _status, _service, position = _fields("navsat", lambda: (
+        r.time(), _frame_ids("navsat", r), r.int8(), r.uint16(), r.doubles(3)))
+    _check_frame(frame, BODY_FRAME, "navsat")
+    lat, lon, height = _finite("navsat", position)
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
         raise ContractError(f"navsat: latitude {lat} / longitude {lon} out of range")
-    return NavSatData(time_to_ns(msg.header.stamp), math.radians(lat), math.radians(lon),
-                      float(height))
+    return NavSatData(stamp, math.radians(lat), math.radians(lon), float(height))
 
 
 # ---------------------------------------------------------------- accel
 
-def encode_accel(data: AccelData, msg=None) -> AccelStamped:
-    msg = msg if msg is not None else AccelStamped()
-    _set_stamp(msg.header, data.stamp_ns)
-    msg.header.frame_id = BODY_FRAME
-    _set_vec3(msg.accel.linear, data.specific_force_body)
-    _set_vec3(msg.accel.angular, data.angular_accel_body)
-    return msg
+def encode_accel(data: AccelData) -> bytes:
+    """geometry_msgs/AccelStamped: accel.linear, accel.angular."""
+    return (_HEADS["accel"].start(data.stamp_ns)
+            .doubles((*data.specific_force_body, *data.angular_accel_body)).data())
 
 
-def decode_accel(msg: AccelStamped) -> AccelData:
-    _check_frame(msg.header.frame_id, BODY_FRAME, "accel")
-    return AccelData(time_to_ns(msg.header.stamp),
-                     _finite("accel.linear", _vec3(msg.accel.linear)),
-                     _finite("accel.angular", _vec3(msg.accel.angular)))
+def decode_accel(msg) -> AccelData:
+    r = _reader("accel", msg)
+    stamp, (frame,), values = _fields("accel", lambda: (
+        r.time(), _frame_ids("accel", r), r.doubles(6)))
+    _check_frame(frame, BODY_FRAME, "accel")
+    return AccelData(stamp, _finite("accel.linear", values[0:3]),
+                     _finite("accel.angular", values[3:6]))
 
 
 # ---------------------------------------------------------------- wind
 
-def encode_wind(stamp_ns: int, wind_ned, msg=None) -> Vector3Stamped:
-    msg = msg if msg is not None else Vector3Stamped()
-    _set_stamp(msg.header, stamp_ns)
-    msg.header.frame_id = MAP_FRAME
-    _set_vec3(msg.vector, wind_ned)
-    return msg
+def encode_wind(stamp_ns: int, wind_ned) -> bytes:
+    """geometry_msgs/Vector3Stamped."""
+    return _HEADS["wind"].start(stamp_ns).doubles(tuple(wind_ned)).data()
 
 
-def decode_wind(msg: Vector3Stamped) -> tuple:
+def decode_wind(msg) -> tuple:
     """(stamp_ns, wind NED array)."""
-    _check_frame(msg.header.frame_id, MAP_FRAME, "wind")
-    return time_to_ns(msg.header.stamp), _finite("wind", _vec3(msg.vector))
+    r = _reader("wind", msg)
+    stamp, (frame,), vector = _fields("wind", lambda: (
+        r.time(), _frame_ids("wind", r), r.doubles(3)))
+    _check_frame(frame, MAP_FRAME, "wind")
+    return stamp, _finite("wind", vector)
 
 
 # ---------------------------------------------------------------- named values
 
-def encode_named_values(topic_key: str, stamp_ns: int, position, velocity=None,
-                        msg=None) -> JointState:
-    topic = TOPICS[topic_key]
-    if msg is None:
-        msg = JointState()
-        msg.header.frame_id = topic.frame_id
-        msg.name = list(topic.names)
-    _set_stamp(msg.header, stamp_ns)
-    msg.position = [float(v) for v in position]
-    if velocity is not None:
-        msg.velocity = [float(v) for v in velocity]
-    return msg
+def encode_named_values(topic_key: str, stamp_ns: int, position, velocity=None) -> bytes:
+    """sensor_msgs/JointState: the contract's names, position[] (and velocity[]), no effort."""
+    writer = _HEADS[topic_key].start(stamp_ns)
+    writer.double_sequence(tuple(position))
+    writer.double_sequence(() if velocity is None else tuple(velocity))
+    return writer.double_sequence(()).data()
 
 
 _NAMED_RANGES = {
@@ -306,24 +352,34 @@ _NAMED_RANGES = {
 }
 
 
-def decode_named_values(topic_key: str, msg: JointState) -> NamedValues:
+def decode_named_values(topic_key: str, msg) -> NamedValues:
     """Check names, frame, finiteness and ranges; values come back in contract order."""
     topic = TOPICS[topic_key]
-    _check_frame(msg.header.frame_id, topic.frame_id, topic_key)
-    if tuple(msg.name) != topic.names:
-        raise ContractError(f"{topic_key}: names {list(msg.name)} (expected {list(topic.names)})")
-    position = _finite(f"{topic_key}.position", msg.position)
+    r = _reader(topic_key, msg)
+    def read():
+        stamp = r.time()
+        if r.skip(_HEADS[topic_key]):
+            frame, names = topic.frame_id, topic.names
+        else:
+            frame, names = r.string(), tuple(r.strings())
+        return stamp, frame, names, r.double_sequence(), r.double_sequence()
+
+    stamp, frame, names, position, velocity = _fields(topic_key, read)
+    _check_frame(frame, topic.frame_id, topic_key)
+    if tuple(names) != topic.names:
+        raise ContractError(f"{topic_key}: names {list(names)} (expected {list(topic.names)})")
+    position = _finite(f"{topic_key}.position", position)
     if position.shape != (len(topic.names),):
         raise ContractError(f"{topic_key}: {position.size} positions for {len(topic.names)} names")
     _check_ranges(topic.names, position, _NAMED_RANGES[topic_key], topic_key)
-    velocity = _finite(f"{topic_key}.velocity", msg.velocity)
+    velocity = _finite(f"{topic_key}.velocity", velocity)
     if topic_key == "surface_state":
         if velocity.shape != position.shape:
             raise ContractError(f"surface_state: {velocity.size} rates for {position.size} surfaces")
         low, high = SURFACE_RATE_RANGE
         if np.any(velocity < low) or np.any(velocity > high):
             raise ContractError(f"surface_state: rate {velocity.tolist()} outside [{low}, {high}]")
-    return NamedValues(time_to_ns(msg.header.stamp), position, velocity)
+    return NamedValues(stamp, position, velocity)
 
 
 # ---------------------------------------------------------------- plan
@@ -342,7 +398,8 @@ def encode_plan(data: PlanData) -> Path:
     return msg
 
 
-def decode_plan(msg: Path) -> PlanData:
+def decode_plan(msg) -> PlanData:
+    msg = _as_message("plan", msg)
     _check_frame(msg.header.frame_id, MAP_FRAME, "plan")
     times = np.array([time_to_ns(p.header.stamp) for p in msg.poses], dtype=np.int64)
     positions = _finite("plan.poses", [_vec3(p.pose.position) for p in msg.poses])
@@ -373,8 +430,11 @@ def _format_value(value) -> str:
     return str(value)
 
 
-def decode_diagnostics(msg: DiagnosticArray) -> dict:
-    """{status name: {"level": int, "message": str, key: value-text, ...}}."""
+def decode_diagnostics(msg) -> dict:
+    """{status name: {"level": int, "message": str, key: value-text, ...}} of a DiagnosticArray
+    (object or CDR bytes)."""
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        msg = deserialize_message(bytes(msg), DiagnosticArray)
     result = {}
     for status in msg.status:
         entry = {"level": int.from_bytes(status.level, "little")

@@ -1,7 +1,8 @@
 """Base class of the WIRES nodes: contract publishers/subscriptions, safe decoding, staleness,
 sim-time diagnostics and the scenario parameter.
 
-A subscription created with `subscribe(key, decode, callback)` never lets an exception out of the
+A subscription created with `subscribe(key, decode, callback)` takes the serialized message (raw
+CDR bytes, decoded by `decode`, see wires_msgs.contract) and never lets an exception out of the
 callback: a ContractError, a negative stamp, a stamp older than the last accepted one, or a stamp
 more than FUTURE_TOLERANCE_S beyond the node's sim time (the last `advance`, else the newest stamp
 it accepted on any input) is counted per input with the last reason (diagnostics
@@ -176,7 +177,7 @@ class WiresNode(Node):
         qos = qos_profile(topic)
         if self.lockstep:
             qos.depth = max(qos.depth, INPUT_DEPTH)
-        self.create_subscription(topic.msg_type, topic.name, receive, qos)
+        self.create_subscription(topic.msg_type, topic.name, receive, qos, raw=True)
         return state
 
     def halt(self):

@@ -139,16 +139,6 @@ def _yaml_text(data) -> str:
     return yaml.safe_dump(data, default_flow_style=False, sort_keys=False).strip()
 
 
-def stamp_from_cdr(data: bytes) -> int:
-    """Stamp [ns] of a CDR message whose first field is a builtin_interfaces/Time
-    (std_msgs/Header.stamp or rosgraph_msgs/Clock.clock): int32 sec, uint32 nanosec at byte 4."""
-    if len(data) < 12:
-        raise ValueError(f"data: {len(data)} bytes, a stamped CDR message has at least 12")
-    endian = "<" if data[1] & 1 else ">"      # encapsulation 0x0001 CDR_LE, 0x0000 CDR_BE
-    sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
-    return sec * 1_000_000_000 + nanosec
-
-
 def software_version() -> str:
     """Versions of the installed wires_* distributions and the git commit of the source tree."""
     versions = []

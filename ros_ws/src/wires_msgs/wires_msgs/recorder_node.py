@@ -15,6 +15,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 import signal
 import threading
+import time
 
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -24,17 +25,17 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from rclpy.task import Future
 
+from wires_msgs.cdr import stamp_from_cdr
 from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
-from wires_msgs.recorder import BagWriter, TopicSpec, stamp_from_cdr
+from wires_msgs.recorder import BagWriter, TopicSpec
 from wires_msgs.scenario import Scenario, load_scenario, scenario_text as resolved_scenario_text
 from wires_msgs.timebase import seconds_to_ns
 
 NODE_NAME = "recorder"
 # Reader-side history: deep, so a momentarily slow recorder queues instead of dropping.
 RECORDER_DEPTH = 1000
-STOP_POLL_S = 0.1          # [s] longest wait of the spin loop before it checks for a signal
+BATCH_S = 0.01             # [s] wall period of the batches (one wake-up per batch, not per message)
 # First field of each contract type that carries the stamp (checked at start-up).
 _STAMP_FIELDS = {("header", "std_msgs/Header"), ("clock", "builtin_interfaces/Time")}
 
@@ -140,6 +141,15 @@ class RecorderNode(Node):
         """{topic: messages recorded}."""
         return dict(self.writer.message_counts)
 
+    def drain(self, executor):
+        """Run the executor's queued events until two calls in a row record nothing."""
+        idle = 0
+        while idle < 2:
+            before = self.writer.message_count + self.rejected + self.dropped_after_close
+            executor.spin_once(timeout_sec=0.0)
+            idle = idle + 1 if before == (self.writer.message_count + self.rejected
+                                          + self.dropped_after_close) else 0
+
     def publish_diagnostics(self):
         """Publish the message counts (total, flushed to disk, per topic)."""
         with self._lock:
@@ -178,8 +188,11 @@ def _text(path):
 def main(args=None):
     """Console script `recorder_node`: --ros-args -p output_dir:=... -p scenario_file:=...
 
-    SIGINT/SIGTERM stop the spin loop between callbacks (own handlers, not rclpy's, whose
-    shutdown can race the executor's wait set), then the bag is closed and the node destroyed.
+    The loop records in batches: every BATCH_S of wall time it runs what the executor queued
+    (the recorder is off the lockstep loop; a wake-up per message would take CPU from the
+    loop's processes). SIGINT/SIGTERM stop the loop between batches (own handlers, not
+    rclpy's, whose shutdown can race the executor's wait set); the last batch is recorded,
+    then the bag is closed and the node destroyed.
     """
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
@@ -190,9 +203,11 @@ def main(args=None):
         node = RecorderNode()
         executor = EventsExecutor(context=node.context)   # the cheapest wake-up per message
         executor.add_node(node)
-        never = Future()
         while not stop.is_set() and rclpy.ok():
-            executor.spin_until_future_complete(never, timeout_sec=STOP_POLL_S)
+            time.sleep(BATCH_S)
+            node.drain(executor)
+        if rclpy.ok():
+            node.drain(executor)             # what queued during the last sleep
     finally:
         if node is not None:
             node.destroy_node()              # closes the bag

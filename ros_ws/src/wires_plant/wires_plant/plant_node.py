@@ -48,7 +48,8 @@ def parse_endpoints(entries) -> dict:
 class PlantNode(WiresNode):
     NODE_NAME = "plant"
     DIAGNOSTICS_KEY = "diagnostics_plant"
-    OUTPUT_KEYS = ("clock", "odometry", "navsat", "accel", "air_data", "wind")
+    # publishing order: what the guidance and the controller wait for first, the clock last
+    OUTPUT_KEYS = ("odometry", "air_data", "navsat", "wind", "accel", "clock")
 
     def __init__(self, scenario=None, context=None, expected_endpoints=None, start_delay_s=None,
                  **kwargs):
@@ -74,7 +75,6 @@ class PlantNode(WiresNode):
         self.stamp_ns = 0
         self.end_ns = seconds_to_ns(sim.duration_s)
         self.terminal_altitude = sim.terminal_altitude_m
-        self._messages = {}
         self.sample_every = sample_steps(self.scenario)
         self.divergence_angle = math.radians(sim.divergence_angle_deg)
         self.finished = False
@@ -203,25 +203,24 @@ class PlantNode(WiresNode):
 
     def _publish_messages(self, out, final=False):
         """The outputs of step k (navsat and wind on their sample steps and at the end)."""
-        stamp, msgs = self.stamp_ns, self._messages       # one message object per topic, refilled
-        sampled = {key: final or self.k % every == 0 for key, every in self.sample_every.items()}
-        msgs["clock"] = encode_clock(stamp, msgs.get("clock"))
-        msgs["odometry"] = encode_odometry(OdometryData(
-            stamp, out.position_ned, out.quaternion_wxyz, out.velocity_body, out.rates_body),
-            msgs.get("odometry"))
-        if sampled["navsat"]:
-            msgs["navsat"] = encode_navsat(NavSatData(
-                stamp, out.latitude_rad, out.longitude_rad, out.height_m), msgs.get("navsat"))
-        msgs["accel"] = encode_accel(AccelData(
-            stamp, out.specific_force_body, out.angular_accel_body), msgs.get("accel"))
-        msgs["air_data"] = encode_named_values("air_data", stamp, (
-            out.airspeed, out.alpha, out.beta, out.mach, out.dynamic_pressure, out.density,
-            out.altitude, out.flight_path_angle, out.course), msg=msgs.get("air_data"))
-        if sampled["wind"]:
-            msgs["wind"] = encode_wind(stamp, out.wind_ned, msgs.get("wind"))
+        stamp = self.stamp_ns
+        messages = {
+            "clock": encode_clock(stamp),
+            "odometry": encode_odometry(OdometryData(
+                stamp, out.position_ned, out.quaternion_wxyz, out.velocity_body, out.rates_body)),
+            "accel": encode_accel(AccelData(stamp, out.specific_force_body,
+                                            out.angular_accel_body)),
+            "air_data": encode_named_values("air_data", stamp, (
+                out.airspeed, out.alpha, out.beta, out.mach, out.dynamic_pressure, out.density,
+                out.altitude, out.flight_path_angle, out.course))}
+        if final or self.k % self.sample_every["navsat"] == 0:
+            messages["navsat"] = encode_navsat(NavSatData(
+                stamp, out.latitude_rad, out.longitude_rad, out.height_m))
+        if final or self.k % self.sample_every["wind"] == 0:
+            messages["wind"] = encode_wind(stamp, out.wind_ned)
         for key in self.OUTPUT_KEYS:
-            if sampled.get(key, True):
-                self.publish(key, msgs[key])
+            if key in messages:
+                self.publish(key, messages[key])
         self._sent_wall = time.monotonic()
 
     def advance(self, now_ns):
