@@ -174,9 +174,6 @@ class CdrReader:
     def int8(self) -> int:
         return self._take("b", 1, 1)[0]
 
-    def uint8(self) -> int:
-        return self._take("B", 1, 1)[0]
-
     def string(self) -> str:
         size = self.uint32()
         start, end = self._offset, self._offset + size

@@ -154,10 +154,10 @@ class PlanData:
 # ---------------------------------------------------------------- validation helpers
 
 def _finite(name: str, values) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    if not math.isfinite(array.sum()):          # any NaN or inf makes the sum non-finite
-        raise ContractError(f"{name}: non-finite value {array.tolist()}")
-    return array
+    """The values as an array; any NaN or inf (or an overflowing sum) is a rejection."""
+    if not math.isfinite(sum(values)):
+        raise ContractError(f"{name}: non-finite value {[float(v) for v in values]}")
+    return np.array(values, dtype=float)
 
 
 # The constant fields after the stamp of each per-step message (frame ids, names): written
@@ -402,7 +402,7 @@ def decode_plan(msg) -> PlanData:
     msg = _as_message("plan", msg)
     _check_frame(msg.header.frame_id, MAP_FRAME, "plan")
     times = np.array([time_to_ns(p.header.stamp) for p in msg.poses], dtype=np.int64)
-    positions = _finite("plan.poses", [_vec3(p.pose.position) for p in msg.poses])
+    positions = _finite("plan.poses", [x for p in msg.poses for x in _vec3(p.pose.position)])
     return PlanData(time_to_ns(msg.header.stamp), times, positions.reshape(-1, 3))
 
 

@@ -1,0 +1,68 @@
+"""The CDR writer and reader (wires_msgs.cdr) against rclpy's serialization and themselves."""
+import struct
+
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+
+from wires_msgs.cdr import CdrError, CdrHead, CdrReader, CdrWriter
+
+
+def _joint_state(writer: CdrWriter, position, velocity) -> bytes:
+    return (writer.string("base_link_frd").strings(["a", "bb", "ccc"])
+            .double_sequence(position).double_sequence(velocity).double_sequence(()).data())
+
+
+def test_writer_matches_rclpy_for_a_joint_state():
+    """Same values and the same wire size as rclpy's message (rclpy reads our bytes)."""
+    data = _joint_state(CdrWriter().time(7_000_000_123), (1.0, -2.5, 3.25), (0.5,))
+    msg = deserialize_message(data, JointState)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (7, 123)
+    assert msg.header.frame_id == "base_link_frd" and list(msg.name) == ["a", "bb", "ccc"]
+    assert list(msg.position) == [1.0, -2.5, 3.25] and list(msg.velocity) == [0.5]
+    assert list(msg.effort) == []
+    reader = CdrReader(serialize_message(msg))                  # and we read rclpy's bytes
+    assert reader.time() == 7_000_000_123
+    assert (reader.string(), reader.strings()) == ("base_link_frd", ["a", "bb", "ccc"])
+    assert reader.double_sequence() == (1.0, -2.5, 3.25)
+    assert reader.double_sequence() == (0.5,)
+
+
+def test_format_reads_back_what_the_writer_wrote():
+    writer = CdrWriter().time(3).string("xy").uint16(9).doubles((1.5, 2.5)).zeros(2).uint8(4)
+    data = writer.data()
+    values = struct.unpack_from(writer.format(), data, 4)
+    assert values == (0, 3, 3, b"xy\x00", 9, 1.5, 2.5, 4)
+    assert struct.calcsize(writer.format()) == len(data) - 4
+
+
+def test_head_is_skipped_only_when_it_matches():
+    head = CdrHead(lambda w: w.string("map_ned").strings(["p", "q"]))
+    data = head.start(12_000_000_005).doubles((4.0,)).data()
+    reader = CdrReader(data)
+    assert reader.time() == 12_000_000_005 and reader.skip(head)
+    assert reader.doubles(1) == (4.0,)
+    other = CdrWriter().time(1).string("map_ned").strings(["p", "r"]).doubles((4.0,)).data()
+    reader = CdrReader(other)
+    reader.time()
+    assert not reader.skip(head)                                # left where it was
+    assert (reader.string(), reader.strings()) == ("map_ned", ["p", "r"])
+
+
+@pytest.mark.parametrize("data, words", [
+    (b"\x00\x01\x00", "encapsulation"),
+    (b"\x01\x01\x00\x00" + bytes(8), "encapsulation"),
+    (b"\x00\x01\x00\x00" + struct.pack("<iI", 1, 2) + struct.pack("<I", 50) + b"abc",
+     "bad string"),
+    (b"\x00\x01\x00\x00" + struct.pack("<iI", 1, 2) + struct.pack("<I", 10**6), "sequence"),
+])
+def test_malformed_bytes_raise_cdr_errors(data, words):
+    with pytest.raises(CdrError, match=words):
+        reader = CdrReader(data)
+        reader.time()
+        reader.string() if words == "bad string" else reader.double_sequence()
+
+
+def test_reader_takes_only_bytes():
+    with pytest.raises(CdrError, match="expected CDR bytes"):
+        CdrReader("text")
