@@ -213,3 +213,18 @@ def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(graph
     while time.monotonic() < end:
         executor.spin_once(timeout_sec=0.02)
     assert probe.air.received == 1 and probe.calls == [S]                      # ignored
+
+
+def test_real_time_sim_time_runs_on_with_the_wall_clock(graph):
+    """A real-time node starved for a while (a stalled process) must accept the stamps that
+    went on meanwhile: its sim time is the last advance plus the wall time since then at the
+    real-time factor. In lockstep it stays at the last advance (the plant waits for it)."""
+    context, _executor, add = graph
+    realtime = add(Probe(scenario=load_scenario(None, [
+        "simulation.mode=realtime", "simulation.realtime_factor=4"]), context=context))
+    lockstep = add(Probe(scenario=load_scenario(), context=context, node_name="probe_lockstep"))
+    for node in (realtime, lockstep):
+        node.advance(12 * S)
+    time.sleep(0.5)                                  # 2 s of sim time at factor 4
+    assert realtime.sim_time_ns() >= 14 * S > 12 * S == lockstep.sim_time_ns()
+    assert realtime.sim_time_ns() < 12 * S + 4 * S   # not beyond 1 s of wall at factor 4

@@ -4,8 +4,9 @@ sim-time diagnostics and the scenario parameter.
 A subscription created with `subscribe(key, decode, callback)` takes the serialized message (raw
 CDR bytes, decoded by `decode`, see wires_msgs.contract) and never lets an exception out of the
 callback: a ContractError, a negative stamp, a stamp older than the last accepted one, or a stamp
-more than FUTURE_TOLERANCE_S beyond the node's sim time (the last `advance`, else the newest stamp
-it accepted on any input) is counted per input with the last reason (diagnostics
+more than FUTURE_TOLERANCE_S beyond the node's sim time (`sim_time_ns`: the last `advance`, in
+real time plus the wall time since then at the real-time factor, else the newest stamp it
+accepted on any input) is counted per input with the last reason (diagnostics
 `<input>.rejected`, `<input>.last_reject_reason`), and the input keeps its last good value. A
 fresh node (a restart mid-flight) has no sim time yet and takes the stamp of its first message. A message with the same stamp as the last accepted one is a retransmission (lockstep
 retry): counted as a duplicate and passed to `on_duplicate`, so the node can re-send its cached
@@ -22,6 +23,7 @@ from __future__ import annotations
 import gc
 import signal
 import threading
+import time
 import traceback
 
 import rclpy
@@ -113,6 +115,9 @@ class WiresNode(Node):
         self._stale_after_ns = seconds_to_ns(scenario.simulation.stale_after_s)
         self._future_ns = seconds_to_ns(FUTURE_TOLERANCE_S)
         self._newest_ns = None                   # newest stamp accepted on any input
+        self._advanced_wall = None               # wall time [s] of the last advance
+        # real time: sim time runs on with the wall clock between advances
+        self._wall_rate = 0.0 if self.lockstep else scenario.simulation.realtime_factor
         self.halted = False                      # halt(): inputs ignored, timers gone
         if self.DIAGNOSTICS_KEY:
             self.publisher(self.DIAGNOSTICS_KEY)
@@ -157,7 +162,7 @@ class WiresNode(Node):
                 self._reject(state, f"stamp {stamp} ns older than the last accepted "
                                     f"{state.stamp_ns}")
                 return
-            reference = self.now_ns if self.now_ns is not None else self._newest_ns
+            reference = self.sim_time_ns()
             if reference is not None and stamp > reference + self._future_ns:
                 self._reject(state, f"stamp {stamp} ns more than {FUTURE_TOLERANCE_S} s beyond "
                                     f"the sim time {reference}")
@@ -205,12 +210,24 @@ class WiresNode(Node):
     def advance(self, now_ns: int):
         """The node reached sim time `now_ns`: count stale inputs, publish due diagnostics."""
         self.now_ns = now_ns
+        self._advanced_wall = time.monotonic()
         for state in self.inputs.values():
             if state.is_stale(now_ns):
                 state.stale_steps += 1
         if self.DIAGNOSTICS_KEY and now_ns >= self._next_diag_ns:
             self._next_diag_ns = (now_ns // self._diag_period_ns + 1) * self._diag_period_ns
             self.publish_diagnostics()
+
+    def sim_time_ns(self):
+        """The node's sim time: the last advance (real time: plus the wall time since then at
+        the real-time factor, so a node starved for a while accepts the stamps that went on
+        meanwhile), else the newest stamp accepted; None before any."""
+        if self.now_ns is None:
+            return self._newest_ns
+        if not self._wall_rate:
+            return self.now_ns
+        waited = time.monotonic() - self._advanced_wall
+        return self.now_ns + seconds_to_ns(waited * self._wall_rate)
 
     def diagnostic_values(self) -> dict:
         """Node-specific key/values for the diagnostics (override)."""
