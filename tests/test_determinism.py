@@ -64,7 +64,10 @@ def two_runs(tmp_path_factory):
 
 def test_two_lockstep_runs_give_identical_payloads(two_runs):
     first, second = (_payloads(run / "bag") for run in two_runs)
-    assert set(first) == set(second) == {t.name for t in TOPICS.values()}
+    # every topic is recorded (the recorder's own diagnostics only once its wall timer ticked:
+    # a run of well under a second of wall time may end before)
+    expected = {t.name for t in TOPICS.values()} - {RECORDER_DIAGNOSTICS}
+    assert set(first) - {RECORDER_DIAGNOSTICS} == set(second) - {RECORDER_DIAGNOSTICS} == expected
     assert len(first[TOPICS["plan"].name]) == 3                       # t = 0, 2, 4 s
     for topic in sorted(first):
         if topic == RECORDER_DIAGNOSTICS:
@@ -76,9 +79,10 @@ def test_two_lockstep_runs_give_identical_payloads(two_runs):
 
 def test_two_lockstep_runs_give_identical_summaries(two_runs):
     first, second = (_flat(json.loads((run / "summary.json").read_text())) for run in two_runs)
-    assert set(first) == set(second)
+    assert set(first) - set(WALL_CLOCK_FIELDS) == set(second) - set(WALL_CLOCK_FIELDS)
+    recorder_count = f"message_counts.{RECORDER_DIAGNOSTICS}"
     for field in WALL_CLOCK_FIELDS:
-        assert field in first, field                    # the exclusions name real fields
+        assert field in first or field == recorder_count, field   # the exclusions are real
     differing = [k for k in first if k not in WALL_CLOCK_FIELDS and first[k] != second[k]]
     assert differing == []
     assert first["terminated_reason"] == termination("duration")
