@@ -408,7 +408,8 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
         for name in order:     # one at a time: each is discovered before the next starts
             launch(name)
             _wait_discovered(observer, executor, name, processes[name])
-            if processes[name].poll() is not None:
+            code = processes[name].poll()       # (a short run's plant may be done already)
+            if code is not None and not (name == "plant" and code == 0):
                 raise RuntimeError(f"{name} exited at start-up with code "
                                    f"{processes[name].returncode} (log {log_dir / (name + '.log')})")
         start = end = None
