@@ -13,14 +13,12 @@ no command arrives, so the stale input is reported.
 """
 import functools
 import math
-import time
 
 import numpy as np
 
 from wires_control.configure import servo_bank
 from wires_msgs.contract import SURFACE_NAMES, decode_named_values, encode_named_values
 from wires_msgs.node_base import WiresNode, run_standalone
-from wires_msgs.timebase import seconds_to_ns
 
 
 class ActuatorsNode(WiresNode):
@@ -41,7 +39,6 @@ class ActuatorsNode(WiresNode):
         self.command = self.subscribe("surface_command",
                                       functools.partial(decode_named_values, "surface_command"),
                                       self._on_command, on_duplicate=self._resend)
-        self._wall_of_command = None
         if not self.lockstep:
             sim = self.scenario.simulation
             self._watchdog = self.create_timer(sim.diagnostics_period_s / sim.realtime_factor,
@@ -75,17 +72,15 @@ class ActuatorsNode(WiresNode):
         self.publish("surface_state", msg)
         self._answered = (stamp, msg)
         self._command, self._command_ns, self._holding = command.position, stamp, False
-        self._wall_of_command = time.monotonic()
         self._steps += 1
         self._at_stop_steps += int(np.any(np.abs(state.position) >= self._travel))
         self.advance(stamp)
 
     def _watch(self):
         """Real time without commands: report at the sim time estimated from the wall clock."""
-        if self._wall_of_command is None:
+        if self._command_ns is None:
             return
-        waited = time.monotonic() - self._wall_of_command
-        now = self._command_ns + seconds_to_ns(waited * self.scenario.simulation.realtime_factor)
+        now = self.sim_time_ns()              # runs on with the wall clock (WiresNode)
         if now - self._command_ns > self.command.stale_after_ns:
             self.advance(now)
 

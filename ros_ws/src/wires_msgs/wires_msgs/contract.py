@@ -162,21 +162,29 @@ def _finite(name: str, values) -> np.ndarray:
 
 # The constant fields after the stamp of each per-step message (frame ids, names): written
 # once, and matched in one piece by the decoders before they parse field by field.
+_FRAME_IDS = {"odometry": (MAP_FRAME, BODY_FRAME),          # header.frame_id, child_frame_id
+              **{key: (TOPICS[key].frame_id,) for key in ("navsat", "accel", "wind")}}
+
+
+def _frames_head(frames) -> CdrHead:
+    def write(writer):
+        for frame in frames:
+            writer.string(frame)
+    return CdrHead(write)
+
+
 _HEADS = {
-    "odometry": CdrHead(lambda w: w.string(MAP_FRAME).string(BODY_FRAME)),
-    "navsat": CdrHead(lambda w: w.string(BODY_FRAME)),
-    "accel": CdrHead(lambda w: w.string(BODY_FRAME)),
-    "wind": CdrHead(lambda w: w.string(MAP_FRAME)),
+    **{key: _frames_head(frames) for key, frames in _FRAME_IDS.items()},
     **{key: CdrHead(lambda w, topic=TOPICS[key]: w.string(topic.frame_id).strings(topic.names))
        for key in ("air_data", "attitude_command", "surface_command", "surface_state")},
 }
 
 
-def _frame_ids(key: str, reader: CdrReader, count: int = 1) -> tuple:
+def _frame_ids(key: str, reader: CdrReader) -> tuple:
     """The frame ids after the stamp: the contract's (matched in one piece) or as sent."""
     if reader.skip(_HEADS[key]):
-        return (TOPICS[key].frame_id, BODY_FRAME)[:count]
-    return tuple(reader.string() for _ in range(count))
+        return _FRAME_IDS[key]
+    return tuple(reader.string() for _ in _FRAME_IDS[key])
 
 
 def _check_frame(msg_frame: str, expected: str, what: str):
@@ -199,35 +207,27 @@ def _set_vec3(target, values):
     target.x, target.y, target.z = (float(x) for x in values)
 
 
-def _reader(key: str, msg) -> CdrReader:
-    """A reader of `msg` on topic `key`: CDR bytes (a raw subscription), or a message object
-    of the topic's type (serialized first)."""
+def _read(key: str, msg, read) -> tuple:
+    """`read(reader)` over `msg` on topic `key`: CDR bytes (a raw subscription), or a message
+    object of the topic's type (serialized first); malformed bytes are a ContractError."""
     if isinstance(msg, TOPICS[key].msg_type):
         msg = serialize_message(msg)
     try:
-        return CdrReader(msg)
+        return read(CdrReader(msg))
     except CdrError as error:
         raise ContractError(f"{key}: {error}") from None
 
 
-def _fields(key: str, read):
-    """`read()` with a CdrError (truncated or malformed bytes) reported as a ContractError."""
-    try:
-        return read()
-    except CdrError as error:
-        raise ContractError(f"{key}: {error}") from None
-
-
-def _as_message(key: str, msg):
-    """A message object of topic `key` (CDR bytes are deserialized)."""
+def _as_message(msg, msg_type):
+    """A message object of `msg_type` (CDR bytes are deserialized)."""
     if isinstance(msg, (bytes, bytearray, memoryview)):
-        return deserialize_message(bytes(msg), TOPICS[key].msg_type)
+        return deserialize_message(bytes(msg), msg_type)
     return msg
 
 
 def to_message(key: str, data: bytes):
     """The ROS message object of CDR bytes published on contract topic `key`."""
-    return deserialize_message(data, TOPICS[key].msg_type)
+    return _as_message(data, TOPICS[key].msg_type)
 
 
 # ---------------------------------------------------------------- clock
@@ -238,8 +238,7 @@ def encode_clock(stamp_ns: int) -> bytes:
 
 
 def decode_clock(msg) -> int:
-    reader = _reader("clock", msg)
-    return _fields("clock", reader.time)
+    return _read("clock", msg, CdrReader.time)
 
 
 # ---------------------------------------------------------------- odometry
@@ -254,14 +253,12 @@ def encode_odometry(data: OdometryData) -> bytes:
 
 
 def decode_odometry(msg) -> OdometryData:
-    r = _reader("odometry", msg)
-
-    def read():
-        head = (r.time(), *_frame_ids("odometry", r, 2), r.doubles(7))
+    def read(r):
+        head = (r.time(), *_frame_ids("odometry", r), r.doubles(7))
         r.doubles(36)                                   # pose covariance
         return (*head, r.doubles(6))
 
-    stamp, frame, child, pose, twist = _fields("odometry", read)
+    stamp, frame, child, pose, twist = _read("odometry", msg, read)
     _check_frame(frame, MAP_FRAME, "odometry")
     _check_frame(child, BODY_FRAME, "odometry child")
     x, y, z, w = pose[3:7]
@@ -291,8 +288,7 @@ def encode_navsat(data: NavSatData) -> bytes:
 
 
 def decode_navsat(msg) -> NavSatData:
-    r = _reader("navsat", msg)
-    stamp, (frame,), _status, _service, position = _fields("navsat", lambda: (
+    stamp, (frame,), _status, _service, position = _read("navsat", msg, lambda r: (
         r.time(), _frame_ids("navsat", r), r.int8(), r.uint16(), r.doubles(3)))
     _check_frame(frame, BODY_FRAME, "navsat")
     lat, lon, height = _finite("navsat", position)
@@ -310,8 +306,7 @@ def encode_accel(data: AccelData) -> bytes:
 
 
 def decode_accel(msg) -> AccelData:
-    r = _reader("accel", msg)
-    stamp, (frame,), values = _fields("accel", lambda: (
+    stamp, (frame,), values = _read("accel", msg, lambda r: (
         r.time(), _frame_ids("accel", r), r.doubles(6)))
     _check_frame(frame, BODY_FRAME, "accel")
     return AccelData(stamp, _finite("accel.linear", values[0:3]),
@@ -327,8 +322,7 @@ def encode_wind(stamp_ns: int, wind_ned) -> bytes:
 
 def decode_wind(msg) -> tuple:
     """(stamp_ns, wind NED array)."""
-    r = _reader("wind", msg)
-    stamp, (frame,), vector = _fields("wind", lambda: (
+    stamp, (frame,), vector = _read("wind", msg, lambda r: (
         r.time(), _frame_ids("wind", r), r.doubles(3)))
     _check_frame(frame, MAP_FRAME, "wind")
     return stamp, _finite("wind", vector)
@@ -355,8 +349,7 @@ _NAMED_RANGES = {
 def decode_named_values(topic_key: str, msg) -> NamedValues:
     """Check names, frame, finiteness and ranges; values come back in contract order."""
     topic = TOPICS[topic_key]
-    r = _reader(topic_key, msg)
-    def read():
+    def read(r):
         stamp = r.time()
         if r.skip(_HEADS[topic_key]):
             frame, names = topic.frame_id, topic.names
@@ -364,7 +357,7 @@ def decode_named_values(topic_key: str, msg) -> NamedValues:
             frame, names = r.string(), tuple(r.strings())
         return stamp, frame, names, r.double_sequence(), r.double_sequence()
 
-    stamp, frame, names, position, velocity = _fields(topic_key, read)
+    stamp, frame, names, position, velocity = _read(topic_key, msg, read)
     _check_frame(frame, topic.frame_id, topic_key)
     if tuple(names) != topic.names:
         raise ContractError(f"{topic_key}: names {list(names)} (expected {list(topic.names)})")
@@ -399,7 +392,7 @@ def encode_plan(data: PlanData) -> Path:
 
 
 def decode_plan(msg) -> PlanData:
-    msg = _as_message("plan", msg)
+    msg = _as_message(msg, Path)
     _check_frame(msg.header.frame_id, MAP_FRAME, "plan")
     times = np.array([time_to_ns(p.header.stamp) for p in msg.poses], dtype=np.int64)
     positions = _finite("plan.poses", [x for p in msg.poses for x in _vec3(p.pose.position)])
@@ -433,8 +426,7 @@ def _format_value(value) -> str:
 def decode_diagnostics(msg) -> dict:
     """{status name: {"level": int, "message": str, key: value-text, ...}} of a DiagnosticArray
     (object or CDR bytes)."""
-    if isinstance(msg, (bytes, bytearray, memoryview)):
-        msg = deserialize_message(bytes(msg), DiagnosticArray)
+    msg = _as_message(msg, DiagnosticArray)
     result = {}
     for status in msg.status:
         entry = {"level": int.from_bytes(status.level, "little")

@@ -142,13 +142,15 @@ class RecorderNode(Node):
         return dict(self.writer.message_counts)
 
     def drain(self, executor):
-        """Run the executor's queued events until two calls in a row record nothing."""
+        """Run the executor's queued events until two calls in a row handle no message."""
+        def handled():
+            return self.writer.message_count + self.rejected + self.dropped_after_close
+
         idle = 0
         while idle < 2:
-            before = self.writer.message_count + self.rejected + self.dropped_after_close
+            before = handled()
             executor.spin_once(timeout_sec=0.0)
-            idle = idle + 1 if before == (self.writer.message_count + self.rejected
-                                          + self.dropped_after_close) else 0
+            idle = idle + 1 if handled() == before else 0
 
     def publish_diagnostics(self):
         """Publish the message counts (total, flushed to disk, per topic)."""

@@ -204,6 +204,7 @@ class PlantNode(WiresNode):
     def _publish_messages(self, out, final=False):
         """The outputs of step k (navsat and wind on their sample steps and at the end)."""
         stamp = self.stamp_ns
+        sampled = {key: final or self.k % every == 0 for key, every in self.sample_every.items()}
         messages = {
             "clock": encode_clock(stamp),
             "odometry": encode_odometry(OdometryData(
@@ -213,10 +214,10 @@ class PlantNode(WiresNode):
             "air_data": encode_named_values("air_data", stamp, (
                 out.airspeed, out.alpha, out.beta, out.mach, out.dynamic_pressure, out.density,
                 out.altitude, out.flight_path_angle, out.course))}
-        if final or self.k % self.sample_every["navsat"] == 0:
+        if sampled["navsat"]:
             messages["navsat"] = encode_navsat(NavSatData(
                 stamp, out.latitude_rad, out.longitude_rad, out.height_m))
-        if final or self.k % self.sample_every["wind"] == 0:
+        if sampled["wind"]:
             messages["wind"] = encode_wind(stamp, out.wind_ned)
         for key in self.OUTPUT_KEYS:
             if key in messages:
