@@ -7,7 +7,9 @@ delta_e on both elevons. Law `sas`: the TM-600 pitch SAS u = K_q (q + T_q q_dot)
 
 Lockstep (docs/DESIGN.md section 4): computes once it holds odometry, air data, accel and (when
 a guidance node is in the graph, `wait_for_guidance`) the attitude command all stamped t_k, and
-publishes the surface command stamped t_k; a repeated stamp re-sends the cached command. Real
+publishes the surface command stamped t_k; a repeated stamp re-sends the cached command. With
+law `hdi` the state's part of the law (x1, the inversion terms) is computed as soon as the
+state inputs are in, while the attitude command is still on its way (off the loop's path). Real
 time: computes on every odometry with the latest inputs. Before any attitude command arrives
 it holds control.alpha_command_deg (wings level) when the scenario gives one (a step command
 for runs without guidance); otherwise, and whenever the attitude command is older than
@@ -65,7 +67,7 @@ class ControllerNode(WiresNode):
             self._surfaces = np.zeros(len(SURFACE_NAMES))
         else:
             self.sas = PitchSAS(c.sas.gain_kq, c.sas.lead_tq_s)
-        self._x1 = np.zeros(8)
+        self._prepared = (None, None)        # (stamp, (x1, AirPoint, inversion terms)) of hdi
         self._answered = (None, None)
         self._counts = {"steps": 0, "safe_command_steps": 0, "saturated_steps": 0,
                         "singular_steps": 0}
@@ -94,7 +96,10 @@ class ControllerNode(WiresNode):
         if stamp is None or (self._answered[0] is not None and stamp <= self._answered[0]):
             return
         if self.lockstep:
-            if self.waiting_for(stamp):
+            missing = self.waiting_for(stamp)
+            if missing == ["attitude_command"] and self.law == "hdi":
+                self._prepare(stamp)          # the state's part while the command is on its way
+            if missing:
                 return
         elif value is not self.odometry.value or self.air_data.value is None \
                 or self.accel.value is None:
@@ -111,20 +116,26 @@ class ControllerNode(WiresNode):
             return self.safe_command
         return self.command.value.position
 
+    def _prepare(self, stamp):
+        """x1 (5.2-1), the air point and the inversion terms at the held state of `stamp`."""
+        if self._prepared[0] == stamp:
+            return
+        odometry, air = self.odometry.value, self.air_data.value.position
+        roll, pitch, _ = quat_to_euler(odometry.quaternion_wxyz)
+        x1 = np.array([air[AIRSPEED], air[ALPHA], air[BETA], *odometry.rates_body, roll, pitch])
+        speed_of_sound = air[AIRSPEED] / air[MACH] if air[MACH] > 0.0 else 0.0
+        point = AirPoint(air[DENSITY], speed_of_sound, G0)
+        self._prepared = (stamp, (x1, point, self.controller.inversion_terms(x1, point)))
+
     def _compute(self, stamp):
         odometry, air = self.odometry.value, self.air_data.value.position
         if self.law == "hdi_longitudinal":
             surfaces = self._longitudinal_surfaces(stamp, odometry, air)
         elif self.law == "hdi":
-            roll, pitch, _ = quat_to_euler(odometry.quaternion_wxyz)
-            x1 = self._x1
-            x1[0:3] = air[AIRSPEED], air[ALPHA], air[BETA]
-            x1[3:6] = odometry.rates_body
-            x1[6:8] = roll, pitch
-            speed_of_sound = air[AIRSPEED] / air[MACH] if air[MACH] > 0.0 else 0.0
-            point = AirPoint(air[DENSITY], speed_of_sound, G0)
+            self._prepare(stamp)
+            x1, point, terms = self._prepared[1]
             surfaces, diag = self.controller.compute(x1, point, self._attitude_command(stamp),
-                                                     self.dt)
+                                                     self.dt, terms=terms)
             self._counts["saturated_steps"] += int(np.any(diag["saturated"]))
             self._counts["singular_steps"] += int(diag["fallback_used"])
             self._last_diag = diag

@@ -291,11 +291,12 @@ class AttitudeController:
         return InversionTerms(y=x1[list(OUTPUT_INDICES)], y_dot=y_dot, drift=drift,
                               decoupling=decoupling, feedthrough=feedthrough)
 
-    def law(self, x1, air, command, integral=None):
+    def law(self, x1, air, command, integral=None, terms=None):
         """Unlimited y2_com = [da, de, dr] of (5.2-16); the pseudo-input at the current (or the
-        given) PID integrator state, which is not advanced. Returns (y2_com, terms, v,
-        condition_number, fallback_used)."""
-        terms = self.inversion_terms(x1, air)
+        given) PID integrator state, which is not advanced; `terms`: inversion_terms(x1, air)
+        when already computed. Returns (y2_com, terms, v, condition_number, fallback_used)."""
+        if terms is None:
+            terms = self.inversion_terms(x1, air)
         if isinstance(self.pseudo_input, PIDPseudoInput):
             v = self.pseudo_input.compute(terms.y, terms.y_dot, command, integral=integral)
         else:
@@ -304,8 +305,9 @@ class AttitudeController:
             terms.decoupling, v - terms.drift, self.config.max_condition_number)
         return y2_com, terms, v, condition, fallback
 
-    def compute(self, x1, air, command, dt):
-        """One control step: (surface command [eL, eR, rudder] rad, diagnostics dict)."""
+    def compute(self, x1, air, command, dt, terms=None):
+        """One control step: (surface command [eL, eR, rudder] rad, diagnostics dict); `terms`:
+        inversion_terms(x1, air) when already computed (they depend on the state only)."""
         x1 = _checked_vector("x1", x1, 8)
         command = _checked_vector("command (alpha, beta, bank)", command, 3)
         if not (math.isfinite(dt) and dt > 0.0):
@@ -315,7 +317,7 @@ class AttitudeController:
         if not (air.density >= 0.0 and air.speed_of_sound > 0.0 and math.isfinite(air.gravity)
                 and math.isfinite(air.density) and math.isfinite(air.speed_of_sound)):
             raise ValueError(f"air must have density >= 0, speed_of_sound > 0, finite gravity, got {air}")
-        y2_com, terms, v, condition, fallback = self.law(x1, air, command)
+        y2_com, terms, v, condition, fallback = self.law(x1, air, command, terms=terms)
         surfaces, raw, saturated = limit_surfaces(y2_com, self.config.surface_limit)
         v_achieved = terms.drift + terms.decoupling @ np.asarray(unmix(surfaces))
         if isinstance(self.pseudo_input, PIDPseudoInput):

@@ -32,6 +32,21 @@ from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import seconds_to_ns
 from wires_plant.configure import build_plant
 
+# PlantOutputs -> the CDR message of each output topic, in publishing order: what the guidance
+# and the controller wait for first, the clock last
+OUTPUT_ENCODERS = {
+    "odometry": lambda stamp, out: encode_odometry(OdometryData(
+        stamp, out.position_ned, out.quaternion_wxyz, out.velocity_body, out.rates_body)),
+    "air_data": lambda stamp, out: encode_named_values("air_data", stamp, (
+        out.airspeed, out.alpha, out.beta, out.mach, out.dynamic_pressure, out.density,
+        out.altitude, out.flight_path_angle, out.course)),
+    "navsat": lambda stamp, out: encode_navsat(NavSatData(
+        stamp, out.latitude_rad, out.longitude_rad, out.height_m)),
+    "wind": lambda stamp, out: encode_wind(stamp, out.wind_ned),
+    "accel": lambda stamp, out: encode_accel(AccelData(
+        stamp, out.specific_force_body, out.angular_accel_body)),
+    "clock": lambda stamp, out: encode_clock(stamp),
+}
 POLL_S = 0.02              # wall period of the start / timeout / retransmit checks
 STARTUP_TIMEOUT_S = 30.0   # wall time allowed for the graph to wire up
 
@@ -48,8 +63,7 @@ def parse_endpoints(entries) -> dict:
 class PlantNode(WiresNode):
     NODE_NAME = "plant"
     DIAGNOSTICS_KEY = "diagnostics_plant"
-    # publishing order: what the guidance and the controller wait for first, the clock last
-    OUTPUT_KEYS = ("odometry", "air_data", "navsat", "wind", "accel", "clock")
+    OUTPUT_KEYS = tuple(OUTPUT_ENCODERS)
 
     def __init__(self, scenario=None, context=None, expected_endpoints=None, start_delay_s=None,
                  **kwargs):
@@ -202,26 +216,13 @@ class PlantNode(WiresNode):
         return ""
 
     def _publish_messages(self, out, final=False):
-        """The outputs of step k (navsat and wind on their sample steps and at the end)."""
+        """The outputs of step k in OUTPUT_KEYS order, each encoded just before it goes out
+        (navsat and wind on their sample steps and at the end)."""
         stamp = self.stamp_ns
-        sampled = {key: final or self.k % every == 0 for key, every in self.sample_every.items()}
-        messages = {
-            "clock": encode_clock(stamp),
-            "odometry": encode_odometry(OdometryData(
-                stamp, out.position_ned, out.quaternion_wxyz, out.velocity_body, out.rates_body)),
-            "accel": encode_accel(AccelData(stamp, out.specific_force_body,
-                                            out.angular_accel_body)),
-            "air_data": encode_named_values("air_data", stamp, (
-                out.airspeed, out.alpha, out.beta, out.mach, out.dynamic_pressure, out.density,
-                out.altitude, out.flight_path_angle, out.course))}
-        if sampled["navsat"]:
-            messages["navsat"] = encode_navsat(NavSatData(
-                stamp, out.latitude_rad, out.longitude_rad, out.height_m))
-        if sampled["wind"]:
-            messages["wind"] = encode_wind(stamp, out.wind_ned)
         for key in self.OUTPUT_KEYS:
-            if key in messages:
-                self.publish(key, messages[key])
+            every = self.sample_every.get(key)
+            if every is None or final or self.k % every == 0:
+                self.publish(key, OUTPUT_ENCODERS[key](stamp, out))
         self._sent_wall = time.monotonic()
 
     def advance(self, now_ns):
