@@ -350,3 +350,19 @@ def test_chapter4_single_input_law_is_the_special_case():
     assert terms.feedthrough[0, 0] == 0.0
     assert terms.drift[0] == pytest.approx(jacobian[1] @ chapter4.drift(x), rel=1e-6)
     assert terms.decoupling[0, 0] == pytest.approx(jacobian[1, 2] * chapter4.control_gain(x), rel=1e-8)
+
+
+@pytest.mark.parametrize("law", ["pd", "pid"])
+def test_precomputed_inversion_terms_give_the_same_step(vehicle, db, law):
+    """compute(..., terms=inversion_terms(x1, air)) (the controller node computes the terms
+    before the command arrives) is the same step, to the last bit, PID integrator included."""
+    fresh, prepared = (AttitudeController({"pseudo_input": {"law": law}}, vehicle, db)
+                       for _ in range(2))
+    command = np.array([7.0 * DEG, 0.5 * DEG, 20.0 * DEG])
+    for x in STATES:
+        expected, _ = fresh.compute(x, AIR, command, 0.01)
+        actual, _ = prepared.compute(x, AIR, command, 0.01,
+                                     terms=prepared.inversion_terms(x, AIR))
+        np.testing.assert_array_equal(actual, expected)
+    if law == "pid":
+        np.testing.assert_array_equal(prepared.pseudo_input.integral, fresh.pseudo_input.integral)
