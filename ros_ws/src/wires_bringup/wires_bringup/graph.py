@@ -39,6 +39,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 from wires_msgs.contract import TOPICS, decode_diagnostics, qos_profile
+from wires_msgs.node_base import WiresNode
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns
 
@@ -237,13 +238,10 @@ def _make_node(name, scenario, context, nodes, bag_dir):
 
 
 def _all_matched(created, endpoints) -> bool:
-    """Every contract publisher of the in-process nodes reaches its expected subscribers."""
-    for node in created.values():
-        for key, publisher in getattr(node, "_contract_publishers", {}).items():
-            wanted = endpoints.get(TOPICS[key].name, (0, 0))[1]
-            if publisher.get_subscription_count() < wanted:
-                return False
-    return True
+    """Every contract publisher of the in-process nodes reaches its expected subscribers (the
+    recorder publishes no contract topic)."""
+    return all(node.publishers_matched(endpoints) for node in created.values()
+               if isinstance(node, WiresNode))
 
 
 def _make_executor(kind: str, context):
@@ -339,7 +337,9 @@ def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=()) -
     if name == "recorder":
         return command + ["-p", f"output_dir:={bag_dir}"]
     if name == "plant":
-        endpoints = expected_endpoints(nodes)
+        # the harness's observer: the plant's last diagnostics (its terminated_reason) must
+        # reach it even when a short run ends within a second
+        endpoints = expected_endpoints(nodes, extra_subscribers=("diagnostics_plant",))
         command += ["-p", "expected_endpoints:=" + _yaml_list(
             f"{topic}:{p}:{s}" for topic, (p, s) in endpoints.items()),
                     "-p", f"start_delay_s:={PROCESS_START_DELAY_S}"]

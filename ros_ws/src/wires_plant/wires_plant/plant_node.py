@@ -117,11 +117,7 @@ class PlantNode(WiresNode):
         for name, (pubs, subs) in self.expected.items():
             if self.count_publishers(name) < pubs or self.count_subscribers(name) < subs:
                 return False
-        for key in self.OUTPUT_KEYS:
-            subs = self.expected.get(TOPICS[key].name, (0, 0))[1]
-            if self.publisher(key).get_subscription_count() < subs:
-                return False
-        return True
+        return self.publishers_matched(self.expected)       # its outputs and diagnostics
 
     def start(self):
         """Publish step 0 (lockstep) or start the wall timer (real time)."""
