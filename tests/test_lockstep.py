@@ -145,4 +145,7 @@ def test_guidance_takes_a_slow_navsat_as_fresh_until_two_samples_are_missed():
     assert guidance["navsat.received"] == 4
     assert guidance["navsat.stale_steps"] == 0
     assert guidance["odometry.received"] == 251
-    assert result.message_counts[TOPICS["attitude_command"].name] == 251
+    # a step the plant re-sent (the first plan can outlast half the input timeout on a loaded
+    # machine) is answered once more
+    retransmits = result.diagnostics["plant"]["retransmits"]
+    assert 251 <= result.message_counts[TOPICS["attitude_command"].name] <= 251 + retransmits

@@ -107,6 +107,25 @@ def test_inputs_are_validated_and_never_raise(graph):
     assert probe.calls[-1] == 3 * S and state.received == 3
 
 
+def test_a_repeated_step_gets_its_answer_again_once(graph):
+    """The plant re-sends a step with all its outputs: however many of them repeat, the node
+    re-sends its answer to that step once, and never an answer to another step."""
+    context, _, add = graph
+    probe = add(Probe(scenario=load_scenario(), context=context))
+    first = encode_named_values("surface_command", S, [0.1, 0.2, 0.0])
+    probe.answer("surface_command", S, first)
+    assert probe.answered_ns == S and probe.published["surface_command"] == 1
+    for _ in range(3):                       # odometry, air data and accel of step 1 s again
+        probe.resend_answer(S)
+    assert probe.published["surface_command"] == 2
+    probe.resend_answer(S // 2)              # a repeat of an older step: no answer to give
+    probe.answer("surface_command", 2 * S, encode_named_values("surface_command", 2 * S,
+                                                                 [0.0, 0.0, 0.0]))
+    probe.resend_answer((2 * S, None))
+    probe.resend_answer((2 * S, None))
+    assert probe.published["surface_command"] == 4
+
+
 def test_staleness_and_sim_time_diagnostics(graph):
     context, executor, add = graph
     probe = add(Probe(scenario=load_scenario(None, ["simulation.stale_after_s=0.5"]),

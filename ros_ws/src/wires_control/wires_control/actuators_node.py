@@ -33,21 +33,15 @@ class ActuatorsNode(WiresNode):
         self._command_ns = None              # stamp of the command the servos follow
         self._holding = False                # command stale: servos hold their position
         self._servo_ns = None                # time of the servo state
-        self._answered = (None, None)        # (stamp, message) of the last answer
         self._steps = self._at_stop_steps = self._hold_steps = 0
         self.publisher("surface_state")
         self.command = self.subscribe("surface_command",
                                       functools.partial(decode_named_values, "surface_command"),
-                                      self._on_command, on_duplicate=self._resend)
+                                      self._on_command, on_duplicate=self.resend_answer)
         if not self.lockstep:
             sim = self.scenario.simulation
             self._watchdog = self.create_timer(sim.diagnostics_period_s / sim.realtime_factor,
                                                self._watch)
-
-    def _resend(self, command):
-        """A retransmitted command: the same answer again (lockstep retry)."""
-        if command.stamp_ns == self._answered[0]:
-            self.publish("surface_state", self._answered[1])
 
     def _advance_servos(self, stamp):
         """Servos from their time to `stamp` under the held command (ZOH), holding their
@@ -69,8 +63,7 @@ class ActuatorsNode(WiresNode):
         self._advance_servos(stamp)
         state = self.servos.state
         msg = encode_named_values("surface_state", stamp, state.position, state.rate)
-        self.publish("surface_state", msg)
-        self._answered = (stamp, msg)
+        self.answer("surface_state", stamp, msg)
         self._command, self._command_ns, self._holding = command.position, stamp, False
         self._steps += 1
         self._at_stop_steps += int(np.any(np.abs(state.position) >= self._travel))

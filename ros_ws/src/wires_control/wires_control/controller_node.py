@@ -68,7 +68,6 @@ class ControllerNode(WiresNode):
         else:
             self.sas = PitchSAS(c.sas.gain_kq, c.sas.lead_tq_s)
         self._prepared = (None, None)        # (stamp, (x1, AirPoint, inversion terms)) of hdi
-        self._answered = (None, None)
         self._counts = {"steps": 0, "safe_command_steps": 0, "saturated_steps": 0,
                         "singular_steps": 0}
         self._last_diag = {}
@@ -78,7 +77,7 @@ class ControllerNode(WiresNode):
                     "attitude_command": functools.partial(decode_named_values,
                                                           "attitude_command")}
         self.odometry, self.air_data, self.accel, self.command = (
-            self.subscribe(key, decoders[key], self._on_input, on_duplicate=self._resend)
+            self.subscribe(key, decoders[key], self._on_input, on_duplicate=self.resend_answer)
             for key in ("odometry", "air_data", "accel", "attitude_command"))
 
     def waiting_for(self, stamp_ns) -> list:
@@ -86,14 +85,9 @@ class ControllerNode(WiresNode):
         keys = LOCKSTEP_INPUTS + (("attitude_command",) if self.wait_for_guidance else ())
         return [key for key in keys if not self.inputs[key].has(stamp_ns)]
 
-    def _resend(self, value):
-        """A retransmitted input of the step already answered: the same command again."""
-        if value.stamp_ns == self._answered[0]:
-            self.publish("surface_command", self._answered[1])
-
     def _on_input(self, value):
         stamp = self.odometry.stamp_ns
-        if stamp is None or (self._answered[0] is not None and stamp <= self._answered[0]):
+        if stamp is None or (self.answered_ns is not None and stamp <= self.answered_ns):
             return
         if self.lockstep:
             missing = self.waiting_for(stamp)
@@ -145,8 +139,7 @@ class ControllerNode(WiresNode):
                                                     self.limit)
             self._counts["saturated_steps"] += int(np.any(saturated))
         msg = encode_named_values("surface_command", stamp, surfaces)
-        self.publish("surface_command", msg)
-        self._answered = (stamp, msg)
+        self.answer("surface_command", stamp, msg)
         self._counts["steps"] += 1
         self.advance(stamp)
 

@@ -22,7 +22,7 @@ from wires_guidance.planner import Planner
 from wires_guidance.point_mass import GlideState
 from wires_msgs.contract import (PlanData, decode_named_values, decode_navsat, decode_odometry,
                                  decode_wind, encode_named_values, encode_plan)
-from wires_msgs.node_base import WiresNode, run_standalone, stamp_of
+from wires_msgs.node_base import WiresNode, run_standalone
 from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import sample_stamp_ns, seconds_to_ns
 from wires_plant.environment import Environment
@@ -52,7 +52,6 @@ class GuidanceNode(WiresNode):
         self.plan = None
         self._worker = None
         self._lock = threading.Lock()
-        self._answered = (None, None)
         self._replans = 0
         self._replan_error = ""
         self._sample_every = sample_steps(self.scenario)
@@ -65,7 +64,7 @@ class GuidanceNode(WiresNode):
         for key in INPUTS:                  # a sampled input is stale after two missed samples
             stale_s = max(stale_after_s, 2.0 * self._sample_every.get(key, 0) * self.dt)
             self.subscribe(key, decoders[key], self._on_input, stale_after_s=stale_s,
-                           on_duplicate=self._resend)
+                           on_duplicate=self.resend_answer)
 
     def waiting_for(self, stamp_ns) -> list:
         """Inputs not yet held for the step stamped stamp_ns: the sample of that stamp (sampled
@@ -84,15 +83,10 @@ class GuidanceNode(WiresNode):
 
     # ------------------------------------------------------------ inputs
 
-    def _resend(self, value):
-        """A retransmitted input of the step already answered: the same command again."""
-        if stamp_of(value) == self._answered[0]:
-            self.publish("attitude_command", self._answered[1])
-
     def _on_input(self, value):
         odometry = self.inputs["odometry"]
         now = odometry.stamp_ns
-        if now is None or (self._answered[0] is not None and now <= self._answered[0]):
+        if now is None or (self.answered_ns is not None and now <= self.answered_ns):
             return
         if self.lockstep:
             if self.waiting_for(now):
@@ -159,8 +153,7 @@ class GuidanceNode(WiresNode):
         # the plan banks the velocity (mu of C-1); the controller tracks the Euler roll (5.2-1)
         roll_f = roll_for_velocity_bank(alpha_f, 0.0, flight_path, bank_f)
         msg = encode_named_values("attitude_command", stamp_ns, (alpha_f, 0.0, roll_f))
-        self.publish("attitude_command", msg)
-        self._answered = (stamp_ns, msg)
+        self.answer("attitude_command", stamp_ns, msg)
         self.advance(stamp_ns)
 
     def diagnostic_values(self) -> dict:

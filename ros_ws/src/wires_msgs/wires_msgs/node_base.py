@@ -9,8 +9,8 @@ real time plus the wall time since then at the real-time factor, else the newest
 accepted on any input) is counted per input with the last reason (diagnostics
 `<input>.rejected`, `<input>.last_reject_reason`), and the input keeps its last good value. A
 fresh node (a restart mid-flight) has no sim time yet and takes the stamp of its first message. A message with the same stamp as the last accepted one is a retransmission (lockstep
-retry): counted as a duplicate and passed to `on_duplicate`, so the node can re-send its cached
-answer.
+retry): counted as a duplicate and passed to `on_duplicate`; `resend_answer` there re-sends the
+node's last `answer` once per step (the plant re-sends a step once, with all its outputs).
 An exception raised by the node's own callback is a fault: logged, reported as an error in the
 diagnostics and kept in `fault`.
 
@@ -109,6 +109,7 @@ class WiresNode(Node):
         self.fault = ""
         self.inputs: dict[str, InputState] = {}
         self._contract_publishers = {}
+        self._last_answer = None                 # [key, stamp, message, re-sent] of the last step
         self.published: dict[str, int] = {}      # messages published per topic key
         self._diag_period_ns = seconds_to_ns(scenario.simulation.diagnostics_period_s)
         self._next_diag_ns = 0
@@ -142,6 +143,24 @@ class WiresNode(Node):
     def publish(self, key: str, msg):
         self.publisher(key).publish(msg)
         self.published[key] += 1
+
+    @property
+    def answered_ns(self) -> int | None:
+        """Stamp of the step this node answered last (None before its first answer)."""
+        return None if self._last_answer is None else self._last_answer[1]
+
+    def answer(self, key: str, stamp_ns: int, msg):
+        """Publish this node's answer to step `stamp_ns` and keep it for one re-send."""
+        self.publish(key, msg)
+        self._last_answer = [key, stamp_ns, msg, False]
+
+    def resend_answer(self, value):
+        """on_duplicate of a lockstep node: a repeated input of the step answered last gets that
+        answer again, once (the repeats of the step's other inputs need no further copy)."""
+        last = self._last_answer
+        if last is not None and stamp_of(value) == last[1] and not last[3]:
+            last[3] = True
+            self.publish(last[0], last[2])
 
     def subscribe(self, key: str, decode, callback=None, stale_after_s=None,
                   on_duplicate=None) -> InputState:
