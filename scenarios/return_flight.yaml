@@ -104,6 +104,11 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
   omega_max_radps: 0.015       # [rad/s] (about one period per glide: the GA hits target and
                                #   heading far more often than with 0.05)
   seed: 3                      # [-] GA seed
+  kernel_threads: 1            # [-] threads of the GA's population glide (capped at the cores).
+                               #   The plan is the same for any count. 1 bounds the plan's wall
+                               #   time under CPU contention; 2 is ~1.6x faster on an idle
+                               #   2-core machine, but a descheduled worker stalls each
+                               #   generation (plans of 0.1 s took up to 4.5 s under load)
   replan_period_s: 20.0        # [s] re-plan every 20 s of glide (appendix C)
   prediction_step_s: 6.0       # [s] RK4 step of the point-mass prediction
   max_prediction_time_s: 3000.0  # [s] an individual still airborne then is penalised

@@ -21,7 +21,10 @@ LOOP = ("plant", "actuators", "controller")
 # trim while the controller is down, so the restarted controller takes over a flyable state.
 TRIM_ALTITUDE_M, GUIDED_ALPHA_DEG = 8000.0, 12.0      # = guidance.alpha_schedule.low_alpha_deg
 GUIDED_BANK_DEG, SAFE_ALPHA_DEG = 15.0, 6.0
-KILL_CONTROLLER_S, KILL_GUIDANCE_S = 6.0, 12.0
+# The restarted controller needs about 2 s of wall time (4 s of sim time at factor 2) to start
+# and up to 2 s more until discovery has matched it with every other process (measured): the
+# guidance kill leaves it 12 s of sim time to be tracking the guidance command again.
+KILL_CONTROLLER_S, KILL_GUIDANCE_S = 6.0, 18.0
 # down time before the restart [s of sim time]: the controller as short as possible (nothing
 # flies the vehicle meanwhile), guidance long enough for the safe command to settle
 CONTROLLER_DOWN_S, GUIDANCE_DOWN_S = 0.2, 2.0
@@ -46,7 +49,7 @@ def test_killed_controller_and_guidance_are_restarted_and_the_flight_resumes(tmp
     every step, so an outage only pauses the loop; in real time the flight goes on and what
     the nodes do meanwhile is visible. The controller is killed (SIGKILL) at 6 s, after the
     start-up transient, and started again (the actuators hold position meanwhile: a trimmed
-    glide, so the vehicle stays flyable); guidance is killed at 12 s and started again
+    glide, so the vehicle stays flyable); guidance is killed at 18 s and started again
     2 s later (the restarted controller flies the safe command, wings level at control.safe_alpha_deg,
     until the new guidance process answers: several seconds, it imports and sets up first).
     The run stops once the vehicle tracks the guidance command again (bounded by duration_s).
@@ -91,11 +94,11 @@ def test_killed_controller_and_guidance_are_restarted_and_the_flight_resumes(tmp
     assert [(e["action"], e["node"]) for e in result.events] == [(a, n) for _, a, n in events]
     assert [e.get("returncode") for e in result.events if e["action"] == "kill"] == [-9, -9]
     assert result.alive_at_end == {"actuators": True, "controller": True, "guidance": True}
-    # guided before the first kill, and the restarted controller still tracks it before 8 s
+    # guided before the first kill, and the restarted controller tracks it before the second
     assert all(guided(s) for s in samples
                if KILL_CONTROLLER_S - 1.0 <= s[0] <= KILL_CONTROLLER_S)
     assert all(guided(s) for s in samples
-               if KILL_GUIDANCE_S - 1.0 <= s[0] <= KILL_GUIDANCE_S)
+               if KILL_GUIDANCE_S - 1.0 <= s[0] <= KILL_GUIDANCE_S), trace
     controller, actuators = result.diagnostics["controller"], result.diagnostics["actuators"]
     # the restarted controller flew the safe command for the guidance outage (stale > 0.5 s)
     assert controller["safe_command_steps"] > 0

@@ -32,9 +32,13 @@ def bench_plant(args) -> dict:
 
 
 def bench_guidance(args) -> dict:
-    """Re-plan wall time with the thesis's GA settings and the predicted miss per plan."""
+    """Re-plan wall time with the scenario's GA settings (default: the thesis's) and the
+    predicted miss per plan."""
     from wires_guidance.bench import run_benchmark
-    return run_benchmark(n_replans=args.replans)
+    from wires_guidance.configure import guidance_config
+    from wires_msgs.scenario import load_scenario
+    config = guidance_config(load_scenario(args.scenario, args.overrides))
+    return run_benchmark(n_replans=args.replans, config=config)
 
 
 def bench_fly(args) -> dict:

@@ -3,11 +3,13 @@ warm start, re-plan schedule, configuration validation, exact first-order filter
 import dataclasses
 import math
 
+import numba
 import numpy as np
 import pytest
 
 from wires_guidance.command_filter import CommandFilter
 from wires_guidance.genetic import fitness_terms, fitness_value
+from wires_guidance.kernels import kernel_threads
 from wires_guidance.configure import default_guidance_config
 from wires_guidance.planner import GuidanceConfig, Planner
 from wires_guidance.point_mass import EAST, NORTH, GlideState
@@ -96,6 +98,24 @@ def test_same_seed_same_plan_and_warm_start():
     assert len(short.replan(later, t).best_history) == 4
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="one numba thread on this machine")
+def test_the_plan_is_the_same_on_one_or_two_threads():
+    """Each individual's glide writes only its own column: the thread count changes the wall
+    time, never the plan; the planning thread's count is restored afterwards."""
+    config = dataclasses.replace(CONFIG, generations=15, population=20)
+    before = numba.get_num_threads()
+    one = Planner(dataclasses.replace(config, kernel_threads=1)).replan(START, 0.0)
+    two = Planner(dataclasses.replace(config, kernel_threads=2)).replan(START, 0.0)
+    assert np.array_equal(one.genes, two.genes) and one.fitness == two.fitness
+    assert np.array_equal(one.best_history, two.best_history)
+    assert numba.get_num_threads() == before
+    with kernel_threads(1):
+        assert numba.get_num_threads() == 1
+    with kernel_threads(1000):                  # capped at numba's pool
+        assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS
+    assert numba.get_num_threads() == before
+
+
 def test_config_validation_names_the_field():
     with pytest.raises(ValueError, match="mutation_rate"):
         GuidanceConfig(mutation_rate=1.5)
@@ -107,6 +127,8 @@ def test_config_validation_names_the_field():
         GuidanceConfig(omega_min_radps=0.1, omega_max_radps=0.05)
     with pytest.raises(ValueError, match="unknown guidance field"):
         GuidanceConfig.from_mapping({"populaton": 50})
+    with pytest.raises(ValueError, match="kernel_threads"):
+        GuidanceConfig(kernel_threads=0)
     with pytest.raises(ValueError, match="azimuth_in_degrees"):
         GuidanceConfig(azimuth_in_degrees="yes")
     default = default_guidance_config()

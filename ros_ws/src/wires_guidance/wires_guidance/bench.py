@@ -75,7 +75,8 @@ def run_benchmark(n_replans=10, config=None, wind_ned="default"):
         "status": [r[5] for r in rows],
         "settings": {"population": c.population, "generations": c.generations,
                      "prediction_step_s": c.prediction_step_s, "seed": c.seed,
-                     "azimuth_in_degrees": c.azimuth_in_degrees},
+                     "azimuth_in_degrees": c.azimuth_in_degrees,
+                     "kernel_threads": c.kernel_threads},
         "warm_up_s": planner.warm_up_s,
     }
 

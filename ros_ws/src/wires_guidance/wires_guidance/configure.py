@@ -33,6 +33,7 @@ def guidance_config(scenario) -> GuidanceConfig:
         "bank_lag_s": g.bank_lag_s, "filter_time_constant_s": g.filter_time_constant_s,
         "reach_tolerance_m": g.reach_tolerance_m, "heading_tolerance_deg": g.heading_tolerance_deg,
         "wind_shear": g.wind_shear, "seed": g.seed,
+        "kernel_threads": g.kernel_threads,
     })
 
 

@@ -9,8 +9,10 @@ interpolant of the last step. The physics enters only through tables that point_
 from the plant's single sources (us1976, AeroDatabase.trimmed_lift_drag, the wind callable).
 All functions are compiled with cache=True (on-disk cache, compiled once per machine).
 """
+import contextlib
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -269,6 +271,20 @@ def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n
         landing_state[:, i] = y
         path_length[i] = path
         valid[i] = _finite(y)
+
+
+@contextlib.contextmanager
+def kernel_threads(count: int):
+    """Run the calling thread's parallel kernels on `count` threads (at most numba's pool).
+
+    numba's thread count is per calling thread, so a planning thread does not change the others'.
+    """
+    previous = numba.get_num_threads()
+    numba.set_num_threads(max(1, min(int(count), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
 
 
 @njit(cache=True, parallel=True)   # individuals in parallel: each writes only its own column

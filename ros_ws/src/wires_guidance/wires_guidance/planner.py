@@ -13,6 +13,7 @@ import numpy as np
 
 from wires_guidance.genetic import (BankSeries, FitnessWeights, GeneticSettings, Target, evolve,
                                     fitness_terms, fitness_value, wrap_angle)
+from wires_guidance.kernels import kernel_threads
 from wires_guidance.point_mass import (CHI, EAST, H, NORTH, AlphaSchedule, GlideState,
                                        PointMassModel)
 
@@ -68,6 +69,7 @@ class GuidanceConfig:
     wind_shear: bool = True
     ned_origin_altitude_m: float = 0.0
     seed: int = 3
+    kernel_threads: int = 1              # threads of the population glide (kernels.kernel_threads)
     azimuth_in_degrees: bool = True      # heading error of P_azi (C-3-d) in degrees (genetic.py)
 
     def __post_init__(self):
@@ -93,7 +95,8 @@ class GuidanceConfig:
             object.__setattr__(self, name, _check(name, getattr(self, name), *limits))
         for name, low, high in (("population", 2, 10000), ("generations", 0, 100000),
                                 ("warm_start_generations", 0, 100000),
-                                ("harmonics", 0, 20), ("seed", 0, 2 ** 32 - 1)):
+                                ("harmonics", 0, 20), ("seed", 0, 2 ** 32 - 1),
+                                ("kernel_threads", 1, 256)):
             object.__setattr__(self, name, _check_int(name, getattr(self, name), low, high))
         if not self.omega_min_radps < self.omega_max_radps:
             raise ValueError("omega_min_radps must be < omega_max_radps")
@@ -262,9 +265,10 @@ class Planner:
         settings = c.genetic
         if seeds is not None and c.warm_start_generations:
             settings = dataclasses.replace(settings, generations=c.warm_start_generations)
-        evolution = evolve(fitness, lower, upper, settings, self.rng, seeds)
-        best = evolution.best
-        path = self.predict(state, best, record=True)
+        with kernel_threads(c.kernel_threads):
+            evolution = evolve(fitness, lower, upper, settings, self.rng, seeds)
+            best = evolution.best
+            path = self.predict(state, best, record=True)
         p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(
             path, state, target, c.terminal_altitude_m, c.azimuth_in_degrees))
         heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))

@@ -55,6 +55,7 @@ def _error(overrides=(), data=None) -> str:
 
 @pytest.mark.parametrize("override, expected", [
     ("guidance.population=0", "guidance.population: 0 outside [2, 10000]"),
+    ("guidance.kernel_threads=0", "guidance.kernel_threads: 0 outside [1, 256]"),
     ("control.omega_hz=0", "control.omega_hz: 0 outside (0, 50] Hz"),
     ("plant.initial.latitude_deg=91", "plant.initial.latitude_deg: 91 outside [-90, 90] deg"),
     ("guidance.seed=1.5", "guidance.seed: 1.5 is not an integer"),

@@ -243,6 +243,7 @@ SCHEMA = {
         "omega_min_radps": _positive("rad/s", 10.0),
         "omega_max_radps": _positive("rad/s", 10.0),
         "seed": Number("-", 0, 2**32 - 1, integer=True),
+        "kernel_threads": Number("-", 1, 256, integer=True),
         "replan_period_s": _positive("s", 10_000.0),
         "prediction_step_s": _positive("s", 60.0),
         "max_prediction_time_s": Number("s", 1.0, 100_000.0),
