@@ -8,7 +8,6 @@ import threading
 import time
 
 import numpy as np
-import pytest
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -23,7 +22,7 @@ from wires_msgs.contract import (AIR_DATA_RANGES, ATTITUDE_COMMAND_RANGES, MAP_F
                                  encode_wind, PlanData, qos_profile, to_message)
 from wires_msgs.node_base import FUTURE_TOLERANCE_S
 from wires_msgs.scenario import load_scenario
-from wires_msgs.timebase import NS_PER_S, ns_to_time
+from wires_msgs.timebase import NS_PER_S
 
 GRAPH = ("plant", "actuators", "controller", "guidance", "recorder")
 # contract topic -> the nodes that consume (and validate) it

@@ -13,7 +13,8 @@ and the elements (an empty sequence has no padding after its count).
 """
 import struct
 
-NS_PER_S = 1_000_000_000
+from wires_msgs.timebase import NS_PER_S
+
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 _HEADER_SIZE = 4
 _STAMP_END = _HEADER_SIZE + 8           # every contract message starts with its stamp

@@ -137,8 +137,9 @@ class WiresNode(Node):
     def publishers_matched(self, endpoints: dict) -> bool:
         """Each of this node's contract publishers reaches the subscribers `endpoints`
         ({topic name: (publishers, subscribers)}) expects on its topic."""
-        return all(publisher.get_subscription_count() >= endpoints.get(TOPICS[key].name, (0, 0))[1]
-                   for key, publisher in self._contract_publishers.items())
+        return all(
+            publisher.get_subscription_count() >= endpoints.get(TOPICS[key].name, (0, 0))[1]
+            for key, publisher in self._contract_publishers.items())
 
     def publish(self, key: str, msg):
         self.publisher(key).publish(msg)
