@@ -131,6 +131,21 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
     profile: null              #   calm | moderate | strong; null = environment.wind.profile
     direction_from_deg: null   # [deg] 0..360; null = environment.wind.direction_from_deg
     scale: null                # [-] 0..10; null = environment.wind.scale
+  wind_estimate:               # the guidance learns the wind it flies through (issue 15)
+    enabled: false             # true: the prediction flies wind_model plus the filtered
+                               #   difference (vertical included) of the measured wind = odometry
+                               #   ground velocity - air-data velocity; false: wind_model alone
+    time_constant_s: 3.0       # [s] first-order filter of that difference, (0, 1000]
+    replan_change_mps: 2.0     # [m/s] 0..100: re-plan at once when the filtered difference has
+                               #   moved this much since the plan (0 = only every replan_period_s)
+  energy_reserve_m: 0.0        # [m] 0..10000: the plan arrives this high over the target (an
+                               #   energy reserve against an unforeseen sink), burned off late;
+                               #   0 = the thesis's plan to the terminal altitude
+  reserve_release_altitude_m: 10000.0  # [m] the reserve is held in full above this altitude,
+  reserve_spent_altitude_m: 3000.0     # [m] and released linearly down to 0 at this one
+                               #   (terminal_altitude_m <= spent < release)
+  best_reach: false            # true: a plan out of reach is re-planned without the heading
+                               #   term; when that one misses too it is flown (best reach)
 
 truth:                         # the real vehicle and servos, as differences from the model the
                                # flight software flies (plant.vehicle_file, plant.aero_database_dir

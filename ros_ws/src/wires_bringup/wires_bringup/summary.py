@@ -102,16 +102,24 @@ def terminal_errors(recording, goal: FlightGoal):
 
 
 def guidance_figures(recording):
-    """Re-plan count and re-plan wall times from the guidance diagnostics."""
+    """Re-plan count and re-plan wall times from the guidance diagnostics; the plans flagged
+    out of reach (count and start times) and the best-reach plans, as the node last counted."""
     entries = recording.diagnostics.get("guidance", [])
     walls = {}                                  # plan start time -> its wall time
+    counts = {}
     for _t, values in entries:
         if "plan_start_s" in values and "replan_wall_time_s" in values:
             walls[values["plan_start_s"]] = float(values["replan_wall_time_s"])
+        if "out_of_reach_plans" in values:
+            counts = values
     times = np.array(list(walls.values()))
+    flagged = counts.get("out_of_reach_times_s", "")
     return {"replans": len(recording.plans),
             "replan_wall_s": {"median": float(np.median(times)) if times.size else None,
-                              "max": float(np.max(times)) if times.size else None}}
+                              "max": float(np.max(times)) if times.size else None},
+            "out_of_reach_plans": int(counts["out_of_reach_plans"]) if counts else None,
+            "out_of_reach_times_s": [float(v) for v in flagged.split(",") if v],
+            "best_reach_plans": int(counts["best_reach_plans"]) if counts else None}
 
 
 TERMINATION = {"terminal_altitude": "ground", "duration": "timeout"}

@@ -2,6 +2,9 @@
 import math
 
 from wires_guidance.planner import GuidanceConfig
+from wires_guidance.point_mass import PointMassModel
+from wires_plant.configure import (model_aero_database, model_vehicle, true_aero_database,
+                                   true_vehicle)
 from wires_plant.frames import local_north_east
 from wires_plant.wind import WindProfile
 
@@ -20,6 +23,25 @@ def guidance_wind(scenario) -> WindProfile:
     def pick(name):
         return truth[name] if model[name] is None else model[name]
     return WindProfile.scaled_preset(pick("profile"), pick("direction_from_deg"), pick("scale"))
+
+
+def true_wind(scenario) -> WindProfile:
+    """The steady wind the plant flies (environment.wind)."""
+    w = scenario.environment.wind
+    return WindProfile.scaled_preset(w.profile, w.direction_from_deg, w.scale)
+
+
+def point_mass_model(scenario, truth=False) -> PointMassModel:
+    """The point-mass glide of the guidance's prediction: the model vehicle, database and
+    forecast wind (guidance_wind); truth=True: the vehicle, database and steady wind the plant
+    flies (the reach tool's question: what the physics allows)."""
+    if truth:
+        vehicle, aero, wind = true_vehicle(scenario), true_aero_database(scenario), true_wind(scenario)
+    else:
+        vehicle, aero = model_vehicle(scenario), model_aero_database(scenario)
+        wind = guidance_wind(scenario)
+    return PointMassModel(vehicle, aero, wind_ned=wind.wind_ned,
+                          wind_shear=scenario.guidance.wind_shear)
 
 
 def guidance_config(scenario) -> GuidanceConfig:
@@ -44,6 +66,12 @@ def guidance_config(scenario) -> GuidanceConfig:
         "reach_tolerance_m": g.reach_tolerance_m, "heading_tolerance_deg": g.heading_tolerance_deg,
         "wind_shear": g.wind_shear, "seed": g.seed,
         "kernel_threads": g.kernel_threads,
+        "wind_estimation": g.wind_estimate.enabled,
+        "wind_time_constant_s": g.wind_estimate.time_constant_s,
+        "replan_bias_change_mps": g.wind_estimate.replan_change_mps,
+        "energy_reserve_m": g.energy_reserve_m,
+        "reserve_release_altitude_m": g.reserve_release_altitude_m,
+        "reserve_spent_altitude_m": g.reserve_spent_altitude_m, "best_reach": g.best_reach,
     })
 
 

@@ -9,6 +9,11 @@ off the sample grid starts from samples at most one sample period old). Real
 time: answers every odometry at once with the current plan while re-plans run in a worker
 thread, so the command stream never blocks. Before the first plan (real time) and with law
 `hold` the command is the alpha schedule with guidance.hold_bank_deg.
+
+guidance.wind_estimate.enabled: every step feeds the odometry and air data to the wind
+estimator (wires_guidance.wind_estimate); the re-plans take its bias, start from the measured
+air-relative velocity, and come early when the bias moves (Planner.due). The diagnostics count
+the plans flagged out of reach (and list their start times) and the best-reach plans.
 """
 import functools
 import math
@@ -17,19 +22,19 @@ import threading
 import numpy as np
 
 from wires_guidance.command_filter import CommandFilter
-from wires_guidance.configure import guidance_config, guidance_wind
+from wires_guidance.configure import guidance_config, point_mass_model
 from wires_guidance.planner import Planner
 from wires_guidance.point_mass import GlideState
+from wires_guidance.wind_estimate import WindEstimator
 from wires_msgs.contract import (PlanData, decode_named_values, decode_navsat, decode_odometry,
                                  decode_wind, encode_named_values, encode_plan)
 from wires_msgs.node_base import WiresNode, run_standalone
 from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import sample_stamp_ns, seconds_to_ns
-from wires_plant.frames import quat_to_dcm, quat_to_euler, roll_for_velocity_bank
+from wires_plant.frames import quat_to_euler, roll_for_velocity_bank
 
 INPUTS = ("odometry", "navsat", "air_data", "wind")
-ALTITUDE, FLIGHT_PATH = 6, 7              # air_data indices (contract AIR_DATA_NAMES)
-MAX_STATE_BANK = math.radians(89.0)        # GlideState needs |bank| < 90 deg
+AIRSPEED, ALPHA, BETA, ALTITUDE, FLIGHT_PATH = 0, 1, 2, 6, 7   # air_data indices (AIR_DATA_NAMES)
 
 
 class GuidanceNode(WiresNode):
@@ -43,13 +48,19 @@ class GuidanceNode(WiresNode):
         self.schedule = self.config.alpha_schedule
         self.hold_bank = math.radians(g.hold_bank_deg)
         self.planner = None
+        self.estimator = None
         if g.law == "ga":
-            self.planner = Planner(self.config, wind_ned=guidance_wind(self.scenario).wind_ned)
+            self.planner = Planner(self.config, model=point_mass_model(self.scenario))
+            if self.config.wind_estimation:        # issue 15: the guidance learns the wind
+                self.estimator = WindEstimator(self.planner.model.steady_wind_ned,
+                                               self.config.wind_time_constant_s)
         self.filter = CommandFilter(self.config.filter_time_constant_s)
         self.plan = None
         self._worker = None
         self._lock = threading.Lock()
         self._replans = 0
+        self._out_of_reach_s = []                   # start times of the plans flagged out of reach
+        self._best_reach_plans = 0
         self._replan_error = ""
         self._sample_every = sample_steps(self.scenario)
         self.publisher("attitude_command")
@@ -93,40 +104,55 @@ class GuidanceNode(WiresNode):
         self._answer(now)
 
     def glide_state(self) -> GlideState:
-        """The planner's initial condition from the held odometry, navsat and wind."""
+        """The planner's initial condition from the held odometry, navsat and wind (with the
+        wind estimate: the wind measured from odometry and air data)."""
         odometry = self.inputs["odometry"].value
-        velocity_ned = quat_to_dcm(odometry.quaternion_wxyz) @ odometry.velocity_body
-        roll = quat_to_euler(odometry.quaternion_wxyz)[0]
-        return GlideState.from_ground_velocity(
-            float(odometry.position_ned[0]), float(odometry.position_ned[1]),
-            self.inputs["navsat"].value.height_m, velocity_ned, self.inputs["wind"].value[1],
-            float(np.clip(roll, -MAX_STATE_BANK, MAX_STATE_BANK)))
+        wind = self.inputs["wind"].value[1] if self.estimator is None else self.estimator.wind_ned
+        return GlideState.from_odometry(odometry.position_ned, self.inputs["navsat"].value.height_m,
+                                        odometry.quaternion_wxyz, odometry.velocity_body, wind)
+
+    def _estimate_wind(self, stamp_ns):
+        """Feed the wind estimator the odometry and air data of this step; the bias (None
+        without the estimator)."""
+        if self.estimator is None:
+            return None
+        odometry, air = self.inputs["odometry"].value, self.inputs["air_data"].value.position
+        try:
+            return self.estimator.update(stamp_ns * 1e-9, odometry.quaternion_wxyz,
+                                         odometry.velocity_body, air[AIRSPEED], air[ALPHA],
+                                         air[BETA], air[ALTITUDE])
+        except ValueError:                                  # keep the last estimate
+            return self.estimator.bias_ned
 
     # ------------------------------------------------------------ planning
 
-    def _replan(self, stamp_ns, state):
+    def _replan(self, stamp_ns, state, bias=None):
         t = stamp_ns * 1e-9
         try:
-            plan = self.planner.replan(state, t)
+            plan = self.planner.replan(state, t, bias)
         except ValueError as error:                        # keep flying the previous plan
             self._replan_error = str(error)
             return
         with self._lock:
             self.plan = plan
             self._replans += 1
+            if not plan.reachable:
+                self._out_of_reach_s.append(t)
+            self._best_reach_plans += plan.best_reach
         self.publish("plan", encode_plan(PlanData(
             stamp_ns, np.array([seconds_to_ns(x) for x in plan.predicted_path[0]]),
             plan.predicted_path[1])))
 
     def _plan_if_due(self, stamp_ns):
         t = stamp_ns * 1e-9
-        if self.planner is None or not self.planner.due(t):
+        bias = self._estimate_wind(stamp_ns)
+        if self.planner is None or not self.planner.due(t, bias):
             return
         state = self.glide_state()
         if self.lockstep:
-            self._replan(stamp_ns, state)
+            self._replan(stamp_ns, state, bias)
         elif self._worker is None or not self._worker.is_alive():
-            self._worker = threading.Thread(target=self._replan, args=(stamp_ns, state),
+            self._worker = threading.Thread(target=self._replan, args=(stamp_ns, state, bias),
                                             daemon=True)
             self._worker.start()
 
@@ -156,9 +182,15 @@ class GuidanceNode(WiresNode):
     def diagnostic_values(self) -> dict:
         with self._lock:
             plan, replans = self.plan, self._replans
+            out_of_reach, best_reach = list(self._out_of_reach_s), self._best_reach_plans
         values = {"law": self.scenario.guidance.law, "replans": replans,
                   "target_north_m": self.config.target_north_m,
-                  "target_east_m": self.config.target_east_m}
+                  "target_east_m": self.config.target_east_m,
+                  "out_of_reach_plans": len(out_of_reach),
+                  "out_of_reach_times_s": ",".join(f"{t:.2f}" for t in out_of_reach),
+                  "best_reach_plans": best_reach}
+        if self.estimator is not None:
+            values["wind_bias_ned_mps"] = ",".join(f"{v:.3f}" for v in self.estimator.bias_ned)
         if self.planner is not None:
             values["kernel_warm_up_s"] = self.planner.warm_up_s
         if self._replan_error:
@@ -171,7 +203,8 @@ class GuidanceNode(WiresNode):
                 "predicted_miss_m": plan.predicted_miss_m,
                 "predicted_heading_error_deg": math.degrees(plan.heading_error_rad),
                 "predicted_landing_time_s": plan.landing_time_s, "plan_status": plan.status,
-                "plan_message": plan.message, "replan_wall_time_s": plan.compute_time_s})
+                "plan_message": plan.message, "replan_wall_time_s": plan.compute_time_s,
+                "plan_reserve_m": plan.reserve_m})
         return values
 
 

@@ -77,9 +77,10 @@ def _derivative(y, cos_bank, sin_bank, band, out, tables):
 
     tables: (g, first altitude, 1 / altitude step, altitude rows (K, 6) on the uniform grid,
     Mach breakpoints (M,), first Mach, 1 / Mach cell, breakpoint index of each Mach cell,
-    CL (2, M), CD (2, M) of the (low, high) alpha band, has_wind, wind_shear)."""
+    CL (2, M), CD (2, M) of the (low, high) alpha band, has_wind, wind_shear,
+    constant wind bias NED (3,))."""
     gravity, h_first, h_scale, air, mach_grid, m_first, m_scale, m_index, lift, drag, \
-        has_wind, shear = tables
+        has_wind, shear, bias = tables
     speed, altitude = y[0], y[_H]
     inv_speed = 1.0 / speed
     sin_g, cos_g = math.sin(y[1]), math.cos(y[1])
@@ -119,9 +120,9 @@ def _derivative(y, cos_bank, sin_bank, band, out, tables):
     out[0] = -gravity * sin_g - drag_m                                         # (C-1-a) corrected
     out[1] = (lift_m * cos_bank - gravity * cos_g) * inv_speed                # (C-1-b) corrected
     out[2] = lift_m * sin_bank * inv_horizontal                                # (C-1-c)
-    out[3] = speed * sin_g                                                     # (C-1-d)
-    out[4] = horizontal * cos_c                                                # (C-1-e) + wind
-    out[5] = horizontal * sin_c                                                # (C-1-f) + wind
+    out[3] = speed * sin_g - bias[2]                                           # (C-1-d) + bias
+    out[4] = horizontal * cos_c + bias[0]                                      # (C-1-e) + wind
+    out[5] = horizontal * sin_c + bias[1]                                      # (C-1-f) + wind
     if has_wind:
         out[4] += air[j, WIND_N] + frac * (air[nxt, WIND_N] - air[j, WIND_N])
         out[5] += air[j, WIND_E] + frac * (air[nxt, WIND_E] - air[j, WIND_E])

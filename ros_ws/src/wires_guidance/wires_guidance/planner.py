@@ -1,9 +1,25 @@
 """Real-time glide planner of thesis appendix C: the GA re-plans the bank series from the current state.
 
-`Planner.replan(state, t)` runs the GA (genetic.py) on point-mass predictions (point_mass.py) from
-the current GlideState, warm-started from the previous plan; `Plan.command(t)` gives (alpha, bank)
-along the plan. A target out of reach yields the best-effort plan with `reachable = False` and a
-message, never an exception. The node calls `replan` when `due(t)` (every 20 s of glide).
+`Planner.replan(state, t, wind_bias_ned)` runs the GA (genetic.py) on point-mass predictions
+(point_mass.py) from the current GlideState, warm-started from the previous plan; `Plan.command(t)`
+gives (alpha, bank) along the plan. A target out of reach yields the best-effort plan with
+`reachable = False` and a message, never an exception. The node calls `replan` when `due(t)`
+(every 20 s of glide).
+
+Robust options (issue 15; all off by default, so the thesis's GA stays as it was):
+- wind bias: the prediction flies the modelled profile plus the estimated difference
+  (wind_estimate.WindEstimator, given by the caller), vertical component included; a bias
+  that has moved by more than replan_bias_change_mps since the plan makes it due at once;
+- energy reserve (energy_reserve_m > 0): the plan arrives over the target reserve_at(h) above
+  the terminal altitude, the reserve held in full above reserve_release_altitude_m and released
+  linearly down to reserve_spent_altitude_m, so it is burned off late, by the re-plans near the
+  end (wider turns and S-turns of the bank series, as TAEM's S-turns and heading-alignment
+  cone do). An unforeseen sustained sink eats into the reserve instead of the reach; a plan
+  that cannot keep its reserve on target (miss and heading within their tolerances) is
+  re-planned without it, and the reserve stays spent;
+- best reach (best_reach): a plan out of reach is re-planned without the heading term
+  (w_azi = 0, the GA's own seeded stream); when that one misses too, the target is out of
+  reach whatever the heading, and it is flown (the smallest miss the planner finds).
 """
 import dataclasses
 import math
@@ -71,6 +87,13 @@ class GuidanceConfig:
     seed: int = 3
     kernel_threads: int = 1              # threads of the population glide (kernels.kernel_threads)
     azimuth_in_degrees: bool = True      # heading error of P_azi (C-3-d) in degrees (genetic.py)
+    wind_estimation: bool = False        # the node learns the wind (wind_estimate.py)
+    wind_time_constant_s: float = 3.0    # its filter's time constant
+    replan_bias_change_mps: float = 2.0  # re-plan at once when the bias moved this much (0: never)
+    energy_reserve_m: float = 0.0        # arrival height over the target (0: none)
+    reserve_release_altitude_m: float = 10000.0  # below it the reserve shrinks ...
+    reserve_spent_altitude_m: float = 3000.0     # ... to 0 at this altitude
+    best_reach: bool = False             # re-plan an out-of-reach plan without the heading term
 
     def __post_init__(self):
         big = 1.0e7
@@ -90,6 +113,10 @@ class GuidanceConfig:
             "warm_start_spread": (0.0, 1.0), "bank_lag_s": (0.0, 10.0), "filter_time_constant_s": (0.0, 10.0),
             "reach_tolerance_m": (0.0, big, True), "heading_tolerance_rad": (0.0, math.pi, True),
             "ned_origin_altitude_m": (-1000.0, 86000.0),
+            "wind_time_constant_s": (0.0, 1000.0, True), "replan_bias_change_mps": (0.0, 100.0),
+            "energy_reserve_m": (0.0, 10000.0),
+            "reserve_release_altitude_m": (-1000.0, 86000.0),
+            "reserve_spent_altitude_m": (-1000.0, 86000.0),
         }
         for name, limits in checks.items():
             object.__setattr__(self, name, _check(name, getattr(self, name), *limits))
@@ -102,7 +129,11 @@ class GuidanceConfig:
             raise ValueError("omega_min_radps must be < omega_max_radps")
         if self.max_prediction_time_s <= self.prediction_step_s:
             raise ValueError("max_prediction_time_s must be > prediction_step_s")
-        for name in ("wind_shear", "azimuth_in_degrees"):
+        if self.energy_reserve_m > 0.0 and not (
+                self.terminal_altitude_m <= self.reserve_spent_altitude_m < self.reserve_release_altitude_m):
+            raise ValueError("the energy reserve needs terminal_altitude_m <= "
+                             "reserve_spent_altitude_m < reserve_release_altitude_m")
+        for name in ("wind_shear", "azimuth_in_degrees", "wind_estimation", "best_reach"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false")
 
@@ -171,6 +202,9 @@ class Plan:
     ned_origin_altitude_m: float = 0.0
     compute_time_s: float = 0.0
     best_history: np.ndarray = None
+    reserve_m: float = 0.0      # the plan arrives this high over the target (energy reserve)
+    best_reach: bool = False    # flown without the heading term: the target is out of reach
+    wind_bias_ned: np.ndarray = None   # constant wind added to the profile in the prediction
 
     def _relative(self, t):
         tau = float(t) - self.start_time_s
@@ -192,7 +226,8 @@ class Plan:
 
     @property
     def status(self):
-        """'ok', 'heading_missed' or 'out_of_reach' (the diagnostic level of the plan)."""
+        """'ok', 'heading_missed' or 'out_of_reach' (the diagnostic level of the plan; a
+        best-reach plan is out of reach)."""
         if not self.reachable:
             return "out_of_reach"
         return "ok" if self.heading_met else "heading_missed"
@@ -217,21 +252,43 @@ class Planner:
         self.series = self.config.bank_series
         self.schedule = self.config.alpha_schedule
         self.rng = np.random.default_rng(self.config.seed)
+        self.reach_rng = np.random.default_rng([self.config.seed, 1])   # best-reach GA's stream
         self.plan = None
         # compile the kernels (or load them from the on-disk cache) now, not in the first re-plan
         self.warm_up_s = self.model.warm_up(self.schedule)
 
-    def due(self, t):
-        """True when no plan exists or replan_period_s has passed since the last plan's start."""
-        return self.plan is None or float(t) >= self.plan.start_time_s + self.config.replan_period_s - 1e-9
+    def due(self, t, wind_bias_ned=None):
+        """True when no plan exists, replan_period_s has passed since the last plan's start, or
+        (replan_bias_change_mps > 0) the wind bias has moved by more than that since the plan."""
+        if self.plan is None or float(t) >= self.plan.start_time_s + self.config.replan_period_s - 1e-9:
+            return True
+        change = self.config.replan_bias_change_mps
+        if change <= 0.0 or wind_bias_ned is None:
+            return False
+        planned = np.zeros(3) if self.plan.wind_bias_ned is None else self.plan.wind_bias_ned
+        return bool(np.linalg.norm(np.asarray(wind_bias_ned, dtype=float) - planned) > change)
 
-    def predict(self, state, genes, record=False, step_s=None):
-        """Point-mass prediction of the bank series `genes` (N, n_genes) from GlideState `state`."""
+    def predict(self, state, genes, record=False, step_s=None, model=None, terminal_altitude_m=None):
+        """Point-mass prediction of the bank series `genes` (N, n_genes) from GlideState `state`
+        (model: a biased copy of self.model; terminal altitude: the config's)."""
         c = self.config
-        return self.model.predict_series(
+        return (model or self.model).predict_series(
             state, genes, self.series, self.schedule, c.prediction_step_s if step_s is None else step_s,
-            terminal_altitude_m=c.terminal_altitude_m, max_time_s=c.max_prediction_time_s,
+            terminal_altitude_m=c.terminal_altitude_m if terminal_altitude_m is None
+            else terminal_altitude_m, max_time_s=c.max_prediction_time_s,
             bank_lag_s=c.bank_lag_s, record=record)
+
+    def reserve_at(self, altitude_m):
+        """Energy reserve [m] of a plan made at altitude_m: energy_reserve_m at and above
+        reserve_release_altitude_m, 0 at and below reserve_spent_altitude_m, linear between;
+        never more than the previous plan kept (a reserve spent on a sink stays spent)."""
+        c = self.config
+        if c.energy_reserve_m <= 0.0:
+            return 0.0
+        share = (altitude_m - c.reserve_spent_altitude_m) / (
+            c.reserve_release_altitude_m - c.reserve_spent_altitude_m)
+        reserve = c.energy_reserve_m * min(max(share, 0.0), 1.0)
+        return reserve if self.plan is None else min(reserve, self.plan.reserve_m)
 
     def _seeds(self, t):
         """Warm-start individuals: the previous plan shifted to t, then noisy copies of it."""
@@ -244,33 +301,56 @@ class Planner:
         noise = self.rng.normal(0.0, c.warm_start_spread, (count - 1, shifted.size)) * (upper - lower)
         return np.clip(np.vstack([shifted, shifted + noise]), lower, upper)
 
-    def replan(self, state, t):
-        """New Plan from GlideState `state` at simulation time t [s]; also kept as `self.plan`."""
+    def replan(self, state, t, wind_bias_ned=None):
+        """New Plan from GlideState `state` at simulation time t [s] with the prediction's wind
+        the model's profile plus `wind_bias_ned` (NED [m/s], None: none); kept as `self.plan`."""
         if not isinstance(state, GlideState):
             raise ValueError("state must be a GlideState")
         t = _check("t", t, -1.0e9, 1.0e9)
         c = self.config
         clock = time.perf_counter()
-        target = c.target
         if state.altitude_m <= c.terminal_altitude_m:
             return self._keep_plan("altitude at or below the terminal altitude: plan kept")
+        model = self.model.with_wind_bias(wind_bias_ned)
+        seeds = self._seeds(t)
+        reserve = self.reserve_at(state.altitude_m)
+        if reserve >= state.altitude_m - c.terminal_altitude_m:
+            reserve = 0.0
+        plan = self._evolve(state, t, model, seeds, c.weights, self.rng, reserve)
+        if reserve > 0.0 and not (plan.reachable and plan.heading_met):
+            plan = self._evolve(state, t, model, seeds, c.weights, self.rng, 0.0)  # spend it
+        if c.best_reach and not plan.reachable:
+            weights = dataclasses.replace(c.weights, azimuth=0.0)
+            reach = self._evolve(state, t, model, seeds, weights, self.reach_rng, 0.0)
+            if not reach.reachable and reach.predicted_miss_m < plan.predicted_miss_m:
+                plan = dataclasses.replace(
+                    reach, best_reach=True, message="best reach (no heading term): " + reach.message)
+        plan.compute_time_s = time.perf_counter() - clock
+        self.plan = plan
+        return plan
+
+    def _evolve(self, state, t, model, seeds, weights, rng, reserve):
+        """One GA run (appendix C) and its Plan: predictions end `reserve` above the terminal
+        altitude, fitness (C-3) with `weights`, random draws from `rng`."""
+        c = self.config
+        target = c.target
+        terminal = c.terminal_altitude_m + reserve
 
         def fitness(genes):
-            prediction = self.predict(state, genes)
-            return fitness_value(fitness_terms(prediction, state, target, c.terminal_altitude_m,
-                                               c.azimuth_in_degrees), c.weights, prediction)
+            prediction = self.predict(state, genes, model=model, terminal_altitude_m=terminal)
+            return fitness_value(fitness_terms(prediction, state, target, terminal,
+                                               c.azimuth_in_degrees), weights, prediction)
 
         lower, upper = self.series.bounds()
-        seeds = self._seeds(t)
         settings = c.genetic
         if seeds is not None and c.warm_start_generations:
             settings = dataclasses.replace(settings, generations=c.warm_start_generations)
         with kernel_threads(c.kernel_threads):
-            evolution = evolve(fitness, lower, upper, settings, self.rng, seeds)
+            evolution = evolve(fitness, lower, upper, settings, rng, seeds)
             best = evolution.best
-            path = self.predict(state, best, record=True)
+            path = self.predict(state, best, record=True, model=model, terminal_altitude_m=terminal)
         p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(
-            path, state, target, c.terminal_altitude_m, c.azimuth_in_degrees))
+            path, state, target, terminal, c.azimuth_in_degrees))
         heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))
         landed = bool(path.landed[0])
         reachable = landed and p_range <= c.reach_tolerance_m
@@ -289,8 +369,10 @@ class Planner:
         else:
             message = (f"on target: predicted miss {p_range:.0f} m, "
                        f"heading error {math.degrees(heading_error):.1f} deg")
+        if reserve > 0.0:
+            message += f" (arriving {reserve:.0f} m above the terminal altitude: energy reserve)"
         states = path.states[:, :, 0]
-        self.plan = Plan(
+        return Plan(
             start_time_s=t, genes=best.copy(), bank_series=self.series, alpha_schedule=self.schedule,
             fitness=float(evolution.fitness[0]),
             terms={"range": p_range, "distance": p_dis, "azimuth": p_azi},
@@ -299,9 +381,8 @@ class Planner:
             heading_met=heading_met, message=message, times_s=t + path.times,
             north_m=states[:, NORTH], east_m=states[:, EAST], altitude_m=states[:, H],
             heading_rad=states[:, CHI],
-            ned_origin_altitude_m=c.ned_origin_altitude_m,
-            compute_time_s=time.perf_counter() - clock, best_history=evolution.best_history)
-        return self.plan
+            ned_origin_altitude_m=c.ned_origin_altitude_m, best_history=evolution.best_history,
+            reserve_m=reserve, wind_bias_ned=model.wind_bias_ned)
 
     def _keep_plan(self, message):
         if self.plan is None:

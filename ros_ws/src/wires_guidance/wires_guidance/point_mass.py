@@ -6,7 +6,10 @@ Corrected equations (docs/DESIGN.md section 7, gamma positive up), air-relative 
   north_dot = V cos(gamma) cos(chi) + W_n(h);  east_dot = V cos(gamma) sin(chi) + W_e(h).
 The steady horizontal wind W(h) moves the vehicle; its altitude gradient adds the wind-shear
 inertial terms -dW/dt projected on the wind axes (the plant integrates the ground velocity, so a
-shear changes the airspeed): omitted by the thesis, switchable here.
+shear changes the airspeed): omitted by the thesis, switchable here. A constant wind bias b
+(`with_wind_bias`: the guidance's estimate of the truth minus its profile, vertical included)
+adds to the kinematics only: north_dot += b_n, east_dot += b_e, h_dot = V sin(gamma) - b_d (a
+constant wind has no inertial term; the shear term takes the ground h_dot, dW/dt = dW/dh h_dot).
 
 The atmosphere (`wires_plant.atmosphere.us1976`), the CL/CD database
 (`wires_plant.aero_database.AeroDatabase.trimmed_lift_drag`, the trimmed polar), the wind callable and the altitude-only
@@ -19,6 +22,7 @@ Two integrators, one algorithm: `predict_series` (the GA's path: bank Fourier se
 AlphaSchedule) runs the compiled kernel of kernels.py on the same tables; `predict` (numpy, any
 bank/alpha callables: predict_trajectory) is the general path and the kernel's test reference.
 """
+import copy
 import dataclasses
 import math
 
@@ -27,11 +31,13 @@ import numpy as np
 from wires_guidance import kernels
 from wires_plant.aero_database import AeroDatabase
 from wires_plant.atmosphere import G0, MAX_ALTITUDE_M, MIN_ALTITUDE_M, us1976
+from wires_plant.frames import quat_to_dcm, quat_to_euler
 from wires_plant.vehicle import VehicleParameters
 
 STATE_NAMES = ("airspeed", "flight_path_angle", "heading", "altitude", "north", "east")
 V, GAMMA, CHI, H, NORTH, EAST = range(len(STATE_NAMES))
 _KEY_OFFSET = 100.0        # Mach-key offset between the bands of a scheduled CL/CD table
+MAX_BANK_RAD = math.radians(89.0)   # GlideState.from_odometry holds the roll within this
 
 
 def _finite(name, value):
@@ -80,6 +86,15 @@ class GlideState:
             raise ValueError("velocity_ned - wind_ned must be non-zero (airspeed > 0)")
         return cls(north_m, east_m, altitude_m, speed, math.asin(-air[2] / speed),
                    math.atan2(air[1], air[0]), bank_rad)
+
+    @classmethod
+    def from_odometry(cls, position_ned, altitude_m, quaternion_wxyz, velocity_body, wind_ned):
+        """State from odometry (map_ned position, attitude, body ground velocity), an altitude
+        and the wind NED; the bank is the Euler roll, held within +-MAX_BANK_RAD."""
+        velocity_ned = quat_to_dcm(quaternion_wxyz) @ np.asarray(velocity_body, dtype=float)
+        roll = float(np.clip(quat_to_euler(quaternion_wxyz)[0], -MAX_BANK_RAD, MAX_BANK_RAD))
+        return cls.from_ground_velocity(float(position_ned[0]), float(position_ned[1]), altitude_m,
+                                        velocity_ned, wind_ned, roll)
 
     def vector(self):
         """State vector in STATE_NAMES order."""
@@ -172,7 +187,8 @@ class PointMassModel:
     """Tables and integrator of the point-mass glide (C-1, corrected) for one vehicle and wind.
 
     wind_ned: callable altitude [m] -> (north, east, down) steady wind [m/s] (down is ignored:
-    the steady wind is horizontal), or None for calm air. Tables span
+    the steady wind is horizontal), or None for calm air; `with_wind_bias` adds a constant wind
+    (NED, vertical included) to a copy sharing the tables. Tables span
     [min_altitude_m, max_altitude_m]; outside they are held constant. The sampled wind is
     averaged over wind_smoothing_m of altitude (a piecewise-linear profile's kinks and its
     gradient's jumps would reduce the fixed-step RK4 to low order; the average moves the wind by
@@ -224,6 +240,28 @@ class PointMassModel:
             columns[:, kernels.SHEAR_N] = self._shear_table.real
             columns[:, kernels.SHEAR_E] = self._shear_table.imag
         self._altitude_rows = columns
+        self.wind_bias_ned = None
+
+    def with_wind_bias(self, bias_ned):
+        """A copy of the model (tables shared) whose wind is the profile plus the constant wind
+        `bias_ned` (north, east, down) [m/s]; None or zeros: the profile alone."""
+        model = copy.copy(self)
+        model.wind_bias_ned = None
+        if bias_ned is not None:
+            bias = np.array(bias_ned, dtype=float).reshape(3)
+            if not np.all(np.isfinite(bias)):
+                raise ValueError("wind bias must be finite")
+            if np.any(bias != 0.0):
+                model.wind_bias_ned = bias
+        return model
+
+    def steady_wind_ned(self, altitude_m):
+        """The prediction's profile wind (north, east, 0) [m/s] at altitude_m (smoothed table),
+        without the bias: what a measured wind is compared with."""
+        if not self.has_wind:
+            return np.zeros(3)
+        wind = np.interp(float(altitude_m), self.altitude_grid, self._wind_table)
+        return np.array([wind.real, wind.imag, 0.0])
 
     def lift_drag_source(self, alpha):
         """CL + i CD provider for `derivative`: an AlphaSchedule (tabulated once) or a callable
@@ -261,6 +299,10 @@ class PointMassModel:
         np.multiply(speed, sin_g, out=out[H])                            # (C-1-d)
         np.multiply(horizontal, cos_c, out=out[NORTH])                   # (C-1-e) + wind
         np.multiply(horizontal, sin_c, out=out[EAST])                    # (C-1-f) + wind
+        if self.wind_bias_ned is not None:                               # constant wind bias
+            out[H] -= self.wind_bias_ned[2]
+            out[NORTH] += self.wind_bias_ned[0]
+            out[EAST] += self.wind_bias_ned[1]
         if self.has_wind:
             wind = np.interp(altitude, self.altitude_grid, self._wind_table)
             out[NORTH] += wind.real
@@ -373,6 +415,10 @@ class PointMassModel:
                 lift, drag, self.has_wind, self.wind_shear)
         return self._kernel_tables[schedule]
 
+    def _kernel_bias(self):
+        """The wind bias as the kernel's last table (zeros: no bias; x - 0.0 and x + 0.0 are x)."""
+        return np.zeros(3) if self.wind_bias_ned is None else self.wind_bias_ned
+
     def predict_series(self, initial, genes, series, schedule, step_s, terminal_altitude_m=0.0,
                        max_time_s=3000.0, bank_lag_s=0.0, record=False):
         """Compiled `predict` for the bank Fourier series (C-2-b): genes (N, n_genes) of the
@@ -391,7 +437,8 @@ class PointMassModel:
             time_, state, path, landed, valid, states, rows = kernels.integrate_population(
                 initial.vector(), initial.bank_rad, genes, float(series.bank_limit_rad), lag,
                 _transient_bounds(lag, step), step, n_steps, terminal,
-                float(schedule.switch_altitude_m), self._tables(schedule), bool(record))
+                float(schedule.switch_altitude_m), self._tables(schedule) + (self._kernel_bias(),),
+                bool(record))
         times = None
         if record:
             count = int(rows.max())

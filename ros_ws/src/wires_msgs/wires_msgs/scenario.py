@@ -278,6 +278,15 @@ SCHEMA = {
             "direction_from_deg": _deg(0.0, 360.0, nullable=True),
             "scale": Number("-", 0.0, 10.0, nullable=True),
         },
+        "wind_estimate": {
+            "enabled": Flag(),
+            "time_constant_s": _positive("s", 1000.0),
+            "replan_change_mps": Number("m/s", 0.0, 100.0),
+        },
+        "energy_reserve_m": Number("m", 0.0, 10_000.0),
+        "reserve_release_altitude_m": Number("m", -1000.0, 86_000.0),
+        "reserve_spent_altitude_m": Number("m", -1000.0, 86_000.0),
+        "best_reach": Flag(),
     },
     "truth": {
         "aero": {name: {"scale": Number("-", -10.0, 10.0), "offset": Number("per rad", -10.0, 10.0)}
