@@ -18,7 +18,23 @@ from numba import njit, prange
 
 # columns of the altitude table (rows on a uniform altitude grid)
 AIR_QSM, AIR_INV_SOUND, WIND_N, WIND_E, SHEAR_N, SHEAR_E = range(6)
+AIR_COLUMNS = 6
 _H = 3   # altitude index of the state (point_mass.STATE_NAMES)
+# |error| exp(-t / lag) < 2^-60 once t >= lag (ln|error| + _SETTLED_LOG): the transient then
+# leaves any bank of magnitude >= _SETTLED_BANK unchanged in floating point (_bank)
+_SETTLED_LOG = 60.0 * math.log(2.0) + 1.0
+_SETTLED_BANK = 2.0 ** -6
+
+
+def table_blob(altitude_rows, mach, cell_index, lift, drag):
+    """The kernel's tables as one float array (altitude rows (K, 6), Mach breakpoints (M,),
+    breakpoint index of each Mach cell (C,), CL (2, M), CD (2, M), in that order) and the
+    offsets of its parts (Mach, index, CL, CD): one array, so that a derivative call costs one
+    reference count instead of one per table."""
+    parts = (np.ravel(altitude_rows), mach, np.asarray(cell_index, dtype=float),
+             np.ravel(lift), np.ravel(drag))
+    offsets = np.cumsum([p.size for p in parts])[:-1]
+    return np.concatenate(parts), tuple(int(o) for o in offsets)
 
 
 @njit(cache=True)
@@ -47,20 +63,22 @@ def series_values(genes, times, bank_limit):
 
 
 @njit(cache=True)
-def _bank(genes, cos_1, sin_1, t, bank_limit, error, lag):
+def _bank(genes, cos_1, sin_1, t, bank_limit, error, lag, settled):
     """(cos, sin) of the bank of one individual at time t (cos/sin of omega t given), with the
-    first-order transient error exp(-t/lag) (skipped where exp underflows to 0 anyway)."""
+    first-order transient error exp(-t/lag), skipped where it cannot change the sum: past 746
+    lags (exp underflows to 0) or past `settled` (_SETTLED_LOG) for |bank| >= _SETTLED_BANK
+    (the term is then below half an ulp of the bank)."""
     value = series_value(genes, cos_1, sin_1, bank_limit)
-    if error != 0.0 and t < 746.0 * lag:
+    if error != 0.0 and t < 746.0 * lag and (t < settled or abs(value) < _SETTLED_BANK):
         value += error * math.exp(-t / lag)
     return math.cos(value), math.sin(value)
 
 
 @njit(cache=True)
-def _bank_at(genes, t, bank_limit, error, lag):
+def _bank_at(genes, t, bank_limit, error, lag, settled):
     """(cos, sin) of the bank of one individual at any time t."""
     phase = genes[-1] * t
-    return _bank(genes, math.cos(phase), math.sin(phase), t, bank_limit, error, lag)
+    return _bank(genes, math.cos(phase), math.sin(phase), t, bank_limit, error, lag, settled)
 
 
 @njit(cache=True)
@@ -75,19 +93,19 @@ def _finite(y):
 def _derivative(y, cos_bank, sin_bank, band, out, tables):
     """d/dt of the state y (6,) into out, (C-1) corrected, with the steady wind and its shear.
 
-    tables: (g, first altitude, 1 / altitude step, altitude rows (K, 6) on the uniform grid,
-    Mach breakpoints (M,), first Mach, 1 / Mach cell, breakpoint index of each Mach cell,
-    CL (2, M), CD (2, M) of the (low, high) alpha band, has_wind, wind_shear,
-    constant wind bias NED (3,))."""
-    gravity, h_first, h_scale, air, mach_grid, m_first, m_scale, m_index, lift, drag, \
-        has_wind, shear, bias = tables
+    tables: (g, first altitude, 1 / altitude step, altitude rows K, Mach breakpoints M, first
+    Mach, 1 / Mach cell, Mach cells C, has_wind, wind_shear, constant wind bias north, east,
+    down, offsets of the Mach breakpoints, cell index, CL (2, M) and CD (2, M) of the (low,
+    high) alpha band in the blob, blob (table_blob: the altitude rows (K, 6) first))."""
+    gravity, h_first, h_scale, rows, m_count, m_first, m_scale, cells, has_wind, shear, \
+        bias_n, bias_e, bias_d, o_mach, o_index, o_lift, o_drag, blob = tables
     speed, altitude = y[0], y[_H]
     inv_speed = 1.0 / speed
     sin_g, cos_g = math.sin(y[1]), math.cos(y[1])
     sin_c, cos_c = math.sin(y[2]), math.cos(y[2])
     # uniform altitude grid: linear interpolation, held constant beyond the ends (as np.interp)
     x = (altitude - h_first) * h_scale
-    last = air.shape[0] - 1
+    last = rows - 1
     if x <= 0.0:
         j, frac = 0, 0.0
     elif x >= last:
@@ -95,24 +113,26 @@ def _derivative(y, cos_bank, sin_bank, band, out, tables):
     else:
         j = min(int(x), last - 1)
         frac = x - j
-    nxt = j + 1
-    qsm = air[j, AIR_QSM] + frac * (air[nxt, AIR_QSM] - air[j, AIR_QSM])                 # q S / (m V^2)
-    mach = speed * (air[j, AIR_INV_SOUND] + frac * (air[nxt, AIR_INV_SOUND] - air[j, AIR_INV_SOUND]))
+    row, nxt = j * AIR_COLUMNS, (j + 1) * AIR_COLUMNS      # altitude rows j and j + 1
+    qsm = blob[row + AIR_QSM] + frac * (blob[nxt + AIR_QSM] - blob[row + AIR_QSM])  # q S / (m V^2)
+    mach = speed * (blob[row + AIR_INV_SOUND]
+                    + frac * (blob[nxt + AIR_INV_SOUND] - blob[row + AIR_INV_SOUND]))
     # CL, CD at the band's alpha: linear in Mach between the database breakpoints, clamped
-    m_last = mach_grid.shape[0] - 1
-    if mach <= mach_grid[0]:
-        cl, cd = lift[band, 0], drag[band, 0]
-    elif mach >= mach_grid[m_last]:
-        cl, cd = lift[band, m_last], drag[band, m_last]
+    m_last = m_count - 1
+    lift, drag = o_lift + band * m_count, o_drag + band * m_count   # the band's CL, CD rows
+    if mach <= blob[o_mach]:
+        cl, cd = blob[lift], blob[drag]
+    elif mach >= blob[o_mach + m_last]:
+        cl, cd = blob[lift + m_last], blob[drag + m_last]
     else:   # cells hold at most one breakpoint: the cell's index is off by at most one
-        m = m_index[min(int((mach - m_first) * m_scale), m_index.shape[0] - 1)]
-        if mach < mach_grid[m]:
+        m = int(blob[o_index + min(int((mach - m_first) * m_scale), cells - 1)])
+        if mach < blob[o_mach + m]:
             m -= 1
-        elif mach >= mach_grid[m + 1]:
+        elif mach >= blob[o_mach + m + 1]:
             m += 1
-        w = (mach - mach_grid[m]) / (mach_grid[m + 1] - mach_grid[m])
-        cl = lift[band, m] + w * (lift[band, m + 1] - lift[band, m])
-        cd = drag[band, m] + w * (drag[band, m + 1] - drag[band, m])
+        w = (mach - blob[o_mach + m]) / (blob[o_mach + m + 1] - blob[o_mach + m])
+        cl = blob[lift + m] + w * (blob[lift + m + 1] - blob[lift + m])
+        cd = blob[drag + m] + w * (blob[drag + m + 1] - blob[drag + m])
     dynamic = qsm * speed * speed
     lift_m, drag_m = cl * dynamic, cd * dynamic                                # L/m, D/m
     horizontal = speed * cos_g
@@ -120,16 +140,16 @@ def _derivative(y, cos_bank, sin_bank, band, out, tables):
     out[0] = -gravity * sin_g - drag_m                                         # (C-1-a) corrected
     out[1] = (lift_m * cos_bank - gravity * cos_g) * inv_speed                # (C-1-b) corrected
     out[2] = lift_m * sin_bank * inv_horizontal                                # (C-1-c)
-    out[3] = speed * sin_g - bias[2]                                           # (C-1-d) + bias
-    out[4] = horizontal * cos_c + bias[0]                                      # (C-1-e) + wind
-    out[5] = horizontal * sin_c + bias[1]                                      # (C-1-f) + wind
+    out[3] = speed * sin_g - bias_d                                            # (C-1-d) + bias
+    out[4] = horizontal * cos_c + bias_n                                       # (C-1-e) + wind
+    out[5] = horizontal * sin_c + bias_e                                       # (C-1-f) + wind
     if has_wind:
-        out[4] += air[j, WIND_N] + frac * (air[nxt, WIND_N] - air[j, WIND_N])
-        out[5] += air[j, WIND_E] + frac * (air[nxt, WIND_E] - air[j, WIND_E])
+        out[4] += blob[row + WIND_N] + frac * (blob[nxt + WIND_N] - blob[row + WIND_N])
+        out[5] += blob[row + WIND_E] + frac * (blob[nxt + WIND_E] - blob[row + WIND_E])
         if shear:
             # -dW/dt = -(dW/dh) h_dot on the wind axes: along-track and cross-track parts
-            rate_n = (air[j, SHEAR_N] + frac * (air[nxt, SHEAR_N] - air[j, SHEAR_N])) * out[3]
-            rate_e = (air[j, SHEAR_E] + frac * (air[nxt, SHEAR_E] - air[j, SHEAR_E])) * out[3]
+            rate_n = (blob[row + SHEAR_N] + frac * (blob[nxt + SHEAR_N] - blob[row + SHEAR_N])) * out[3]
+            rate_e = (blob[row + SHEAR_E] + frac * (blob[nxt + SHEAR_E] - blob[row + SHEAR_E])) * out[3]
             along = rate_n * cos_c + rate_e * sin_c
             cross = rate_e * cos_c - rate_n * sin_c
             out[0] -= along * cos_g
@@ -145,8 +165,9 @@ def _slope(y, cos_bank, sin_bank, band, out, tables):
 
 @njit(cache=True, inline="always")   # inlined: a call per step costs as much as its work
 def _rk4(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_out):
-    """One classical RK4 step from y (slope k1) into y_out; banks as (cos, sin); scratch (4, 6)."""
-    k2, k3, k4, stage = scratch[0], scratch[1], scratch[2], scratch[3]
+    """One classical RK4 step from y (slope k1) into y_out; banks as (cos, sin); scratch: the
+    work arrays (k2, k3, k4, stage), each (6,)."""
+    k2, k3, k4, stage = scratch
     half = 0.5 * step
     for s in range(6):
         stage[s] = y[s] + half * k1[s]
@@ -197,14 +218,15 @@ def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n
     """Integrate individual i (genes g (n_genes,)) and write its column of the outputs."""
     y, y_new, k1, k1_new = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     y_mid, f_mid = np.empty(6), np.empty(6)
-    scratch = np.empty((4, 6))
+    scratch = (np.empty(6), np.empty(6), np.empty(6), np.empty(6))
     half = 0.5 * step
+    settled = lag * (math.log(abs(error)) + _SETTLED_LOG) if error != 0.0 else 0.0
     # cos/sin of omega t on the half-step grid by rotation (one half step per rotation)
     cos_h, sin_h = math.cos(g[-1] * half), math.sin(g[-1] * half)
     cos_t, sin_t = 1.0, 0.0
     y[:] = initial
     band = 1 if y[_H] >= switch_altitude else 0
-    bank_end = _bank(g, 1.0, 0.0, 0.0, bank_limit, error, lag)
+    bank_end = _bank(g, 1.0, 0.0, 0.0, bank_limit, error, lag, settled)
     _slope(y, bank_end[0], bank_end[1], band, k1, tables)
     if record:
         states[0, :, i] = y
@@ -214,17 +236,17 @@ def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n
     for k in range(n_steps):
         t = k * step
         cos_t, sin_t = cos_t * cos_h - sin_t * sin_h, sin_t * cos_h + cos_t * sin_h
-        bank_mid = _bank(g, cos_t, sin_t, t + half, bank_limit, error, lag)
+        bank_mid = _bank(g, cos_t, sin_t, t + half, bank_limit, error, lag, settled)
         cos_t, sin_t = cos_t * cos_h - sin_t * sin_h, sin_t * cos_h + cos_t * sin_h
-        bank_end = _bank(g, cos_t, sin_t, t + step, bank_limit, error, lag)
+        bank_end = _bank(g, cos_t, sin_t, t + step, bank_limit, error, lag, settled)
         if k == 0 and transient:   # geometric sub-steps through the exponential transient
             y_mid[:] = y
             f_mid[:] = k1
             count = sub_bounds.shape[0] - 1
             for s in range(count):
                 a, b = sub_bounds[s], sub_bounds[s + 1]
-                at_b = _bank_at(g, b, bank_limit, error, lag)
-                _rk4_call(y_mid, f_mid, b - a, _bank_at(g, 0.5 * (a + b), bank_limit, error, lag),
+                at_b = _bank_at(g, b, bank_limit, error, lag, settled)
+                _rk4_call(y_mid, f_mid, b - a, _bank_at(g, 0.5 * (a + b), bank_limit, error, lag, settled),
                           at_b, band, tables, scratch, y_new)
                 y_mid[:] = y_new
                 if s + 1 < count:
@@ -235,13 +257,13 @@ def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n
         _derivative(y_new, bank_end[0], bank_end[1], new_band, k1_new, tables)
         if new_band != band:   # alpha switch inside the step: split it at the crossing
             first = _crossing(y, k1, y_new, k1_new, step, switch_altitude) * step
-            at_first = _bank_at(g, t + first, bank_limit, error, lag)
-            _rk4_call(y, k1, first, _bank_at(g, t + 0.5 * first, bank_limit, error, lag), at_first,
+            at_first = _bank_at(g, t + first, bank_limit, error, lag, settled)
+            _rk4_call(y, k1, first, _bank_at(g, t + 0.5 * first, bank_limit, error, lag, settled), at_first,
                       band, tables, scratch, y_mid)
             _slope(y_mid, at_first[0], at_first[1], new_band, f_mid, tables)
-            at_end = _bank_at(g, t + step, bank_limit, error, lag)
+            at_end = _bank_at(g, t + step, bank_limit, error, lag, settled)
             _rk4_call(y_mid, f_mid, step - first,
-                      _bank_at(g, t + first + 0.5 * (step - first), bank_limit, error, lag), at_end,
+                      _bank_at(g, t + first + 0.5 * (step - first), bank_limit, error, lag, settled), at_end,
                       new_band, tables, scratch, y_new)
             _slope(y_new, at_end[0], at_end[1], new_band, k1_new, tables)
         band = new_band

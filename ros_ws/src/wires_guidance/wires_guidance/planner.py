@@ -9,7 +9,8 @@ gives (alpha, bank) along the plan. A target out of reach yields the best-effort
 Robust options (issue 15; all off by default, so the thesis's GA stays as it was):
 - wind bias: the prediction flies the modelled profile plus the estimated difference
   (wind_estimate.WindEstimator, given by the caller), vertical component included; a bias
-  that has moved by more than replan_bias_change_mps since the plan makes it due at once;
+  that has moved by more than replan_bias_change_mps since the plan makes it due at once, and
+  once more three filter time constants later, when the estimate has settled;
 - energy reserve (energy_reserve_m > 0): the plan arrives over the target reserve_at(h) above
   the terminal altitude, the reserve held in full above reserve_release_altitude_m and released
   linearly down to reserve_spent_altitude_m, so it is burned off late, by the re-plans near the
@@ -254,16 +255,27 @@ class Planner:
         self.rng = np.random.default_rng(self.config.seed)
         self.reach_rng = np.random.default_rng([self.config.seed, 1])   # best-reach GA's stream
         self.plan = None
+        self.periodic_due_s = None         # next periodic re-plan (early re-plans leave it)
+        self.settled_due_s = None          # re-plan once the wind estimate has settled
         # compile the kernels (or load them from the on-disk cache) now, not in the first re-plan
         self.warm_up_s = self.model.warm_up(self.schedule)
 
     def due(self, t, wind_bias_ned=None):
-        """True when no plan exists, replan_period_s has passed since the last plan's start, or
-        (replan_bias_change_mps > 0) the wind bias has moved by more than that since the plan."""
-        if self.plan is None or float(t) >= self.plan.start_time_s + self.config.replan_period_s - 1e-9:
+        """True when no plan exists, replan_period_s has passed since the last periodic plan, or
+        the wind bias has moved (bias_moved): an early re-plan, which leaves the periodic
+        schedule as it was and is followed by one more once the estimate has settled (three
+        filter time constants later)."""
+        t = float(t)
+        if self.plan is None or t >= self.periodic_due_s - 1e-9:
             return True
+        if self.settled_due_s is not None and t >= self.settled_due_s - 1e-9:
+            return True
+        return self.bias_moved(wind_bias_ned)
+
+    def bias_moved(self, wind_bias_ned):
+        """True when replan_bias_change_mps > 0 and the bias differs from the last plan's by more."""
         change = self.config.replan_bias_change_mps
-        if change <= 0.0 or wind_bias_ned is None:
+        if change <= 0.0 or wind_bias_ned is None or self.plan is None:
             return False
         planned = np.zeros(3) if self.plan.wind_bias_ned is None else self.plan.wind_bias_ned
         return bool(np.linalg.norm(np.asarray(wind_bias_ned, dtype=float) - planned) > change)
@@ -326,6 +338,12 @@ class Planner:
                 plan = dataclasses.replace(
                     reach, best_reach=True, message="best reach (no heading term): " + reach.message)
         plan.compute_time_s = time.perf_counter() - clock
+        if self.plan is None or t >= self.periodic_due_s - 1e-9:
+            self.periodic_due_s, self.settled_due_s = t + c.replan_period_s, None
+        elif self.bias_moved(wind_bias_ned):
+            self.settled_due_s = t + 3.0 * c.wind_time_constant_s
+        else:
+            self.settled_due_s = None
         self.plan = plan
         return plan
 

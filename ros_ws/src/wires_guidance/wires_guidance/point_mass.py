@@ -409,15 +409,15 @@ class PointMassModel:
             starts = mach[0] + cell * np.arange(int(math.ceil((mach[-1] - mach[0]) / cell)) + 1)
             index = np.clip(np.searchsorted(mach, starts, side="right") - 1, 0, mach.size - 2)
             grid = self.altitude_grid
+            blob, offsets = kernels.table_blob(self._altitude_rows, mach, index, lift, drag)
             self._kernel_tables[schedule] = (
-                self.gravity, float(grid[0]), float((grid.size - 1) / (grid[-1] - grid[0])),
-                self._altitude_rows, mach, float(mach[0]), 1.0 / cell, index.astype(np.int64),
-                lift, drag, self.has_wind, self.wind_shear)
-        return self._kernel_tables[schedule]
-
-    def _kernel_bias(self):
-        """The wind bias as the kernel's last table (zeros: no bias; x - 0.0 and x + 0.0 are x)."""
-        return np.zeros(3) if self.wind_bias_ned is None else self.wind_bias_ned
+                (self.gravity, float(grid[0]), float((grid.size - 1) / (grid[-1] - grid[0])),
+                 grid.size, mach.size, float(mach[0]), 1.0 / cell, index.size, self.has_wind,
+                 self.wind_shear), offsets + (blob,))
+        head, tail = self._kernel_tables[schedule]
+        # the wind bias sits between (zeros: no bias; x - 0.0 and x + 0.0 are x)
+        bias = (0.0, 0.0, 0.0) if self.wind_bias_ned is None else tuple(map(float, self.wind_bias_ned))
+        return head + bias + tail
 
     def predict_series(self, initial, genes, series, schedule, step_s, terminal_altitude_m=0.0,
                        max_time_s=3000.0, bank_lag_s=0.0, record=False):
@@ -437,8 +437,7 @@ class PointMassModel:
             time_, state, path, landed, valid, states, rows = kernels.integrate_population(
                 initial.vector(), initial.bank_rad, genes, float(series.bank_limit_rad), lag,
                 _transient_bounds(lag, step), step, n_steps, terminal,
-                float(schedule.switch_altitude_m), self._tables(schedule) + (self._kernel_bias(),),
-                bool(record))
+                float(schedule.switch_altitude_m), self._tables(schedule), bool(record))
         times = None
         if record:
             count = int(rows.max())
