@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from wires_guidance.configure import default_guidance_config
+from wires_guidance.kernels import kernel_threads
 from wires_guidance.planner import Planner
 from wires_guidance.point_mass import CHI, EAST, GAMMA, H, NORTH, V, GlideState
 
@@ -27,10 +28,11 @@ def default_wind():
 
 def follow(planner, plan, state, duration_s):
     """GlideState reached after following `plan` from `state` for duration_s (fine steps)."""
-    prediction = planner.model.predict_series(
-        state, plan.genes, planner.series, planner.schedule, FOLLOW_STEP_S,
-        terminal_altitude_m=planner.config.terminal_altitude_m, max_time_s=duration_s,
-        bank_lag_s=planner.config.bank_lag_s)
+    with kernel_threads(planner.config.kernel_threads):   # as the re-plans: no spinning pool
+        prediction = planner.model.predict_series(
+            state, plan.genes, planner.series, planner.schedule, FOLLOW_STEP_S,
+            terminal_altitude_m=planner.config.terminal_altitude_m, max_time_s=duration_s,
+            bank_lag_s=planner.config.bank_lag_s)
     y = prediction.landing_state[:, 0]
     return GlideState(y[NORTH], y[EAST], y[H], y[V], y[GAMMA], y[CHI],
                       plan.bank(plan.start_time_s + prediction.landing_time_s[0]))

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from wires_guidance import kernels
 from wires_guidance.kernels import series_value, series_values
 from wires_guidance.point_mass import CHI, EAST, NORTH
 
@@ -110,26 +111,31 @@ def fitness_terms(prediction, initial, target, terminal_altitude_m, azimuth_in_d
     degrees are the reading consistent with it: with w_azi = 1000 ("the heading weight is made
     large", C-3) a 1 deg error costs as much as a 159 m miss, whereas in radians the whole
     heading term would stay below 1.6 km and 5 deg would cost 1.2 m, so the plans would ignore
-    the heading, which the thesis reports as achieved.
+    the heading, which the thesis reports as achieved. Computed by kernels.fitness_terms.
     """
-    landing = prediction.landing_state
-    p_range = np.hypot(landing[NORTH] - target.north_m, landing[EAST] - target.east_m)   # (C-3-b)
-    straight = math.sqrt((initial.north_m - target.north_m) ** 2 + (initial.east_m - target.east_m) ** 2
-                         + (initial.altitude_m - terminal_altitude_m) ** 2)
-    p_dis = prediction.path_length_m / straight                                          # (C-3-c)
-    error = wrap_angle(landing[CHI] - target.heading_rad)
-    if azimuth_in_degrees:
-        error = np.degrees(error)
-    p_azi = np.square(error) / (2.0 * math.pi)                                         # (C-3-d)
-    return p_range, p_dis, p_azi
+    return kernels.fitness_terms(np.ascontiguousarray(prediction.landing_state, dtype=float),
+                                 np.ascontiguousarray(prediction.path_length_m, dtype=float),
+                                 float(target.north_m), float(target.east_m),
+                                 float(target.heading_rad),
+                                 straight_distance(initial, target, terminal_altitude_m),
+                                 bool(azimuth_in_degrees))
+
+
+def straight_distance(initial, target, terminal_altitude_m):
+    """Straight distance [m] from the GlideState `initial` to the target at the terminal
+    altitude (the denominator of P_dis, C-3-c)."""
+    return math.sqrt((initial.north_m - target.north_m) ** 2 + (initial.east_m - target.east_m) ** 2
+                     + (initial.altitude_m - terminal_altitude_m) ** 2)
 
 
 def fitness_value(terms, weights, prediction):
-    """(C-3-a) weighted sum; +NOT_LANDED_PENALTY when airborne at the time limit, inf if invalid."""
+    """(C-3-a) weighted sum; +NOT_LANDED_PENALTY when airborne at the time limit, inf if invalid
+    (kernels.fitness_value)."""
     p_range, p_dis, p_azi = terms
-    value = weights.range * p_range + weights.distance * p_dis + weights.azimuth * p_azi  # (C-3-a)
-    value = value + np.where(prediction.landed, 0.0, NOT_LANDED_PENALTY)
-    return np.where(prediction.valid & np.isfinite(value), value, np.inf)
+    return kernels.fitness_value(p_range, p_dis, p_azi, np.asarray(prediction.landed, dtype=bool),
+                                 np.asarray(prediction.valid, dtype=bool), float(weights.range),
+                                 float(weights.distance), float(weights.azimuth),
+                                 NOT_LANDED_PENALTY)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -153,26 +159,20 @@ class Evolution:
         return self.genes[0]
 
 
-def _blend_crossover(parents, rng, alpha, lower, upper):
-    """Two BLX-alpha children per random pair; as many children as parents."""
-    n = parents.shape[0]
+def _offspring(parents, rng, settings, lower, upper):
+    """Children of one generation: two BLX-alpha children per random pair (as many children as
+    parents), then uniform mutation: with probability `mutation_rate` a child is overwritten by
+    genes drawn uniformly in range (appendix C: mutation "generates an entirely different
+    individual"). The draws come from `rng` in this order, the arithmetic is kernels.offspring."""
+    n, genes = parents.shape
     order = rng.permutation(n)
     if n % 2:
         order = np.append(order, rng.integers(n))
-    first, second = parents[order[0::2]], parents[order[1::2]]
-    low, high = np.minimum(first, second), np.maximum(first, second)
-    spread = alpha * (high - low)
-    low, high = low - spread, high + spread
-    children = low[None] + rng.random((2,) + low.shape) * (high - low)[None]
-    return np.clip(children.reshape(-1, parents.shape[1])[:n], lower, upper)
-
-
-def _mutate(children, rng, rate, lower, upper):
-    """Uniform mutation: with probability `rate` a child is overwritten by genes drawn uniformly
-    in range (appendix C: mutation "generates an entirely different individual")."""
-    mutated = np.flatnonzero(rng.random(children.shape[0]) < rate)
-    children[mutated] = lower + rng.random((mutated.size, lower.size)) * (upper - lower)
-    return children
+    blend = rng.random((2, order.size // 2, genes))
+    mutated = np.flatnonzero(rng.random(n) < settings.mutation_rate)
+    fresh = rng.random((mutated.size, genes))
+    return kernels.offspring(parents, order, blend, mutated, fresh, float(settings.blend_alpha),
+                             lower, upper)
 
 
 def evolve(fitness, lower, upper, settings, rng, seeds=None):
@@ -186,15 +186,12 @@ def evolve(fitness, lower, upper, settings, rng, seeds=None):
     if seeds is not None and len(seeds):
         seeds = np.clip(np.atleast_2d(seeds)[:n], lower, upper)
         genes[:seeds.shape[0]] = seeds
-    values = fitness(genes)
+    values = np.asarray(fitness(genes), dtype=float)
     history = [values.min()]
     for _ in range(settings.generations):
-        children = _mutate(_blend_crossover(genes, rng, settings.blend_alpha, lower, upper),
-                           rng, settings.mutation_rate, lower, upper)
-        pool = np.concatenate([genes, children])
-        pool_values = np.concatenate([values, fitness(children)])
-        keep = np.argsort(pool_values, kind="stable")[:n]       # SGA: best of parents + children
-        genes, values = pool[keep], pool_values[keep]
+        children = _offspring(genes, rng, settings, lower, upper)
+        genes, values = kernels.select(genes, values, children,   # SGA: best of parents + children
+                                       np.asarray(fitness(children), dtype=float))
         history.append(values[0])
     order = np.argsort(values, kind="stable")
     return Evolution(genes[order], values[order], np.array(history))

@@ -1,4 +1,6 @@
-"""Compiled (numba) kernels of the guidance: the bank series (C-2-b) and the population glide.
+"""Compiled (numba) kernels of the guidance: the bank series (C-2-b), the population glide, the
+fitness (C-3) and the GA's offspring and selection arithmetic (genetic.py draws the random
+numbers, in the order of its numpy form, so the streams are those of the seed).
 
 `integrate_population` integrates every individual of a GA population to the terminal altitude
 with the point-mass equations (C-1, signs corrected, docs/DESIGN.md section 7), the same
@@ -81,17 +83,10 @@ def _bank_at(genes, t, bank_limit, error, lag, settled):
     return _bank(genes, math.cos(phase), math.sin(phase), t, bank_limit, error, lag, settled)
 
 
-@njit(cache=True)
-def _finite(y):
-    for value in y:
-        if not math.isfinite(value):
-            return False
-    return True
-
-
-@njit(cache=True, inline="always")   # inlined: passing the table tuple costs as much as the work
-def _derivative(y, cos_bank, sin_bank, band, out, tables):
-    """d/dt of the state y (6,) into out, (C-1) corrected, with the steady wind and its shear.
+@njit(cache=True, inline="always")   # inlined: a call per evaluation costs as much as its work
+def _derivative(y, cos_bank, sin_bank, band, tables):
+    """d/dt of the state y (6-tuple), (C-1) corrected, with the steady wind and its shear, as a
+    6-tuple (the state lives in registers: no work arrays, no reference counts).
 
     tables: (g, first altitude, 1 / altitude step, altitude rows K, Mach breakpoints M, first
     Mach, 1 / Mach cell, Mach cells C, has_wind, wind_shear, constant wind bias north, east,
@@ -137,55 +132,60 @@ def _derivative(y, cos_bank, sin_bank, band, out, tables):
     lift_m, drag_m = cl * dynamic, cd * dynamic                                # L/m, D/m
     horizontal = speed * cos_g
     inv_horizontal = 1.0 / horizontal
-    out[0] = -gravity * sin_g - drag_m                                         # (C-1-a) corrected
-    out[1] = (lift_m * cos_bank - gravity * cos_g) * inv_speed                # (C-1-b) corrected
-    out[2] = lift_m * sin_bank * inv_horizontal                                # (C-1-c)
-    out[3] = speed * sin_g - bias_d                                            # (C-1-d) + bias
-    out[4] = horizontal * cos_c + bias_n                                       # (C-1-e) + wind
-    out[5] = horizontal * sin_c + bias_e                                       # (C-1-f) + wind
+    d_speed = -gravity * sin_g - drag_m                                        # (C-1-a) corrected
+    d_gamma = (lift_m * cos_bank - gravity * cos_g) * inv_speed               # (C-1-b) corrected
+    d_chi = lift_m * sin_bank * inv_horizontal                                 # (C-1-c)
+    d_h = speed * sin_g - bias_d                                               # (C-1-d) + bias
+    d_north = horizontal * cos_c + bias_n                                      # (C-1-e) + wind
+    d_east = horizontal * sin_c + bias_e                                       # (C-1-f) + wind
     if has_wind:
-        out[4] += blob[row + WIND_N] + frac * (blob[nxt + WIND_N] - blob[row + WIND_N])
-        out[5] += blob[row + WIND_E] + frac * (blob[nxt + WIND_E] - blob[row + WIND_E])
+        d_north += blob[row + WIND_N] + frac * (blob[nxt + WIND_N] - blob[row + WIND_N])
+        d_east += blob[row + WIND_E] + frac * (blob[nxt + WIND_E] - blob[row + WIND_E])
         if shear:
             # -dW/dt = -(dW/dh) h_dot on the wind axes: along-track and cross-track parts
-            rate_n = (blob[row + SHEAR_N] + frac * (blob[nxt + SHEAR_N] - blob[row + SHEAR_N])) * out[3]
-            rate_e = (blob[row + SHEAR_E] + frac * (blob[nxt + SHEAR_E] - blob[row + SHEAR_E])) * out[3]
+            rate_n = (blob[row + SHEAR_N] + frac * (blob[nxt + SHEAR_N] - blob[row + SHEAR_N])) * d_h
+            rate_e = (blob[row + SHEAR_E] + frac * (blob[nxt + SHEAR_E] - blob[row + SHEAR_E])) * d_h
             along = rate_n * cos_c + rate_e * sin_c
             cross = rate_e * cos_c - rate_n * sin_c
-            out[0] -= along * cos_g
-            out[1] += along * sin_g * inv_speed
-            out[2] -= cross * inv_horizontal
+            d_speed -= along * cos_g
+            d_gamma += along * sin_g * inv_speed
+            d_chi -= cross * inv_horizontal
+    return d_speed, d_gamma, d_chi, d_h, d_north, d_east
 
 
 @njit(cache=True)
-def _slope(y, cos_bank, sin_bank, band, out, tables):
+def _slope(y, cos_bank, sin_bank, band, tables):
     """_derivative as a call, for the rare sites (inlining it everywhere slows the compile)."""
-    _derivative(y, cos_bank, sin_bank, band, out, tables)
+    return _derivative(y, cos_bank, sin_bank, band, tables)
+
+
+@njit(cache=True, inline="always")
+def _along(y, a, k):
+    """y + a k for 6-tuples."""
+    return (y[0] + a * k[0], y[1] + a * k[1], y[2] + a * k[2], y[3] + a * k[3], y[4] + a * k[4],
+            y[5] + a * k[5])
 
 
 @njit(cache=True, inline="always")   # inlined: a call per step costs as much as its work
-def _rk4(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_out):
-    """One classical RK4 step from y (slope k1) into y_out; banks as (cos, sin); scratch: the
-    work arrays (k2, k3, k4, stage), each (6,)."""
-    k2, k3, k4, stage = scratch
+def _rk4(y, k1, step, bank_mid, bank_end, band, tables):
+    """One classical RK4 step from y (slope k1), 6-tuples; banks as (cos, sin)."""
     half = 0.5 * step
-    for s in range(6):
-        stage[s] = y[s] + half * k1[s]
-    _derivative(stage, bank_mid[0], bank_mid[1], band, k2, tables)
-    for s in range(6):
-        stage[s] = y[s] + half * k2[s]
-    _derivative(stage, bank_mid[0], bank_mid[1], band, k3, tables)
-    for s in range(6):
-        stage[s] = y[s] + step * k3[s]
-    _derivative(stage, bank_end[0], bank_end[1], band, k4, tables)
-    for s in range(6):
-        y_out[s] = y[s] + step / 6.0 * (k1[s] + 2.0 * (k2[s] + k3[s]) + k4[s])
+    k2 = _derivative(_along(y, half, k1), bank_mid[0], bank_mid[1], band, tables)
+    k3 = _derivative(_along(y, half, k2), bank_mid[0], bank_mid[1], band, tables)
+    k4 = _derivative(_along(y, step, k3), bank_end[0], bank_end[1], band, tables)
+    sixth = step / 6.0
+    return (y[0] + sixth * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+            y[1] + sixth * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+            y[2] + sixth * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+            y[3] + sixth * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+            y[4] + sixth * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
+            y[5] + sixth * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]))
 
 
 @njit(cache=True)
-def _rk4_call(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_out):
+def _rk4_call(y, k1, step, bank_mid, bank_end, band, tables):
     """_rk4 as a call, for the rare sites (first step, alpha switch)."""
-    _rk4(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_out)
+    return _rk4(y, k1, step, bank_mid, bank_end, band, tables)
 
 
 @njit(cache=True)
@@ -212,24 +212,30 @@ def _crossing(y0, f0, y1, f1, step, level):
 
 
 @njit(cache=True)
+def _finite(y):
+    for value in y:
+        if not math.isfinite(value):
+            return False
+    return True
+
+
+@njit(cache=True)
 def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n_steps,
            terminal, switch_altitude, tables, record, landing_time, landing_state, path_length,
            landed, valid, states, rows):
     """Integrate individual i (genes g (n_genes,)) and write its column of the outputs."""
-    y, y_new, k1, k1_new = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
-    y_mid, f_mid = np.empty(6), np.empty(6)
-    scratch = (np.empty(6), np.empty(6), np.empty(6), np.empty(6))
     half = 0.5 * step
     settled = lag * (math.log(abs(error)) + _SETTLED_LOG) if error != 0.0 else 0.0
     # cos/sin of omega t on the half-step grid by rotation (one half step per rotation)
     cos_h, sin_h = math.cos(g[-1] * half), math.sin(g[-1] * half)
     cos_t, sin_t = 1.0, 0.0
-    y[:] = initial
+    y = (initial[0], initial[1], initial[2], initial[3], initial[4], initial[5])
     band = 1 if y[_H] >= switch_altitude else 0
     bank_end = _bank(g, 1.0, 0.0, 0.0, bank_limit, error, lag, settled)
-    _slope(y, bank_end[0], bank_end[1], band, k1, tables)
+    k1 = _slope(y, bank_end[0], bank_end[1], band, tables)
     if record:
-        states[0, :, i] = y
+        for s in range(6):
+            states[0, s, i] = y[s]
     path = 0.0
     done = False
     k = 0
@@ -240,32 +246,32 @@ def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n
         cos_t, sin_t = cos_t * cos_h - sin_t * sin_h, sin_t * cos_h + cos_t * sin_h
         bank_end = _bank(g, cos_t, sin_t, t + step, bank_limit, error, lag, settled)
         if k == 0 and transient:   # geometric sub-steps through the exponential transient
-            y_mid[:] = y
-            f_mid[:] = k1
+            y_mid, f_mid = y, k1
             count = sub_bounds.shape[0] - 1
             for s in range(count):
                 a, b = sub_bounds[s], sub_bounds[s + 1]
                 at_b = _bank_at(g, b, bank_limit, error, lag, settled)
-                _rk4_call(y_mid, f_mid, b - a, _bank_at(g, 0.5 * (a + b), bank_limit, error, lag, settled),
-                          at_b, band, tables, scratch, y_new)
-                y_mid[:] = y_new
+                y_mid = _rk4_call(y_mid, f_mid, b - a,
+                                  _bank_at(g, 0.5 * (a + b), bank_limit, error, lag, settled),
+                                  at_b, band, tables)
                 if s + 1 < count:
-                    _slope(y_mid, at_b[0], at_b[1], band, f_mid, tables)
+                    f_mid = _slope(y_mid, at_b[0], at_b[1], band, tables)
+            y_new = y_mid
         else:
-            _rk4(y, k1, step, bank_mid, bank_end, band, tables, scratch, y_new)
+            y_new = _rk4(y, k1, step, bank_mid, bank_end, band, tables)
         new_band = 1 if y_new[_H] >= switch_altitude else 0
-        _derivative(y_new, bank_end[0], bank_end[1], new_band, k1_new, tables)
+        k1_new = _derivative(y_new, bank_end[0], bank_end[1], new_band, tables)
         if new_band != band:   # alpha switch inside the step: split it at the crossing
             first = _crossing(y, k1, y_new, k1_new, step, switch_altitude) * step
             at_first = _bank_at(g, t + first, bank_limit, error, lag, settled)
-            _rk4_call(y, k1, first, _bank_at(g, t + 0.5 * first, bank_limit, error, lag, settled), at_first,
-                      band, tables, scratch, y_mid)
-            _slope(y_mid, at_first[0], at_first[1], new_band, f_mid, tables)
+            y_mid = _rk4_call(y, k1, first, _bank_at(g, t + 0.5 * first, bank_limit, error, lag,
+                                                     settled), at_first, band, tables)
+            f_mid = _slope(y_mid, at_first[0], at_first[1], new_band, tables)
             at_end = _bank_at(g, t + step, bank_limit, error, lag, settled)
-            _rk4_call(y_mid, f_mid, step - first,
-                      _bank_at(g, t + first + 0.5 * (step - first), bank_limit, error, lag, settled), at_end,
-                      new_band, tables, scratch, y_new)
-            _slope(y_new, at_end[0], at_end[1], new_band, k1_new, tables)
+            y_new = _rk4_call(y_mid, f_mid, step - first,
+                              _bank_at(g, t + first + 0.5 * (step - first), bank_limit, error,
+                                       lag, settled), at_end, new_band, tables)
+            k1_new = _slope(y_new, at_end[0], at_end[1], new_band, tables)
         band = new_band
         increment = math.sqrt((y_new[3] - y[3]) ** 2 + (y_new[4] - y[4]) ** 2 + (y_new[5] - y[5]) ** 2)
         path += increment
@@ -282,16 +288,17 @@ def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n
             valid[i] = _finite(landing_state[:, i])
             done = True
         else:
-            y[:] = y_new
-            k1[:] = k1_new
+            y, k1 = y_new, k1_new
         if record:
-            states[k + 1, :, i] = landing_state[:, i] if done else y
+            for s in range(6):
+                states[k + 1, s, i] = landing_state[s, i] if done else y[s]
         rows[i] = k + 2
         if done or not _finite(y):   # landed, or diverged (invalid: stop this individual)
             break
     if not done:
         landing_time[i] = (k + 1) * step
-        landing_state[:, i] = y
+        for s in range(6):
+            landing_state[s, i] = y[s]
         path_length[i] = path
         valid[i] = _finite(y)
 
@@ -337,3 +344,77 @@ def integrate_population(initial, initial_bank, genes, bank_limit, lag, sub_boun
                n_steps, terminal, switch_altitude, tables, record, landing_time, landing_state,
                path_length, landed, valid, states, rows)
     return landing_time, landing_state, path_length, landed, valid, states, rows
+
+
+@njit(cache=True)
+def wrap(angle):
+    """Angle wrapped to [-pi, pi): (angle + pi) mod 2 pi - pi (the remainder of numpy and Python,
+    with the sign of the divisor)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def fitness_terms(landing_state, path_length, target_north, target_east, target_heading,
+                  straight, degrees):
+    """(P_range, P_dis, P_azi) (N,) of (C-3-b..d) (genetic.fitness_terms)."""
+    n = landing_state.shape[1]
+    p_range, p_dis, p_azi = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        p_range[i] = math.hypot(landing_state[4, i] - target_north, landing_state[5, i] - target_east)
+        p_dis[i] = path_length[i] / straight
+        error = wrap(landing_state[2, i] - target_heading)
+        if degrees:
+            error = error * (180.0 / math.pi)
+        p_azi[i] = error * error / (2.0 * math.pi)
+    return p_range, p_dis, p_azi
+
+
+@njit(cache=True)
+def fitness_value(p_range, p_dis, p_azi, landed, valid, w_range, w_dis, w_azi, penalty):
+    """(C-3-a) weighted sum, + penalty when not landed, inf when invalid (genetic.fitness_value)."""
+    n = p_range.shape[0]
+    value = np.empty(n)
+    for i in range(n):
+        v = w_range * p_range[i] + w_dis * p_dis[i] + w_azi * p_azi[i]
+        v = v + (0.0 if landed[i] else penalty)
+        value[i] = v if valid[i] and math.isfinite(v) else np.inf
+    return value
+
+
+@njit(cache=True)
+def offspring(parents, order, blend, mutated, fresh, alpha, lower, upper):
+    """Children of one generation (genetic._offspring): BLX-alpha children of the pairs
+    (order[0::2], order[1::2]) from the uniform draws blend (2, pairs, genes), the first
+    len(parents) of them kept, clipped to [lower, upper]; rows `mutated` then redrawn
+    uniformly from `fresh`. Elementwise as numpy's minimum, maximum and clip."""
+    n, genes = parents.shape
+    pairs = blend.shape[1]
+    children = np.empty((n, genes))
+    for c in range(2):
+        for p in range(pairs):
+            row = c * pairs + p
+            if row >= n:
+                break
+            for j in range(genes):
+                f, s = parents[order[2 * p], j], parents[order[2 * p + 1], j]
+                low = f if f <= s else s
+                high = f if f >= s else s
+                spread = alpha * (high - low)
+                low, high = low - spread, high + spread
+                x = low + blend[c, p, j] * (high - low)
+                x = x if x > lower[j] else lower[j]
+                children[row, j] = x if x < upper[j] else upper[j]
+    for k in range(mutated.shape[0]):
+        for j in range(genes):
+            children[mutated[k], j] = lower[j] + fresh[k, j] * (upper[j] - lower[j])
+    return children
+
+
+@njit(cache=True)
+def select(genes, values, children, child_values):
+    """SGA survivors: the len(genes) best of parents then children, stable in that order."""
+    n = genes.shape[0]
+    pool = np.concatenate((genes, children))
+    pool_values = np.concatenate((values, child_values))
+    keep = np.argsort(pool_values, kind="mergesort")[:n]
+    return pool[keep], pool_values[keep]

@@ -257,8 +257,10 @@ class Planner:
         self.plan = None
         self.periodic_due_s = None         # next periodic re-plan (early re-plans leave it)
         self.settled_due_s = None          # re-plan once the wind estimate has settled
-        # compile the kernels (or load them from the on-disk cache) now, not in the first re-plan
-        self.warm_up_s = self.model.warm_up(self.schedule)
+        # compile the kernels (or load them from the on-disk cache) now, not in the first re-plan;
+        # on the re-plans' thread count, so that no idle pool thread is left spinning
+        with kernel_threads(self.config.kernel_threads):
+            self.warm_up_s = self.model.warm_up(self.schedule)
 
     def due(self, t, wind_bias_ned=None):
         """True when no plan exists, replan_period_s has passed since the last periodic plan, or
@@ -280,14 +282,12 @@ class Planner:
         planned = np.zeros(3) if self.plan.wind_bias_ned is None else self.plan.wind_bias_ned
         return bool(np.linalg.norm(np.asarray(wind_bias_ned, dtype=float) - planned) > change)
 
-    def predict(self, state, genes, record=False, step_s=None, model=None, terminal_altitude_m=None):
-        """Point-mass prediction of the bank series `genes` (N, n_genes) from GlideState `state`
-        (model: a biased copy of self.model; terminal altitude: the config's)."""
+    def predict(self, state, genes, record=False, step_s=None):
+        """Point-mass prediction of the bank series `genes` (N, n_genes) from GlideState `state`."""
         c = self.config
-        return (model or self.model).predict_series(
+        return self.model.predict_series(
             state, genes, self.series, self.schedule, c.prediction_step_s if step_s is None else step_s,
-            terminal_altitude_m=c.terminal_altitude_m if terminal_altitude_m is None
-            else terminal_altitude_m, max_time_s=c.max_prediction_time_s,
+            terminal_altitude_m=c.terminal_altitude_m, max_time_s=c.max_prediction_time_s,
             bank_lag_s=c.bank_lag_s, record=record)
 
     def reserve_at(self, altitude_m):
@@ -354,8 +354,11 @@ class Planner:
         target = c.target
         terminal = c.terminal_altitude_m + reserve
 
+        predict = model.series_predictor(state, self.series, self.schedule, c.prediction_step_s,
+                                         terminal, c.max_prediction_time_s, c.bank_lag_s)
+
         def fitness(genes):
-            prediction = self.predict(state, genes, model=model, terminal_altitude_m=terminal)
+            prediction = predict(genes)
             return fitness_value(fitness_terms(prediction, state, target, terminal,
                                                c.azimuth_in_degrees), weights, prediction)
 
@@ -366,7 +369,7 @@ class Planner:
         with kernel_threads(c.kernel_threads):
             evolution = evolve(fitness, lower, upper, settings, rng, seeds)
             best = evolution.best
-            path = self.predict(state, best, record=True, model=model, terminal_altitude_m=terminal)
+            path = predict(best[None, :], record=True)
         p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(
             path, state, target, terminal, c.azimuth_in_degrees))
         heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))

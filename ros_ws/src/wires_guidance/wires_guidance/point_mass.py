@@ -428,26 +428,39 @@ class PointMassModel:
         genes = np.ascontiguousarray(np.atleast_2d(genes), dtype=float)
         if genes.ndim != 2 or genes.shape[1] != series.n_genes or not np.all(np.isfinite(genes)):
             raise ValueError(f"genes must be finite with shape (N, {series.n_genes})")
+        return self.series_predictor(initial, series, schedule, step_s, terminal_altitude_m,
+                                     max_time_s, bank_lag_s, genes.shape[0])(genes, record)
+
+    def series_predictor(self, initial, series, schedule, step_s, terminal_altitude_m=0.0,
+                         max_time_s=3000.0, bank_lag_s=0.0, population=1):
+        """predict_series with everything but the genes checked and prepared once: a callable
+        (genes (N, n_genes) float C-contiguous, record=False) -> Prediction, for the GA's many
+        populations from one state."""
         if not isinstance(schedule, AlphaSchedule):
             raise ValueError("schedule must be an AlphaSchedule")
         step, max_time, terminal, lag = self._check_run(initial, step_s, max_time_s,
-                                                        terminal_altitude_m, bank_lag_s, genes.shape[0])
+                                                        terminal_altitude_m, bank_lag_s, population)
         n_steps = int(math.ceil(max_time / step))
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        fixed = (initial.vector(), initial.bank_rad)
+        rest = (float(series.bank_limit_rad), lag, _transient_bounds(lag, step), step, n_steps,
+                terminal, float(schedule.switch_altitude_m), self._tables(schedule))
+
+        def run(genes, record=False):
+            if genes.shape[1:] != (series.n_genes,):
+                raise ValueError(f"genes must have shape (N, {series.n_genes})")
             time_, state, path, landed, valid, states, rows = kernels.integrate_population(
-                initial.vector(), initial.bank_rad, genes, float(series.bank_limit_rad), lag,
-                _transient_bounds(lag, step), step, n_steps, terminal,
-                float(schedule.switch_altitude_m), self._tables(schedule), bool(record))
-        times = None
-        if record:
-            count = int(rows.max())
-            states = states[:count]
-            for i, last in enumerate(rows):   # a landed individual stays at its landing state
-                states[last:, :, i] = states[last - 1, :, i]
-            times = step * np.arange(count)
-            if landed.all():
-                times[-1] = time_.max()
-        return Prediction(time_, state, path, landed, valid, times, states if record else None)
+                *fixed, genes, *rest, bool(record))
+            times = None
+            if record:
+                count = int(rows.max())
+                states = states[:count]
+                for i, last in enumerate(rows):   # a landed individual stays at its landing state
+                    states[last:, :, i] = states[last - 1, :, i]
+                times = step * np.arange(count)
+                if landed.all():
+                    times[-1] = time_.max()
+            return Prediction(time_, state, path, landed, valid, times, states if record else None)
+        return run
 
     def warm_up(self, schedule=None):
         """Compile (or load from the on-disk cache) the kernels with a two-step glide; returns the
