@@ -94,6 +94,42 @@ def test_steady_wind_drifts_the_landing_point():
     assert b.landing_state[NORTH, 0] == pytest.approx(a.landing_state[NORTH, 0], rel=1e-9)
 
 
+def test_wind_bias_adds_to_the_kinematics_only():
+    """A constant wind bias b changes d/dt of the state by exactly (0, 0, 0, -b_d, b_n, b_e) in
+    calm air (no shear term); zeros or None give the profile's model, prediction for prediction."""
+    calm = PointMassModel(wind_ned=None)
+    bias = (2.0, -3.0, 4.5)
+    y = np.array([[150.0], [-0.1], [0.7], [9000.0], [100.0], [-200.0]])
+    source = calm.lift_drag_source(CONSTANT_ALPHA)
+    plain = calm.derivative(0.0, y, np.cos([0.3]), np.sin([0.3]), source)
+    biased = calm.with_wind_bias(bias).derivative(0.0, y, np.cos([0.3]), np.sin([0.3]), source)
+    assert np.array_equal((biased - plain)[:, 0], [0.0, 0.0, 0.0, -4.5, 2.0, -3.0])
+    assert calm.with_wind_bias((0.0, 0.0, 0.0)).wind_bias_ned is None
+    assert calm.wind_bias_ned is None                       # the copy leaves the model alone
+    speed, gamma, _ = equilibrium_glide(2000.0)
+    start = GlideState(0.0, 0.0, 2000.0, speed, gamma, 0.0)
+    a = calm.predict(start, level, CONSTANT_ALPHA, 1.0, terminal_altitude_m=500.0)
+    b = calm.with_wind_bias((0.0, 10.0, 0.0)).predict(start, level, CONSTANT_ALPHA, 1.0,
+                                                      terminal_altitude_m=500.0)
+    assert b.landing_time_s[0] == pytest.approx(a.landing_time_s[0], rel=1e-12)
+    assert b.landing_state[EAST, 0] - a.landing_state[EAST, 0] == pytest.approx(
+        10.0 * a.landing_time_s[0], rel=1e-9)
+    sink = calm.with_wind_bias((0.0, 0.0, 3.0)).predict(start, level, CONSTANT_ALPHA, 1.0,
+                                                        terminal_altitude_m=500.0)
+    # a 3 m/s downdraft on a ~15 m/s sink: the glide ends about 3/(15 + 3) sooner
+    assert sink.landing_time_s[0] / a.landing_time_s[0] == pytest.approx(
+        -speed * math.sin(gamma) / (3.0 - speed * math.sin(gamma)), rel=0.02)
+
+
+def test_steady_wind_of_the_table_is_the_profile():
+    """steady_wind_ned (what a measured wind is compared with) is the prediction's table: the
+    profile where it is linear over the smoothing width, zero in calm air."""
+    profile = WindProfile.preset("moderate", from_deg=270.0)
+    model = PointMassModel(wind_ned=profile.wind_ned)
+    np.testing.assert_allclose(model.steady_wind_ned(7550.0), profile.wind_ned(7550.0), atol=0.05)
+    assert np.array_equal(PointMassModel(wind_ned=None).steady_wind_ned(7550.0), np.zeros(3))
+
+
 def test_coarse_step_lands_within_50_m_of_fine_step():
     """The GA's prediction step (6 s) against a 0.1 s reference, for random bank series from the
     default start (20 km, 80 m/s, west), moderate wind with shear and the alpha switch at 12 km."""
@@ -163,13 +199,16 @@ def test_state_from_ground_velocity():
     assert state.heading_rad == pytest.approx(0.0)
 
 
-@pytest.mark.parametrize("wind, max_time_s", [("moderate", 3000.0), (None, 3000.0), ("moderate", 200.0)])
-def test_compiled_kernel_equals_numpy_reference(wind, max_time_s):
+@pytest.mark.parametrize("wind, max_time_s, bias", [("moderate", 3000.0, None), (None, 3000.0, None),
+                                                    ("moderate", 200.0, None),
+                                                    ("moderate", 3000.0, (2.0, -3.0, 5.0))])
+def test_compiled_kernel_equals_numpy_reference(wind, max_time_s, bias):
     """predict_series (numba kernel) against the numpy integrator on the same tables: random bank
     series from 20 km (alpha switch at 12 km inside a step, bank transient, wind with shear, or
-    calm air, or stopped by the time limit): landing state, time and path to 1e-9 relative."""
+    calm air, or stopped by the time limit, or a wind bias with a 5 m/s downdraft): landing
+    state, time and path to 1e-9 relative."""
     profile = WindProfile.preset("moderate", from_deg=270.0).wind_ned if wind else None
-    model = PointMassModel(wind_ned=profile)
+    model = PointMassModel(wind_ned=profile).with_wind_bias(bias)
     series = BankSeries(math.radians(60.0), 0.002, 0.05)
     lower, upper = series.bounds()
     genes = lower + np.random.default_rng(21).random((12, lower.size)) * (upper - lower)

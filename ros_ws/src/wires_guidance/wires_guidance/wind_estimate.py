@@ -13,14 +13,16 @@ import math
 import numpy as np
 
 from wires_guidance.command_filter import CommandFilter
-from wires_plant.frames import quat_to_dcm, velocity_from_air_angles
+from wires_plant.frames import quat_to_dcm_rows, velocity_from_air_angles
 
 
 def measured_wind_ned(quaternion_wxyz, velocity_body, airspeed_mps, alpha_rad, beta_rad):
-    """Wind NED [m/s] = ground velocity - air-relative velocity (the module docstring)."""
-    rotation = quat_to_dcm(quaternion_wxyz)
-    air_body = np.asarray(velocity_from_air_angles(airspeed_mps, alpha_rad, beta_rad), dtype=float)
-    return rotation @ (np.asarray(velocity_body, dtype=float) - air_body)
+    """Wind NED [m/s] = ground velocity - air-relative velocity (the module docstring); plain
+    floats (the guidance takes one per loop step)."""
+    u, v, w = velocity_from_air_angles(airspeed_mps, alpha_rad, beta_rad)
+    du, dv, dw = (float(velocity_body[0]) - u, float(velocity_body[1]) - v,
+                  float(velocity_body[2]) - w)
+    return np.array([r0 * du + r1 * dv + r2 * dw for r0, r1, r2 in quat_to_dcm_rows(quaternion_wxyz)])
 
 
 class WindEstimator:
