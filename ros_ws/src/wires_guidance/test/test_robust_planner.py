@@ -1,5 +1,5 @@
 """The planner's robust options (issue 15): the wind bias in the prediction, the energy reserve
-(held, released late, spent on a sink), the best-reach plan of a target out of reach, the early
+(held, released late, spent when it cannot be kept on target), the best-reach plan of a target out of reach, the early
 re-plan on a moved bias and the one after it once the estimate has settled."""
 import dataclasses
 import math
@@ -7,23 +7,21 @@ import math
 import numpy as np
 import pytest
 
-from wires_guidance.planner import GuidanceConfig, Planner
+from wires_guidance.planner import RESERVE_TOLERANCE, GuidanceConfig, Planner
 from wires_guidance.point_mass import EAST, H, NORTH, GlideState
 
 # the 8 km northbound glide of test_planner.py: target 14 km north, 3 km east, landing eastbound
 START = GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, 0.0)
 CONFIG = GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0,
                         target_heading_rad=math.radians(90.0), seed=11)
-RESERVE = dataclasses.replace(CONFIG, energy_reserve_m=400.0, reserve_release_altitude_m=6000.0,
-                              reserve_spent_altitude_m=2000.0)
+RESERVE = dataclasses.replace(CONFIG, target_north_m=12000.0, energy_reserve_m=400.0,
+                              reserve_release_altitude_m=6000.0, reserve_spent_altitude_m=2000.0)
 
 
-def test_reserve_is_held_then_released_and_stays_spent():
+def test_reserve_is_held_then_released():
     planner = Planner(RESERVE)
     assert [planner.reserve_at(h) for h in (9000.0, 6000.0, 4000.0, 2000.0, 500.0)] == \
         pytest.approx([400.0, 400.0, 200.0, 0.0, 0.0])
-    planner.plan = dataclasses.replace(planner.replan(START, 0.0), reserve_m=100.0)   # spent
-    assert planner.reserve_at(9000.0) == 100.0 and planner.reserve_at(4000.0) == 100.0
     assert Planner(CONFIG).reserve_at(9000.0) == 0.0
     with pytest.raises(ValueError, match="reserve_spent_altitude_m"):
         dataclasses.replace(RESERVE, reserve_spent_altitude_m=7000.0)
@@ -37,18 +35,22 @@ def test_reserve_plan_arrives_high_over_the_target():
     plan = planner.replan(START, 0.0)
     assert plan.reserve_m == 400.0 and plan.status == "ok", plan.message
     assert plan.altitude_m[-1] == pytest.approx(400.0)
-    assert plan.predicted_miss_m < RESERVE.reach_tolerance_m
+    assert plan.predicted_miss_m <= RESERVE_TOLERANCE * RESERVE.reach_tolerance_m
     ground = planner.predict(START, plan.genes, step_s=1.0)
     overflight = math.hypot(ground.landing_state[NORTH, 0] - plan.north_m[-1],
                             ground.landing_state[EAST, 0] - plan.east_m[-1])
     assert 400.0 * 2.0 < overflight < 400.0 * 8.0          # 400 m at a glide ratio of 2..8
 
 
-def test_reserve_is_spent_when_it_cannot_be_kept():
-    """A 3 m/s downdraft from the start: the 8 km glide cannot arrive 2.5 km high on target, so
-    the planner re-plans without the reserve, and that plan reaches (predicted)."""
-    big = dataclasses.replace(RESERVE, energy_reserve_m=2500.0)
-    plan = Planner(big).replan(START, 0.0, wind_bias_ned=(0.0, 0.0, 3.0))
+def test_reserve_is_halved_then_spent_when_it_cannot_be_kept():
+    """A 3 m/s downdraft from the start: the 8 km glide arrives on target with half of a 400 m
+    reserve (not the whole), and with none of a 2.5 km one; the plans reach (predicted)."""
+    sink = (0.0, 0.0, 3.0)
+    half = Planner(RESERVE).replan(START, 0.0, wind_bias_ned=sink)
+    assert half.reserve_m == 200.0 and half.status == "ok", half.message
+    assert half.altitude_m[-1] == pytest.approx(200.0)
+    plan = Planner(dataclasses.replace(RESERVE, energy_reserve_m=2500.0)).replan(
+        START, 0.0, wind_bias_ned=sink)
     assert plan.reserve_m == 0.0 and plan.reachable, plan.message
     assert plan.wind_bias_ned.tolist() == [0.0, 0.0, 3.0]
 

@@ -25,8 +25,8 @@ the forecast profile plus its filtered bias (vertical included) and come early w
 moves (Planner.due); the bias a re-plan takes is that of the step before (10 ms old). The
 re-plan's initial state keeps the wind topic's sample for the air-relative velocity (a sensed
 value at its own rate: on the 20 s re-plan grid it is the sample of that step). The
-diagnostics count the plans flagged out of reach (and list their start times) and the
-best-reach plans.
+diagnostics count the plans flagged out of reach (predicted miss above
+guidance.reach_tolerance_m) and list their start times, and count the best-reach plans.
 """
 import math
 import threading

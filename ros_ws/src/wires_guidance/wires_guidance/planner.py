@@ -16,11 +16,15 @@ Robust options (issue 15; all off by default, so the thesis's GA stays as it was
   linearly down to reserve_spent_altitude_m, so it is burned off late, by the re-plans near the
   end (wider turns and S-turns of the bank series, as TAEM's S-turns and heading-alignment
   cone do). An unforeseen sustained sink eats into the reserve instead of the reach; a plan
-  that cannot keep its reserve on target (miss and heading within their tolerances) is
-  re-planned without it, and the reserve stays spent;
+  that cannot keep its reserve on target (heading within its tolerance, miss within
+  RESERVE_TOLERANCE of reach_tolerance_m) is re-planned with half of it, then without it (the
+  reserve is spent for that plan; the next one tries again, so a GA that missed once does not
+  cost the reserve);
 - best reach (best_reach): a plan out of reach is re-planned without the heading term
   (w_azi = 0, the GA's own seeded stream); when that one misses too, the target is out of
-  reach whatever the heading, and it is flown (the smallest miss the planner finds).
+  reach whatever the heading, and it is flown if it lands nearer by more than
+  reach_tolerance_m (the heading is given up only for a gain that counts). Otherwise the
+  heading-weighted plan is kept: the thesis's trade of miss against heading.
 """
 import dataclasses
 import math
@@ -204,7 +208,7 @@ class Plan:
     compute_time_s: float = 0.0
     best_history: np.ndarray = None
     reserve_m: float = 0.0      # the plan arrives this high over the target (energy reserve)
-    best_reach: bool = False    # flown without the heading term: the target is out of reach
+    best_reach: bool = False    # flown without the heading term: no plan reached with it
     wind_bias_ned: np.ndarray = None   # constant wind added to the profile in the prediction
 
     def _relative(self, t):
@@ -227,8 +231,7 @@ class Plan:
 
     @property
     def status(self):
-        """'ok', 'heading_missed' or 'out_of_reach' (the diagnostic level of the plan; a
-        best-reach plan is out of reach)."""
+        """'ok', 'heading_missed' or 'out_of_reach' (the diagnostic level of the plan)."""
         if not self.reachable:
             return "out_of_reach"
         return "ok" if self.heading_met else "heading_missed"
@@ -238,6 +241,10 @@ class Plan:
         """(times [s] (T,), positions map_ned [m] (T, 3)); down = origin altitude - altitude."""
         down = self.ned_origin_altitude_m - self.altitude_m
         return self.times_s, np.column_stack([self.north_m, self.east_m, down])
+
+
+RESERVE_TOLERANCE = 0.2   # a plan keeps its reserve only within this share of reach_tolerance_m
+RESERVE_SHARES = (1.0, 0.5, 0.0)   # the reserve tried in turn: the whole, half, none
 
 
 class Planner:
@@ -292,15 +299,13 @@ class Planner:
 
     def reserve_at(self, altitude_m):
         """Energy reserve [m] of a plan made at altitude_m: energy_reserve_m at and above
-        reserve_release_altitude_m, 0 at and below reserve_spent_altitude_m, linear between;
-        never more than the previous plan kept (a reserve spent on a sink stays spent)."""
+        reserve_release_altitude_m, 0 at and below reserve_spent_altitude_m, linear between."""
         c = self.config
         if c.energy_reserve_m <= 0.0:
             return 0.0
         share = (altitude_m - c.reserve_spent_altitude_m) / (
             c.reserve_release_altitude_m - c.reserve_spent_altitude_m)
-        reserve = c.energy_reserve_m * min(max(share, 0.0), 1.0)
-        return reserve if self.plan is None else min(reserve, self.plan.reserve_m)
+        return c.energy_reserve_m * min(max(share, 0.0), 1.0)
 
     def _seeds(self, t):
         """Warm-start individuals: the previous plan shifted to t, then noisy copies of it."""
@@ -328,13 +333,16 @@ class Planner:
         reserve = self.reserve_at(state.altitude_m)
         if reserve >= state.altitude_m - c.terminal_altitude_m:
             reserve = 0.0
-        plan = self._evolve(state, t, model, seeds, c.weights, self.rng, reserve)
-        if reserve > 0.0 and not (plan.reachable and plan.heading_met):
-            plan = self._evolve(state, t, model, seeds, c.weights, self.rng, 0.0)  # spend it
+        for share in RESERVE_SHARES if reserve > 0.0 else (0.0,):   # the most it can keep
+            plan = self._evolve(state, t, model, seeds, c.weights, self.rng, share * reserve)
+            if share == 0.0 or (plan.heading_met and plan.predicted_miss_m
+                                <= RESERVE_TOLERANCE * c.reach_tolerance_m):
+                break
         if c.best_reach and not plan.reachable:
             weights = dataclasses.replace(c.weights, azimuth=0.0)
             reach = self._evolve(state, t, model, seeds, weights, self.reach_rng, 0.0)
-            if not reach.reachable and reach.predicted_miss_m < plan.predicted_miss_m:
+            if not reach.reachable and (reach.predicted_miss_m
+                                        < plan.predicted_miss_m - c.reach_tolerance_m):
                 plan = dataclasses.replace(
                     reach, best_reach=True, message="best reach (no heading term): " + reach.message)
         plan.compute_time_s = time.perf_counter() - clock
