@@ -1,4 +1,4 @@
-"""`./scripts/bench plant|guidance|fly [--json]`: rates and ratios, never pass/fail."""
+"""`./scripts/bench plant|guidance|fly|campaign [--json]`: rates and ratios, never pass/fail."""
 import argparse
 import statistics
 import sys
@@ -49,25 +49,112 @@ def bench_guidance(args) -> dict:
     return run_benchmark(n_replans=args.replans, config=config)
 
 
+def _run_figures(run) -> dict:
+    return {"real_time_factor": run.real_time_factor, "flight_time_s": run.final_time_s,
+            "wall_time_s": run.wall_time_s, "steps_per_s": run.steps_per_s,
+            "terminated_reason": run.terminated_reason, "mode": run.mode,
+            "step_us": 1e6 * run.wall_time_s / run.steps if run.steps else None,
+            "step_cpu_us": (1e6 * run.cpu_time_s / run.steps
+                            if run.steps and run.cpu_time_s is not None else None)}
+
+
 def bench_fly(args) -> dict:
-    """Real-time factor of the default flight in one process and as separate processes."""
-    from wires_bringup.graph import NODE_NAMES, run_graph
+    """The default flight through the graph in one process and as separate processes, through
+    the bare loop, and rclpy's floor for the same message pattern in both layouts (run_graph's
+    floor=True: the same topics, sizes, QoS, executor and processes, callbacks that only
+    answer, for as many steps as the flight took). Per step [us]: graph_us, bare_us, floor_us
+    and glue_ratio = (graph_us - bare_us) / floor_us, what our own per-message code costs above
+    what rclpy costs anyway (in one process also glue_ratio_cpu, of the CPU time per step)."""
+    from wires_bringup.bare import run_bare
+    from wires_bringup.graph import NODE_NAMES, message_pattern, run_graph
     from wires_msgs.scenario import load_scenario
     overrides = list(args.overrides)
     if args.duration_s:
         overrides.append(f"simulation.duration_s={args.duration_s}")
     scenario = load_scenario(args.scenario, overrides)
-    result = {}
+    bare = run_bare(scenario)
+    floor_scenario = load_scenario(args.scenario, overrides + [
+        f"simulation.duration_s={bare.final_time_s}"])      # as many steps as the flight
+    result = {"bare": _run_figures(bare), "steps": bare.steps}
+    bare_us = result["bare"]["step_us"]
     for label, processes in (("in_process", False), ("processes", True)):
         run = run_graph(scenario, nodes=NODE_NAMES, processes=processes)
-        result[label] = {"real_time_factor": run.real_time_factor,
-                         "flight_time_s": run.final_time_s, "wall_time_s": run.wall_time_s,
-                         "steps_per_s": run.steps_per_s, "terminated_reason": run.terminated_reason,
-                         "mode": run.mode}
+        floor = run_graph(floor_scenario, nodes=NODE_NAMES, processes=processes, floor=True)
+        figures = _run_figures(run)
+        graph_us, floor_us = figures["step_us"], _run_figures(floor)["step_us"]
+        floor_figures = _run_figures(floor)
+        figures.update({"graph_us": graph_us, "bare_us": bare_us, "floor_us": floor_us,
+                        "glue_ratio": (graph_us - bare_us) / floor_us, "floor": floor_figures,
+                        "pattern": message_pattern(scenario, NODE_NAMES, not processes)})
+        if not processes:             # one process: its CPU time too (steadier on a busy host)
+            cpu = (figures["step_cpu_us"], result["bare"]["step_cpu_us"],
+                   floor_figures["step_cpu_us"])
+            figures["glue_ratio_cpu"] = (cpu[0] - cpu[1]) / cpu[2]
+        result[label] = figures
     return result
 
 
-BENCHES = {"plant": bench_plant, "guidance": bench_guidance, "fly": bench_fly}
+def _campaign_throughput(spec, window, engine) -> tuple:
+    """(flights per hour, CPU share, CPU seconds per flight) of one campaign of `spec` on the
+    caller's Ray session; CPU share = the workers' CPU time / (wall time x runs in flight):
+    below 1 when the machine's other load takes the cores from the workers."""
+    import tempfile
+    from pathlib import Path
+    from wires_bringup.campaign.orchestrate import run_campaign
+    from wires_bringup.campaign.results import read_csv
+    with tempfile.TemporaryDirectory(prefix="wires_bench_campaign_") as out:
+        summary = run_campaign(spec, Path(out) / "campaign", keep_bags="none", engine=engine,
+                               progress=False, window=window)
+        cpu = sum(float(r["run_cpu_time_s"]) for r in read_csv(Path(out) / "campaign" / "runs.csv"))
+    throughput = summary["throughput"]
+    return (throughput["flights_per_hour"], cpu / (throughput["wall_time_s"] * window),
+            cpu / throughput["flights"])
+
+
+def bench_campaign(args) -> dict:
+    """Flights per hour of the same short flights (campaign_nominal.yaml shortened) one at a
+    time and one per core at a time, on one local Ray session, per engine: serial, parallel,
+    serial again (the serial figure is the mean of the two, which cancels a drift of the
+    machine's load), after one flight per worker to warm the workers up. The CPU shares say
+    how much of a core each worker got: the speed-up is bounded by what the machine's other
+    load leaves."""
+    import os
+    import yaml
+    from wires_bringup.campaign.engine import ENGINES
+    from wires_bringup.campaign.orchestrate import ray_session
+    from wires_bringup.campaign.spec import parse_campaign
+    from wires_msgs.scenario import SCENARIO_DIR
+    path = SCENARIO_DIR / "campaign_nominal.yaml"
+    data = yaml.safe_load(path.read_text())
+    data["set"]["simulation.duration_s"] = args.duration_s or 60.0
+    workers = os.cpu_count() or 1
+    spec = parse_campaign(data, path, runs=args.flights)
+    result = {"flights": args.flights, "flight_duration_s": data["set"]["simulation.duration_s"],
+              "workers": workers, "load_average_1min_before": os.getloadavg()[0], "engines": {}}
+    with ray_session(workers=workers) as window:
+        for engine in ENGINES:
+            _campaign_throughput(parse_campaign(data, path, runs=window), window, engine)
+            serial = [_campaign_throughput(spec, 1, engine)]
+            parallel, parallel_share, parallel_cpu = _campaign_throughput(spec, window, engine)
+            serial.append(_campaign_throughput(spec, 1, engine))
+            serial_fph = statistics.mean(fph for fph, _, _ in serial)
+            result["engines"][engine] = {
+                "serial_flights_per_hour": serial_fph,
+                "serial_flights_per_hour_runs": [fph for fph, _, _ in serial],
+                "parallel_flights_per_hour": parallel, "speedup": parallel / serial_fph,
+                "serial_cpu_share": statistics.mean(share for _, share, _ in serial),
+                "parallel_cpu_share": parallel_share,
+                "serial_cpu_s_per_flight": statistics.mean(cpu for _, _, cpu in serial),
+                "parallel_cpu_s_per_flight": parallel_cpu}
+    reference = result["engines"]["graph"]
+    result.update({key: reference[key] for key in ("serial_flights_per_hour",
+                                                   "parallel_flights_per_hour", "speedup")})
+    result["load_average_1min_after"] = os.getloadavg()[0]
+    return result
+
+
+BENCHES = {"plant": bench_plant, "guidance": bench_guidance, "fly": bench_fly,
+           "campaign": bench_campaign}
 
 
 def main(argv=None):
@@ -81,7 +168,10 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=3, help="plant: repeats (median)")
     parser.add_argument("--replans", type=int, default=10, help="guidance: re-plans")
     parser.add_argument("--duration-s", type=float, default=None,
-                        help="fly: shorten the flight to this simulated time")
+                        help="fly: shorten the flight to this simulated time; campaign: the "
+                        "flights' simulated time (default 60 s)")
+    parser.add_argument("--flights", type=int, default=4,
+                        help="campaign: flights per measurement (serial, parallel)")
     args = parser.parse_args(argv)
     print_result(BENCHES[args.what](args), args.json)
     return 0

@@ -2,20 +2,22 @@
 command -> surface command.
 
     loop = ControllerLoop(scenario)
-    loop.prepare(stamp_ns, odometry, air)        # optional: the state's part (law hdi)
+    loop.prepare(stamp_ns, odometry, air)        # optional: the state's part (hdi, indi)
     surfaces = loop.compute(stamp_ns, odometry, air, accel, command, command_stale)
 
 `odometry` is a wires_msgs.contract.OdometryData, `air` the air-data values in contract order
-(AIR_DATA_NAMES), `accel` an AccelData (read by law `sas` only), `command` the attitude command
+(AIR_DATA_NAMES), `accel` an AccelData (read by laws `sas` and `indi`: `reads_accel`; None
+otherwise will do), `command` the attitude command
 (alpha, beta, bank) [rad] or None before any, `command_stale` whether it is older than
 simulation.stale_after_s.
 
 Law `hdi`: the three-axis HDI AttitudeController (wires_control.hdi) on the flight software's
-model of the vehicle (wires_plant.configure.model_vehicle / model_aero_database). Law
-`hdi_longitudinal`: the chapter-4 single-input law (4.2-22) on the alpha command
+model of the vehicle (wires_plant.configure.model_vehicle / model_aero_database); law `indi`
+its incremental form (wires_control.incremental: the measured angular acceleration and the
+nominal servo model, wires_control.configure.attitude_controller). Law `hdi_longitudinal`: the chapter-4 single-input law (4.2-22) on the alpha command
 (wires_control.hdi_longitudinal), delta_e on both elevons. Law `sas`: the TM-600 pitch SAS
 u = K_q (q + T_q q_dot) on the elevons (wires_control.sas). The longitudinal laws keep the rudder
-and differential elevon at zero. With law `hdi` the state's part (x1 of (5.2-1), the air point,
+and differential elevon at zero. With law `hdi` or `indi` the state's part (x1 of (5.2-1), the air point,
 the inversion terms) depends on odometry and air data only: `prepare` computes it while the
 attitude command is still on its way, and `compute` uses it when its stamp matches.
 
@@ -28,17 +30,17 @@ import math
 
 import numpy as np
 
-from wires_control.configure import attitude_controller_config, longitudinal_hdi
-from wires_control.hdi import AttitudeController, limit_surfaces
+from wires_control.configure import THREE_AXIS_LAWS, attitude_controller, longitudinal_hdi
+from wires_control.hdi import limit_surfaces
 from wires_control.sas import PitchSAS
 from wires_msgs.contract import SURFACE_NAMES
 from wires_msgs.timebase import step_ns
 from wires_plant.airframe import AirPoint
 from wires_plant.atmosphere import G0
-from wires_plant.configure import model_aero_database, model_vehicle
 from wires_plant.frames import quat_to_euler
 from wires_plant.surfaces import mix
 
+ACCEL_LAWS = ("sas", "indi")              # control.law values that read the accel topic
 # air-data value indices (contract AIR_DATA_NAMES)
 AIRSPEED, ALPHA, BETA, MACH, _, DENSITY = range(6)
 
@@ -55,10 +57,8 @@ class ControllerLoop:
                                       math.radians(c.safe_bank_deg)])
         self.step_command = (None if c.alpha_command_deg is None else np.array(
             [math.radians(c.alpha_command_deg), 0.0, math.radians(c.safe_bank_deg)]))
-        if self.law == "hdi":
-            self.controller = AttitudeController(attitude_controller_config(scenario),
-                                                 model_vehicle(scenario),
-                                                 model_aero_database(scenario))
+        if self.law in THREE_AXIS_LAWS:
+            self.controller = attitude_controller(scenario)
         elif self.law == "hdi_longitudinal":
             self.longitudinal = longitudinal_hdi(scenario)
             self._surfaces = np.zeros(len(SURFACE_NAMES))
@@ -70,9 +70,15 @@ class ControllerLoop:
         self._last_diag = {}
 
     @property
+    def reads_accel(self) -> bool:
+        """The law reads the accel topic (q_dot of the SAS, the body angular acceleration of
+        INDI); the others need no subscription."""
+        return self.law in ACCEL_LAWS
+
+    @property
     def prepares(self) -> bool:
         """The law has a state's part that `prepare` computes ahead of the command."""
-        return self.law == "hdi"
+        return self.law in THREE_AXIS_LAWS
 
     def attitude_command(self, command, stale: bool) -> np.ndarray:
         """The command the law flies: `command` while fresh, else the step or safe command."""
@@ -97,11 +103,12 @@ class ControllerLoop:
         """The surface command [eL, eR, rudder] rad of step `stamp_ns`."""
         if self.law == "hdi_longitudinal":
             surfaces = self._longitudinal_surfaces(odometry, air, command, command_stale)
-        elif self.law == "hdi":
+        elif self.law in THREE_AXIS_LAWS:
             self.prepare(stamp_ns, odometry, air)
             x1, point, terms = self._prepared[1]
             surfaces, diag = self.controller.compute(
-                x1, point, self.attitude_command(command, command_stale), self.dt, terms=terms)
+                x1, point, self.attitude_command(command, command_stale), self.dt, terms=terms,
+                angular_accel=accel.angular_accel_body if self.law == "indi" else None)
             self.counts["saturated_steps"] += int(np.any(diag["saturated"]))
             self.counts["singular_steps"] += int(diag["fallback_used"])
             self._last_diag = diag
@@ -137,4 +144,8 @@ class ControllerLoop:
             raw = self._last_diag["surface_command_raw"]
             values.update({f"{name}.raw_command_deg": math.degrees(v)
                            for name, v in zip(SURFACE_NAMES, raw)})
+            if self.law == "indi":           # the moment model's error in surface units
+                values.update({f"indi_correction.{name}_deg": math.degrees(v) for name, v in
+                               zip(("delta_a", "delta_e", "delta_r"),
+                                   self._last_diag["incremental_correction"])})
         return values
