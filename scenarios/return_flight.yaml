@@ -152,6 +152,13 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
     time_constant_s: 3.0       # [s] first-order filter of that difference, (0, 1000]
     replan_change_mps: 2.0     # [m/s] 0..100: re-plan at once when the filtered difference has
                                #   moved this much since the plan (0 = only every replan_period_s)
+  polar_estimate:              # the guidance learns the lift and drag it really has (issue 15)
+    enabled: false             # true: the prediction's CL and CD are scaled by the filtered
+                               #   ratio of the accelerometers' lift and drag per mass to its
+                               #   model's at the same airspeed, alpha and altitude; false: the
+                               #   model's trimmed polar (plant.aero_database_dir, vehicle file)
+    time_constant_s: 10.0      # [s] first-order filter of both, (0, 1000]
+    min_dynamic_pressure_pa: 2000.0  # [Pa] samples below it are skipped (the release's low q)
   energy_reserve_m: 0.0        # [m] 0..10000: the plan arrives this high over the target (an
                                #   energy reserve against an unforeseen sink), burned off late;
                                #   0 = the thesis's plan to the terminal altitude

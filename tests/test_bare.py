@@ -1,8 +1,8 @@
 """The bare loop (wires_bringup.bare) flies the node graph's flight bit for bit: the same CDR
 bytes on every data topic of the bag, the same series for the summary and the same
 summary.json (wall-clock and message-bookkeeping fields aside), on a flight to the ground
-with GA re-plans, severe Dryden turbulence (light is zero at these altitudes) and an actuator
-rate limit that the servos hit; it imports no rclpy; a failing core ends the run with an
+with GA re-plans, severe Dryden turbulence (light is zero at these altitudes), an actuator
+rate limit that the servos hit and the guidance's wind and polar estimates; it imports no rclpy; a failing core ends the run with an
 error naming it."""
 import json
 import math
@@ -26,7 +26,9 @@ RATE_LIMIT_DPS = 40.0
 # re-planning at 0, 20 (and 40) s
 FLIGHT = ["simulation.duration_s=60", "simulation.terminal_altitude_m=14500",
           "environment.turbulence.enabled=true", "environment.turbulence.intensity=severe",
-          f"actuators.rate_limit_dps={RATE_LIMIT_DPS}"]
+          f"actuators.rate_limit_dps={RATE_LIMIT_DPS}",
+          # the guidance's estimates: wind from odometry and air data, polar from accel
+          "guidance.wind_estimate.enabled=true", "guidance.polar_estimate.enabled=true"]
 DATA_TOPICS = {t.name for k, t in TOPICS.items() if not k.startswith("diagnostics_")}
 # summary fields that are measured on the wall clock or count the engine's own messages
 ENGINE_FIELDS = ("wall_time_s", "real_time_factor", "guidance.replan_wall_s.median",

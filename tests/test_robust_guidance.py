@@ -8,13 +8,19 @@ robustness table, `./scripts/fly --engine bare --scenario scenarios/robust/<name
   reach);
 - updraft (10 m/s from 60 s): the guidance learns the updraft and plans to burn the energy;
 - downdraft_out_of_reach (10 m/s from 60 s): flagged out of reach within 20 s of the onset,
-  and the best-reach plan is flown.
+  and the nearest plan found is flown;
+- aero_error, cg_aft (truth vs model): the guidance learns the truth's lift and drag per mass
+  from the accelerometers (polar estimate), as the plant's own aerodynamics give them.
 """
+import math
+
+import numpy as np
 import pytest
 
 from wires_bringup.bare import run_bare
 from wires_bringup.fly import run_summary
 from wires_msgs.scenario import SCENARIO_DIR, load_scenario
+from wires_plant.configure import model_aero_database, model_vehicle, true_aero_database
 
 TOLERANCE = {"miss_m": 500.0, "heading_deg": 5.0}
 
@@ -24,7 +30,7 @@ def _fly(name, duration_s):
                              [f"simulation.duration_s={duration_s}"])
     result = run_bare(scenario)
     assert result.terminated_reason == "duration", result.terminated_reason
-    return scenario, run_summary(scenario, result), result.recording.diagnostics["guidance"]
+    return scenario, run_summary(scenario, result), result.recording
 
 
 def _plans(diagnostics):
@@ -38,8 +44,9 @@ def _bias_at(diagnostics, time_s):
 
 
 def test_downdraft_spends_the_reserve_and_stays_on_target():
-    scenario, summary, diagnostics = _fly("downdraft", 121.0)   # the periodic plan at 120 s
+    scenario, summary, recording = _fly("downdraft", 121.0)   # the periodic plan at 120 s
     onset = scenario.environment.gusts[0].start_s
+    diagnostics = recording.diagnostics["guidance"]
     plans = _plans(diagnostics)
     before = [v for t, v in plans.items() if t < onset]
     after = [v for t, v in plans.items() if t > onset]
@@ -54,8 +61,9 @@ def test_downdraft_spends_the_reserve_and_stays_on_target():
 
 
 def test_updraft_is_learned_and_the_plans_burn_its_energy():
-    scenario, summary, diagnostics = _fly("updraft", 81.0)      # the periodic plan at 80 s
+    scenario, summary, recording = _fly("updraft", 81.0)      # the periodic plan at 80 s
     onset = scenario.environment.gusts[0].start_s
+    diagnostics = recording.diagnostics["guidance"]
     assert _bias_at(diagnostics, 80.0)[2] == pytest.approx(-10.0, abs=0.2)
     after = [v for t, v in _plans(diagnostics).items() if t > onset]
     assert len(after) >= 3                              # early re-plans as the bias moved
@@ -64,12 +72,63 @@ def test_updraft_is_learned_and_the_plans_burn_its_energy():
     assert summary["guidance"]["best_reach_plans"] == 0
 
 
-def test_out_of_reach_is_flagged_within_20_s_and_the_best_reach_flown():
-    scenario, summary, diagnostics = _fly("downdraft_out_of_reach", 81.0)
+def test_out_of_reach_is_flagged_within_20_s_and_the_nearest_plan_flown():
+    """The plans after the flag are out of reach and land within 3 km (predicted): the
+    heading-free best-reach plan is flown only where it lands nearer by more than the reach
+    tolerance (planner.py), otherwise the heading-weighted plan, as here."""
+    scenario, summary, recording = _fly("downdraft_out_of_reach", 81.0)
     onset = scenario.environment.gusts[0].start_s
+    diagnostics = recording.diagnostics["guidance"]
     flagged = [t for t in summary["guidance"]["out_of_reach_times_s"] if t > onset]
     assert flagged and flagged[0] <= onset + 20.0, summary["guidance"]
-    assert summary["guidance"]["best_reach_plans"] >= 1
     last = _plans(diagnostics)[max(_plans(diagnostics))]
-    assert last["plan_status"] == "out_of_reach" and "best reach" in last["plan_message"]
+    assert last["plan_status"] == "out_of_reach", last["plan_message"]
     assert float(last["predicted_miss_m"]) < 3000.0
+
+
+def _window_means(recording, window, database):
+    """Mean alpha, Mach, elevator (elevon mean) and the database's coefficients there."""
+    air, surfaces = recording.series["air_data"], recording.series["surface_state"]
+    mask = (air.t >= window[0]) & (air.t <= window[1])
+    elevator = np.interp(air.t[mask], surfaces.t,
+                         0.5 * (surfaces["elevon_left"] + surfaces["elevon_right"]))
+    alpha, mach = float(np.mean(air["alpha"][mask])), float(np.mean(air["mach"][mask]))
+    return alpha, mach, float(np.mean(elevator)), database.coefficients(alpha, mach)
+
+
+def _learned_scale(recording, time_s):
+    values = next(v for t, v in recording.diagnostics["guidance"] if t >= time_s)
+    return float(values["polar_scale_lift"]), float(values["polar_scale_drag"])
+
+
+def test_aero_error_learns_the_truths_drag():
+    """CD 10 % high, Cm_de 15 % low (the elevator at its stop at alpha 20 deg): the learned drag
+    scale is the truth's drag at the flown alpha, Mach and elevator (CD + CD_de |de| of the
+    true database, (A-47-b)) over the model's trimmed drag there, to 1 % (the filter's lag and
+    the window's spread); the plans then reach the target."""
+    scenario, summary, recording = _fly("aero_error", 61.0)
+    alpha, mach, elevator, truth = _window_means(recording, (45.0, 60.0),
+                                                 true_aero_database(scenario))
+    expected = (truth.CD + truth.CD_de * abs(elevator)) / model_aero_database(
+        scenario).trimmed_lift_drag(alpha, mach)[1]
+    assert expected == pytest.approx(1.11, abs=0.03)
+    assert _learned_scale(recording, 60.0)[1] == pytest.approx(expected, rel=0.01)
+    assert summary["guidance"]["polar_scale"]["drag"] == pytest.approx(expected, rel=0.01)
+
+
+def test_cg_aft_learns_the_trim_lift_of_the_aft_cg():
+    """CG 3 cm aft: the real vehicle trims alpha 20 deg with the elevator moved by about
+    -(dx / cbar) C_N / Cm_de (A-49), and that elevator's lift CL_de de moves the trimmed CL: the
+    learned lift scale is the truth's CL + CL_de de at the flown alpha, Mach and elevator
+    ((A-47-a)) over the model's trimmed CL there, to 1 %."""
+    scenario, summary, recording = _fly("cg_aft", 61.0)
+    alpha, mach, elevator, model = _window_means(recording, (45.0, 60.0),
+                                                 model_aero_database(scenario))
+    trim = -model.Cm / model.Cm_de
+    c_n = (model.CL + model.CL_de * trim) * math.cos(alpha) + model.CD * math.sin(alpha)
+    shift = -(scenario.truth.cg_offset_m.dx / model_vehicle(scenario).mean_chord_m) * c_n / model.Cm_de
+    assert elevator - trim == pytest.approx(shift, rel=0.15)              # (A-49)
+    expected = (model.CL + model.CL_de * elevator) / model_aero_database(
+        scenario).trimmed_lift_drag(alpha, mach)[0]
+    assert expected > 1.02                                   # less nose-down trim, more lift
+    assert _learned_scale(recording, 60.0)[0] == pytest.approx(expected, rel=0.01)

@@ -1,7 +1,8 @@
 # Issue 15 robustness: the real vehicle's aerodynamics differ from the model the flight software
 # flies (truth vs model): elevator power -15 %, aileron power -15 %, drag +10 %.
 # The controller keeps the model; INDI replaces its moment model by the measured angular
-# acceleration. The miss is the guidance's: it predicts with the model's trimmed polar.
+# acceleration. The guidance learns the truth's lift and drag per mass from the accelerometers
+# (polar estimate) and predicts with its model's trimmed polar scaled by them.
 extends: ../return_flight.yaml
 
 truth:
@@ -12,3 +13,6 @@ truth:
 
 control:
   law: indi
+
+guidance:
+  polar_estimate: {enabled: true}   # the guidance learns the lift and drag the truth has

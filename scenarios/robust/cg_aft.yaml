@@ -8,3 +8,6 @@ truth:
 
 control:
   law: indi
+
+guidance:
+  polar_estimate: {enabled: true}   # the guidance learns the lift and drag the truth has

@@ -144,7 +144,7 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
                     plan = guidance.replan(stamp, state)
                     if plan is not None:
                         recorder.plan(PlanData(stamp, *guidance.plan_path(plan)))
-                command = NamedValues(stamp, guidance.command(stamp, odometry, air))
+                command = NamedValues(stamp, guidance.command(stamp, odometry, air, held["accel"]))
             except Exception as error:
                 raise _Stop(f"error: guidance: {error!r}") from None
             recorder.send("attitude_command", command)

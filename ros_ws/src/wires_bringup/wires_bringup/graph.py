@@ -39,6 +39,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 from wires_control.controller_loop import ACCEL_LAWS
+from wires_guidance.guidance_loop import reads_accel as guidance_reads_accel
 from wires_msgs.contract import TOPICS, decode_diagnostics, qos_profile
 from wires_msgs.node_base import WiresNode
 from wires_msgs.scenario import Scenario, load_scenario
@@ -53,7 +54,7 @@ WIRING = {
     "plant": (("clock", "odometry", "navsat", "accel", "air_data", "wind"), ("surface_state",)),
     "actuators": (("surface_state",), ("surface_command",)),
     "controller": (("surface_command",), ("odometry", "air_data", "accel", "attitude_command")),
-    "guidance": (("attitude_command", "plan"), ("odometry", "navsat", "air_data", "wind")),
+    "guidance": (("attitude_command", "plan"), ("odometry", "navsat", "air_data", "wind", "accel")),
     "recorder": ((), _DATA_TOPICS),
 }
 EXECUTABLES = {"plant": ("wires_plant", "plant_node"),
@@ -169,12 +170,15 @@ def _topic_counts(nodes, wires, extra_subscribers=()) -> dict:
 
 def wiring(scenario, in_process: bool) -> dict:
     """WIRING of a run: the controller reads accel with laws `sas` and `indi` only
-    (ControllerLoop.reads_accel); in one process the recorder takes every message from its
+    (ControllerLoop.reads_accel), the guidance with its polar estimate only
+    (guidance_loop.reads_accel); in one process the recorder takes every message from its
     publisher (WiresNode.tap) and subscribes to nothing."""
     result = dict(WIRING)
-    if scenario.control.law not in ACCEL_LAWS:
-        publishes, subscribes = WIRING["controller"]
-        result["controller"] = (publishes, tuple(k for k in subscribes if k != "accel"))
+    for node, reads in (("controller", scenario.control.law in ACCEL_LAWS),
+                        ("guidance", guidance_reads_accel(scenario))):
+        if not reads:
+            publishes, subscribes = WIRING[node]
+            result[node] = (publishes, tuple(k for k in subscribes if k != "accel"))
     if in_process:
         result["recorder"] = ((), ())
     return result

@@ -103,7 +103,8 @@ def terminal_errors(recording, goal: FlightGoal):
 
 def guidance_figures(recording):
     """Re-plan count and re-plan wall times from the guidance diagnostics; the plans flagged
-    out of reach (count and start times) and the best-reach plans, as the node last counted."""
+    out of reach (count and start times), the best-reach plans and the learned polar scale, as
+    the node last counted."""
     entries = recording.diagnostics.get("guidance", [])
     walls = {}                                  # plan start time -> its wall time
     counts = {}
@@ -119,7 +120,10 @@ def guidance_figures(recording):
                               "max": float(np.max(times)) if times.size else None},
             "out_of_reach_plans": int(counts["out_of_reach_plans"]) if counts else None,
             "out_of_reach_times_s": [float(v) for v in flagged.split(",") if v],
-            "best_reach_plans": int(counts["best_reach_plans"]) if counts else None}
+            "best_reach_plans": int(counts["best_reach_plans"]) if counts else None,
+            "polar_scale": ({"lift": float(counts["polar_scale_lift"]),
+                             "drag": float(counts["polar_scale_drag"])}
+                            if "polar_scale_lift" in counts else None)}
 
 
 TERMINATION = {"terminal_altitude": "ground", "duration": "timeout"}

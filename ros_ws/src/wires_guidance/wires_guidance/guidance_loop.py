@@ -5,7 +5,7 @@ command filter.
     loop = GuidanceLoop(scenario)
     if loop.replan_due(stamp_ns):
         plan = loop.replan(stamp_ns, loop.glide_state(odometry, navsat, wind_ned))
-    alpha, beta, bank = loop.command(stamp_ns, odometry, air)
+    alpha, beta, bank = loop.command(stamp_ns, odometry, air, accel)
 
 `odometry` is a wires_msgs.contract.OdometryData, `navsat` a NavSatData, `wind_ned` the wind
 [m/s] NED, `air` the air-data values in contract order (AIR_DATA_NAMES). Law `ga` re-plans every
@@ -24,8 +24,10 @@ velocity, at the loop rate, as an INS and an air-data system measure it), and th
 the forecast profile plus its filtered bias (vertical included) and come early when the bias
 moves (Planner.due); the bias a re-plan takes is that of the step before (10 ms old). The
 re-plan's initial state keeps the wind topic's sample for the air-relative velocity (a sensed
-value at its own rate: on the 20 s re-plan grid it is the sample of that step). The
-diagnostics count the plans flagged out of reach (predicted miss above
+value at its own rate: on the 20 s re-plan grid it is the sample of that step).
+guidance.polar_estimate.enabled: `command` also feeds the accel topic's specific force to the
+polar estimator (wires_guidance.polar_estimate; `reads_accel`), and the re-plans fly the
+model's trimmed CL and CD times its (lift, drag) scale. The diagnostics count the plans flagged out of reach (predicted miss above
 guidance.reach_tolerance_m) and list their start times, and count the best-reach plans.
 """
 import math
@@ -36,13 +38,20 @@ import numpy as np
 from wires_guidance.command_filter import CommandFilter
 from wires_guidance.configure import guidance_config, point_mass_model
 from wires_guidance.planner import Planner
+from wires_guidance.polar_estimate import PolarEstimator
 from wires_guidance.point_mass import GlideState
 from wires_guidance.wind_estimate import WindEstimator
 from wires_msgs.timebase import seconds_to_ns, step_ns
 from wires_plant.frames import quat_to_euler, roll_for_velocity_bank
 
 # air-data value indices (contract AIR_DATA_NAMES)
-AIRSPEED, ALPHA, BETA, ALTITUDE, FLIGHT_PATH = 0, 1, 2, 6, 7
+AIRSPEED, ALPHA, BETA, DYNAMIC_PRESSURE, ALTITUDE, FLIGHT_PATH = 0, 1, 2, 4, 6, 7
+
+
+def reads_accel(scenario) -> bool:
+    """The guidance of `scenario` reads the accel topic: law ga with the polar estimate."""
+    g = scenario.guidance
+    return g.law == "ga" and g.polar_estimate.enabled
 
 
 class GuidanceLoop:
@@ -56,12 +65,16 @@ class GuidanceLoop:
         self.schedule = self.config.alpha_schedule
         self.hold_bank = math.radians(g.hold_bank_deg)
         self.planner = None
-        self.estimator = None
+        self.estimator = self.polar_estimator = None
         if g.law == "ga":
             self.planner = Planner(self.config, model=point_mass_model(scenario))
             if self.config.wind_estimation:
                 self.estimator = WindEstimator(self.planner.model.steady_wind_ned,
                                                self.config.wind_time_constant_s)
+            if self.config.polar_estimation:
+                self.polar_estimator = PolarEstimator(
+                    self.planner.model, self.config.polar_time_constant_s,
+                    self.config.polar_min_dynamic_pressure_pa)
         self.filter = CommandFilter(self.config.filter_time_constant_s)
         self.plan = None
         self.replans = 0
@@ -74,6 +87,17 @@ class GuidanceLoop:
     def wind_bias_ned(self):
         """The estimated wind bias NED [m/s] (None without the estimator)."""
         return None if self.estimator is None else self.estimator.bias_ned
+
+    @property
+    def reads_accel(self) -> bool:
+        """The loop reads the accel topic (the polar estimate's specific force: reads_accel)."""
+        return self.polar_estimator is not None
+
+    @property
+    def polar_scale(self):
+        """The estimated (lift, drag) scale of the polar (None without the estimator or before
+        its first sample)."""
+        return None if self.polar_estimator is None else self.polar_estimator.scale
 
     def replan_due(self, stamp_ns: int) -> bool:
         return self.planner is not None and self.planner.due(stamp_ns * 1e-9, self.wind_bias_ned)
@@ -90,7 +114,7 @@ class GuidanceLoop:
         the planner refuses (the previous plan is kept, `replan_error` says why)."""
         t = stamp_ns * 1e-9
         try:
-            plan = self.planner.replan(state, t, self.wind_bias_ned)
+            plan = self.planner.replan(state, t, self.wind_bias_ned, self.polar_scale)
         except ValueError as error:                        # keep flying the previous plan
             self.replan_error = str(error)
             return None
@@ -111,17 +135,30 @@ class GuidanceLoop:
         except ValueError:
             pass
 
+    def _estimate_polar(self, stamp_ns, accel, air):
+        """Feed the polar estimator this step's specific force and air data (a rejected sample
+        keeps the estimate)."""
+        try:
+            self.polar_estimator.update(stamp_ns * 1e-9, accel.specific_force_body, air[AIRSPEED],
+                                        air[ALPHA], air[BETA], air[ALTITUDE],
+                                        air[DYNAMIC_PRESSURE])
+        except ValueError:
+            pass
+
     @staticmethod
     def plan_path(plan) -> tuple:
         """(pose stamps [ns], map_ned positions (N, 3)) of a plan's predicted glide."""
         times_s, positions = plan.predicted_path
         return np.array([seconds_to_ns(x) for x in times_s]), positions
 
-    def command(self, stamp_ns: int, odometry, air) -> tuple:
+    def command(self, stamp_ns: int, odometry, air, accel=None) -> tuple:
         """The filtered attitude command (alpha, beta, roll) [rad] of step `stamp_ns`: the
-        filter's output y_k, which then holds this step's command u_k (ZOH)."""
+        filter's output y_k, which then holds this step's command u_k (ZOH). `accel` (an
+        AccelData) is read when `reads_accel`."""
         if self.estimator is not None:
             self._estimate_wind(stamp_ns, odometry, air)
+        if self.polar_estimator is not None and accel is not None:
+            self._estimate_polar(stamp_ns, accel, air)
         altitude, flight_path = air[ALTITUDE], air[FLIGHT_PATH]
         with self._lock:
             plan = self.plan
@@ -149,6 +186,8 @@ class GuidanceLoop:
                   "best_reach_plans": best_reach}
         if self.estimator is not None:
             values["wind_bias_ned_mps"] = ",".join(f"{v:.3f}" for v in self.estimator.bias_ned)
+        if self.polar_scale is not None:
+            values["polar_scale_lift"], values["polar_scale_drag"] = self.polar_scale
         if self.planner is not None:
             values["kernel_warm_up_s"] = self.planner.warm_up_s
         if self.replan_error:

@@ -1,5 +1,5 @@
 """Guidance node: the ROS shell of wires_guidance.guidance_loop.GuidanceLoop (odometry, navsat,
-air data and wind -> attitude command through the GA planner and the command filter); publishes
+air data, wind and, for the polar estimate, accel -> attitude command through the GA planner and the command filter); publishes
 the plan as nav_msgs/Path and diagnostics (fitness terms, predicted miss, replan wall time).
 
 Lockstep (docs/DESIGN.md section 4): answers the inputs stamped t_k (navsat and wind: their
@@ -33,7 +33,9 @@ class GuidanceNode(WiresNode):
         self.publisher("attitude_command")
         self.publisher("plan")
         stale_after_s = self.scenario.simulation.stale_after_s
-        for key in INPUTS:                  # a sampled input is stale after two missed samples
+        # accel only for the polar estimate (GuidanceLoop.reads_accel)
+        self.input_keys = INPUTS + (("accel",) if self.loop.reads_accel else ())
+        for key in self.input_keys:         # a sampled input is stale after two missed samples
             stale_s = max(stale_after_s, 2.0 * self._sample_every.get(key, 0) * self.dt)
             self.subscribe(key, DECODERS[key], self._on_input, stale_after_s=stale_s,
                            on_duplicate=self.resend_answer)
@@ -42,7 +44,7 @@ class GuidanceNode(WiresNode):
         """Inputs not yet held for the step stamped stamp_ns: the sample of that stamp (sampled
         topics: the latest sample at or before it, or a newer one)."""
         missing = []
-        for key in INPUTS:
+        for key in self.input_keys:
             held = self.inputs[key].stamp_ns
             every = self._sample_every.get(key)
             if every is None:
@@ -63,7 +65,7 @@ class GuidanceNode(WiresNode):
         if self.lockstep:
             if self.waiting_for(now):
                 return
-        elif value is not odometry.value or any(self.inputs[k].value is None for k in INPUTS):
+        elif value is not odometry.value or any(self.inputs[k].value is None for k in self.input_keys):
             return
         self._answer(now)
 
@@ -94,8 +96,10 @@ class GuidanceNode(WiresNode):
 
     def _answer(self, stamp_ns):
         self._plan_if_due(stamp_ns)
+        accel = self.inputs.get("accel")
         command = self.loop.command(stamp_ns, self.inputs["odometry"].value,
-                                    self.inputs["air_data"].value.position)
+                                    self.inputs["air_data"].value.position,
+                                    None if accel is None else accel.value)
         msg = encode_named_values("attitude_command", stamp_ns, command)
         self.answer("attitude_command", stamp_ns, msg)
         self.advance(stamp_ns)

@@ -95,6 +95,9 @@ class GuidanceConfig:
     wind_estimation: bool = False        # the node learns the wind (wind_estimate.py)
     wind_time_constant_s: float = 3.0    # its filter's time constant
     replan_bias_change_mps: float = 2.0  # re-plan at once when the bias moved this much (0: never)
+    polar_estimation: bool = False       # the node learns its lift and drag (polar_estimate.py)
+    polar_time_constant_s: float = 10.0  # its filter's time constant
+    polar_min_dynamic_pressure_pa: float = 2000.0   # samples below it are skipped
     energy_reserve_m: float = 0.0        # arrival height over the target (0: none)
     reserve_release_altitude_m: float = 10000.0  # below it the reserve shrinks ...
     reserve_spent_altitude_m: float = 3000.0     # ... to 0 at this altitude
@@ -119,6 +122,8 @@ class GuidanceConfig:
             "reach_tolerance_m": (0.0, big, True), "heading_tolerance_rad": (0.0, math.pi, True),
             "ned_origin_altitude_m": (-1000.0, 86000.0),
             "wind_time_constant_s": (0.0, 1000.0, True), "replan_bias_change_mps": (0.0, 100.0),
+            "polar_time_constant_s": (0.0, 1000.0, True),
+            "polar_min_dynamic_pressure_pa": (0.0, 1e6),
             "energy_reserve_m": (0.0, 10000.0),
             "reserve_release_altitude_m": (-1000.0, 86000.0),
             "reserve_spent_altitude_m": (-1000.0, 86000.0),
@@ -138,7 +143,8 @@ class GuidanceConfig:
                 self.terminal_altitude_m <= self.reserve_spent_altitude_m < self.reserve_release_altitude_m):
             raise ValueError("the energy reserve needs terminal_altitude_m <= "
                              "reserve_spent_altitude_m < reserve_release_altitude_m")
-        for name in ("wind_shear", "azimuth_in_degrees", "wind_estimation", "best_reach"):
+        for name in ("wind_shear", "azimuth_in_degrees", "wind_estimation", "polar_estimation",
+                     "best_reach"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false")
 
@@ -210,6 +216,7 @@ class Plan:
     reserve_m: float = 0.0      # the plan arrives this high over the target (energy reserve)
     best_reach: bool = False    # flown without the heading term: no plan reached with it
     wind_bias_ned: np.ndarray = None   # constant wind added to the profile in the prediction
+    polar_scale: tuple = None          # (lift, drag) multipliers of the prediction's polar
 
     def _relative(self, t):
         tau = float(t) - self.start_time_s
@@ -318,9 +325,10 @@ class Planner:
         noise = self.rng.normal(0.0, c.warm_start_spread, (count - 1, shifted.size)) * (upper - lower)
         return np.clip(np.vstack([shifted, shifted + noise]), lower, upper)
 
-    def replan(self, state, t, wind_bias_ned=None):
+    def replan(self, state, t, wind_bias_ned=None, polar_scale=None):
         """New Plan from GlideState `state` at simulation time t [s] with the prediction's wind
-        the model's profile plus `wind_bias_ned` (NED [m/s], None: none); kept as `self.plan`."""
+        the model's profile plus `wind_bias_ned` (NED [m/s], None: none) and its trimmed CL, CD
+        times `polar_scale` = (lift, drag) (None: the model's); kept as `self.plan`."""
         if not isinstance(state, GlideState):
             raise ValueError("state must be a GlideState")
         t = _check("t", t, -1.0e9, 1.0e9)
@@ -328,7 +336,7 @@ class Planner:
         clock = time.perf_counter()
         if state.altitude_m <= c.terminal_altitude_m:
             return self._keep_plan("altitude at or below the terminal altitude: plan kept")
-        model = self.model.with_wind_bias(wind_bias_ned)
+        model = self.model.with_wind_bias(wind_bias_ned).with_polar_scale(polar_scale)
         seeds = self._seeds(t)
         reserve = self.reserve_at(state.altitude_m)
         if reserve >= state.altitude_m - c.terminal_altitude_m:
@@ -411,7 +419,7 @@ class Planner:
             north_m=states[:, NORTH], east_m=states[:, EAST], altitude_m=states[:, H],
             heading_rad=states[:, CHI],
             ned_origin_altitude_m=c.ned_origin_altitude_m, best_history=evolution.best_history,
-            reserve_m=reserve, wind_bias_ned=model.wind_bias_ned)
+            reserve_m=reserve, wind_bias_ned=model.wind_bias_ned, polar_scale=model.polar_scale)
 
     def _keep_plan(self, message):
         if self.plan is None:

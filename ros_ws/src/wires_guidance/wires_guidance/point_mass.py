@@ -10,6 +10,8 @@ shear changes the airspeed): omitted by the thesis, switchable here. A constant 
 (`with_wind_bias`: the guidance's estimate of the truth minus its profile, vertical included)
 adds to the kinematics only: north_dot += b_n, east_dot += b_e, h_dot = V sin(gamma) - b_d (a
 constant wind has no inertial term; the shear term takes the ground h_dot, dW/dt = dW/dh h_dot).
+A polar scale (`with_polar_scale`: the guidance's estimate of the truth's lift and drag per mass
+against its model's, polar_estimate.py) multiplies the trimmed CL and CD.
 
 The atmosphere (`wires_plant.atmosphere.us1976`), the CL/CD database
 (`wires_plant.aero_database.AeroDatabase.trimmed_lift_drag`, the trimmed polar), the wind callable and the altitude-only
@@ -148,13 +150,13 @@ class _ScheduledLiftDrag:
     needs no clipping (the database clamps Mach the same way).
     """
 
-    def __init__(self, aero, schedule):
+    def __init__(self, aero, schedule, polar):
         mach = aero.mach if aero.mach.size > 1 else np.array([0.0, 1.0])
         if mach[-1] >= 0.5 * _KEY_OFFSET:
             raise ValueError(f"aero database Mach breakpoints must stay below {0.5 * _KEY_OFFSET}")
         keys, values = [], []
         for band, alpha in enumerate((schedule.low_alpha_rad, schedule.high_alpha_rad)):
-            cl, cd = aero.trimmed_lift_drag(np.full(mach.size, alpha), mach)
+            cl, cd = polar(np.full(mach.size, alpha), mach)
             padded_mach = np.concatenate([[mach[0] - 1.0], mach, [0.5 * _KEY_OFFSET]])
             keys.append(padded_mach + band * _KEY_OFFSET)
             table = cl + 1j * cd
@@ -170,16 +172,16 @@ class _ScheduledLiftDrag:
 
 
 class _CommandedLiftDrag:
-    """CL, CD of the database at alpha = alpha_of(time, altitude)."""
+    """CL, CD of the model's polar at alpha = alpha_of(time, altitude)."""
 
     switch_altitude_m = None
 
-    def __init__(self, aero, alpha_of):
-        self.aero, self.alpha_of = aero, alpha_of
+    def __init__(self, polar, alpha_of):
+        self.polar, self.alpha_of = polar, alpha_of
 
     def __call__(self, time_s, altitude_m, mach, band=None):
         """CL + i CD."""
-        cl, cd = self.aero.trimmed_lift_drag(self.alpha_of(time_s, altitude_m), mach)
+        cl, cd = self.polar(self.alpha_of(time_s, altitude_m), mach)
         return cl + 1j * cd
 
 
@@ -241,6 +243,7 @@ class PointMassModel:
             columns[:, kernels.SHEAR_E] = self._shear_table.imag
         self._altitude_rows = columns
         self.wind_bias_ned = None
+        self.polar_scale = None      # (lift, drag) multipliers of the trimmed polar; None: 1, 1
 
     def with_wind_bias(self, bias_ned):
         """A copy of the model (tables shared) whose wind is the profile plus the constant wind
@@ -255,6 +258,37 @@ class PointMassModel:
                 model.wind_bias_ned = bias
         return model
 
+    def with_polar_scale(self, polar_scale):
+        """A copy of the model whose trimmed CL and CD are multiplied by polar_scale = (lift,
+        drag) (its own CL/CD tables; atmosphere and wind tables shared); None or (1, 1): this
+        model's polar."""
+        if polar_scale is None:
+            return self
+        lift, drag = (_finite("polar scale", v) for v in polar_scale)
+        if not (lift > 0.0 and drag > 0.0):
+            raise ValueError(f"polar scale must be > 0, got {polar_scale}")
+        if (lift, drag) == (1.0, 1.0):
+            return self
+        model = copy.copy(self)
+        model.polar_scale = (lift, drag)
+        model._schedules, model._kernel_tables = {}, {}
+        return model
+
+    def trimmed_lift_drag(self, alpha_rad, mach):
+        """(CL, CD) the prediction flies: the database's trimmed polar, times the polar scale."""
+        cl, cd = self.aero.trimmed_lift_drag(alpha_rad, mach)
+        if self.polar_scale is None:
+            return cl, cd
+        return cl * self.polar_scale[0], cd * self.polar_scale[1]
+
+    def lift_drag_per_mass(self, airspeed_mps, alpha_rad, altitude_m):
+        """(L/m, D/m) [m/s^2] of the prediction at one flight condition (trimmed polar at alpha,
+        Mach from the model's atmosphere): what a measured specific force is compared with."""
+        air = np.interp(float(altitude_m), self.altitude_grid, self._air_table)
+        cl, cd = self.trimmed_lift_drag(float(alpha_rad), airspeed_mps * air.imag)
+        dynamic = air.real * airspeed_mps * airspeed_mps       # q S / m
+        return cl * dynamic, cd * dynamic
+
     def steady_wind_ned(self, altitude_m):
         """The prediction's profile wind (north, east, 0) [m/s] at altitude_m (smoothed table),
         without the bias: what a measured wind is compared with."""
@@ -268,10 +302,10 @@ class PointMassModel:
         alpha_of(time_s, altitude_m) -> alpha [rad] (database called at every evaluation)."""
         if isinstance(alpha, AlphaSchedule):
             if alpha not in self._schedules:
-                self._schedules[alpha] = _ScheduledLiftDrag(self.aero, alpha)
+                self._schedules[alpha] = _ScheduledLiftDrag(self.aero, alpha, self.trimmed_lift_drag)
             return self._schedules[alpha]
         if callable(alpha):
-            return _CommandedLiftDrag(self.aero, alpha)
+            return _CommandedLiftDrag(self.trimmed_lift_drag, alpha)
         raise ValueError("alpha must be an AlphaSchedule or a callable (time_s, altitude_m) -> rad")
 
     def derivative(self, time_s, y, cos_bank, sin_bank, lift_drag, band=None):
@@ -404,7 +438,7 @@ class PointMassModel:
             mach = np.array(self.aero.mach if self.aero.mach.size > 1 else [0.0, 1.0], dtype=float)
             lift, drag = np.empty((2, mach.size)), np.empty((2, mach.size))
             for band, alpha in enumerate((schedule.low_alpha_rad, schedule.high_alpha_rad)):
-                lift[band], drag[band] = self.aero.trimmed_lift_drag(np.full(mach.size, alpha), mach)
+                lift[band], drag[band] = self.trimmed_lift_drag(np.full(mach.size, alpha), mach)
             cell = 0.5 * np.diff(mach).min()
             starts = mach[0] + cell * np.arange(int(math.ceil((mach[-1] - mach[0]) / cell)) + 1)
             index = np.clip(np.searchsorted(mach, starts, side="right") - 1, 0, mach.size - 2)

@@ -287,6 +287,11 @@ SCHEMA = {
             "time_constant_s": _positive("s", 1000.0),
             "replan_change_mps": Number("m/s", 0.0, 100.0),
         },
+        "polar_estimate": {
+            "enabled": Flag(),
+            "time_constant_s": _positive("s", 1000.0),
+            "min_dynamic_pressure_pa": Number("Pa", 0.0, 1e6),
+        },
         "energy_reserve_m": Number("m", 0.0, 10_000.0),
         "reserve_release_altitude_m": Number("m", -1000.0, 86_000.0),
         "reserve_spent_altitude_m": Number("m", -1000.0, 86_000.0),

@@ -1,0 +1,84 @@
+"""The polar estimate (issue 15): lift and drag per mass from the specific force, the filtered
+ratio to the model's, and the prediction flying the scaled polar."""
+import math
+
+import numpy as np
+import pytest
+
+from wires_guidance.point_mass import AlphaSchedule, GlideState, PointMassModel
+from wires_guidance.polar_estimate import SCALE_LIMITS, PolarEstimator, lift_drag_per_mass
+from wires_plant.frames import dcm_body_to_wind
+
+MODEL = PointMassModel()
+TRUTH_SCALE = (0.95, 1.10)
+TRUTH = MODEL.with_polar_scale(TRUTH_SCALE)
+
+
+def specific_force_body(lift_m, drag_m, alpha, beta):
+    """The body specific force of a lift and a drag per mass (no side force)."""
+    return dcm_body_to_wind(alpha, beta).T @ np.array([-drag_m, 0.0, -lift_m])
+
+
+def test_lift_and_drag_per_mass_from_the_specific_force():
+    """Level flight at alpha 12 deg, beta 2 deg: L/m and D/m come back to rounding."""
+    alpha, beta = math.radians(12.0), math.radians(2.0)
+    lift, drag = lift_drag_per_mass(specific_force_body(9.5, 1.7, alpha, beta), alpha, beta)
+    assert (lift, drag) == pytest.approx((9.5, 1.7), abs=1e-12)
+    # body axes at alpha = beta = 0: drag along -x, lift along -z
+    assert lift_drag_per_mass([-2.0, 0.0, -9.0], 0.0, 0.0) == pytest.approx((9.0, 2.0))
+
+
+def test_estimate_converges_to_the_truths_scale_along_a_glide():
+    """Samples of a truth flying the model's polar times (0.95, 1.10), over a descent through
+    Mach and alpha: the filtered ratio is the truth's scale to 1e-9 (the ratio of the means
+    of two proportional series)."""
+    estimator = PolarEstimator(MODEL, time_constant_s=10.0, min_dynamic_pressure_pa=2000.0)
+    for k, t in enumerate(np.arange(0.0, 60.0, 0.01)):
+        altitude, airspeed = 15000.0 - 100.0 * t, 180.0 + 0.5 * t
+        alpha = math.radians(20.0 if t < 30.0 else 12.0)
+        lift, drag = TRUTH.lift_drag_per_mass(airspeed, alpha, altitude)
+        scale = estimator.update(t, specific_force_body(lift, drag, alpha, 0.0), airspeed,
+                                 alpha, 0.0, altitude, dynamic_pressure_pa=5000.0)
+    assert scale == pytest.approx(TRUTH_SCALE, rel=1e-9)
+
+
+def test_low_dynamic_pressure_skipped_bad_samples_rejected_and_the_estimate_kept():
+    estimator = PolarEstimator(MODEL)
+    alpha = math.radians(20.0)
+    assert estimator.update(0.0, [0.0, 0.0, -5.0], 80.0, alpha, 0.0, 20000.0, 100.0) is None
+    lift, drag = TRUTH.lift_drag_per_mass(150.0, alpha, 15000.0)
+    force = specific_force_body(lift, drag, alpha, 0.0)
+    kept = estimator.update(1.0, force, 150.0, alpha, 0.0, 15000.0, 3000.0)
+    assert kept == pytest.approx(TRUTH_SCALE)
+    with pytest.raises(ValueError, match="after"):
+        estimator.update(1.0, force, 150.0, alpha, 0.0, 15000.0, 3000.0)
+    with pytest.raises(ValueError, match="not finite"):
+        estimator.update(2.0, [math.nan, 0.0, -9.0], 150.0, alpha, 0.0, 15000.0, 3000.0)
+    assert estimator.scale == kept
+    # a failed accelerometer reading 10 g of lift: the scale is held within SCALE_LIMITS
+    estimator.update(3.0, [0.0, 0.0, -98.0], 150.0, alpha, 0.0, 15000.0, 3000.0)
+    estimator.update(100.0, [0.0, 0.0, -98.0], 150.0, alpha, 0.0, 15000.0, 3000.0)
+    assert estimator.scale[0] == SCALE_LIMITS[1]
+    with pytest.raises(ValueError, match="time_constant_s"):
+        PolarEstimator(MODEL, time_constant_s=0.0)
+
+
+def test_scaled_polar_in_both_integrators_and_a_shorter_glide_with_more_drag():
+    """with_polar_scale((1, 1)) is the model itself; the compiled GA path and the numpy path
+    fly the scaled polar alike (to 1e-6 m), and 10 % more drag shortens the straight glide."""
+    assert MODEL.with_polar_scale((1.0, 1.0)) is MODEL and MODEL.with_polar_scale(None) is MODEL
+    with pytest.raises(ValueError, match="polar scale"):
+        MODEL.with_polar_scale((0.0, 1.0))
+    start = GlideState(0.0, 0.0, 15000.0, 200.0, math.radians(-5.0), 0.0)
+    schedule = AlphaSchedule()
+
+    def glide(model):
+        numpy_path = model.predict(start, lambda t: np.zeros((np.shape(t)[0], 1)), schedule, 1.0)
+        return float(numpy_path.landing_state[4, 0])
+
+    nominal, draggy = glide(MODEL), glide(MODEL.with_polar_scale((1.0, 1.1)))
+    assert draggy < nominal - 1000.0
+    from wires_guidance.genetic import BankSeries
+    series = BankSeries(math.radians(60.0), 0.002, 0.015, 3)
+    compiled = TRUTH.predict_series(start, np.zeros((1, series.n_genes)), series, schedule, 1.0)
+    assert float(compiled.landing_state[4, 0]) == pytest.approx(glide(TRUTH), abs=1e-6)

@@ -1,0 +1,76 @@
+"""The lift and drag the vehicle really has, learned in flight from its accelerometers (issue 15).
+
+The accelerometers measure the specific force f = F_aero / m of the truth (no thrust). In wind
+axes (W_B R of (A-13)) its components are the truth's lift and drag per mass:
+  D/m = -f_xw,  L/m = -f_zw.
+The prediction's own L/m, D/m at the same airspeed, alpha and altitude (the model's trimmed
+polar, atmosphere and mass: point_mass.PointMassModel.lift_drag_per_mass) are filtered
+alongside, and the polar scale is the ratio of the filtered values:
+  k_L = <L/m>_measured / <L/m>_model,  k_D = <D/m>_measured / <D/m>_model,
+which the prediction multiplies its CL and CD by (with_polar_scale). The ratio of the means (not
+the mean of the ratios) weighs each sample by its force, so the low-q samples of the release
+count little. It takes up what a model error moves in the glide: CL and CD errors, the trim
+drag of a displaced CG or a weaker elevon, a mass error (per mass), a density error.
+"""
+import math
+
+import numpy as np
+
+from wires_guidance.command_filter import CommandFilter
+from wires_plant.frames import dcm_body_to_wind
+
+SCALE_LIMITS = (0.5, 2.0)      # the estimate is held within these (a failed sensor cannot
+                               # make the prediction fly a polar twice off)
+
+
+def lift_drag_per_mass(specific_force_body, alpha_rad, beta_rad) -> tuple:
+    """(L/m, D/m) [m/s^2] from a body specific force [m/s^2] (wind axes of (A-13))."""
+    wind = dcm_body_to_wind(alpha_rad, beta_rad) @ np.asarray(specific_force_body, dtype=float)
+    return -float(wind[2]), -float(wind[0])
+
+
+class PolarEstimator:
+    """Filtered measured and modelled lift and drag per mass, and their ratio (module docstring).
+
+    model: the guidance's PointMassModel; time_constant_s: the first-order filter's; samples
+    below min_dynamic_pressure_pa are skipped (the release's low q: forces near the noise of
+    the transient).
+    """
+
+    def __init__(self, model, time_constant_s=10.0, min_dynamic_pressure_pa=2000.0):
+        tau = float(time_constant_s)
+        if not (math.isfinite(tau) and tau > 0.0):
+            raise ValueError(f"time_constant_s must be finite and > 0, got {time_constant_s}")
+        self.model = model
+        self.min_dynamic_pressure_pa = float(min_dynamic_pressure_pa)
+        self.filter = CommandFilter(tau)        # (L meas, D meas, L model, D model)
+        self.time_s = None
+
+    @property
+    def scale(self):
+        """(k_L, k_D), held within SCALE_LIMITS; None before the first sample."""
+        if self.filter.state is None:
+            return None
+        lift, drag, lift_model, drag_model = self.filter.state
+        return tuple(float(np.clip(value / model, *SCALE_LIMITS))
+                     for value, model in ((lift, lift_model), (drag, drag_model)))
+
+    def update(self, time_s, specific_force_body, airspeed_mps, alpha_rad, beta_rad, altitude_m,
+               dynamic_pressure_pa):
+        """Take one accel + air-data sample (same stamp); returns the scale. A sample not after
+        the previous one, or a non-finite one, is rejected (ValueError) and the estimate kept."""
+        t = float(time_s)
+        if not math.isfinite(t) or (self.time_s is not None and t <= self.time_s):
+            raise ValueError(f"polar sample time {time_s} s must be finite and after {self.time_s} s")
+        if not dynamic_pressure_pa >= self.min_dynamic_pressure_pa:
+            return self.scale
+        sample = np.array(lift_drag_per_mass(specific_force_body, alpha_rad, beta_rad)
+                          + self.model.lift_drag_per_mass(airspeed_mps, alpha_rad, altitude_m))
+        if not (np.all(np.isfinite(sample)) and sample[2] > 0.0 and sample[3] > 0.0):
+            raise ValueError("polar sample is not finite (or the model's lift or drag is not > 0)")
+        if self.filter.state is None:
+            self.filter.reset(sample)
+        else:
+            self.filter.update(sample, t - self.time_s)
+        self.time_s = t
+        return self.scale
