@@ -1,9 +1,30 @@
 """Real-time glide planner of thesis appendix C: the GA re-plans the bank series from the current state.
 
-`Planner.replan(state, t)` runs the GA (genetic.py) on point-mass predictions (point_mass.py) from
-the current GlideState, warm-started from the previous plan; `Plan.command(t)` gives (alpha, bank)
-along the plan. A target out of reach yields the best-effort plan with `reachable = False` and a
-message, never an exception. The node calls `replan` when `due(t)` (every 20 s of glide).
+`Planner.replan(state, t, wind_bias_ned)` runs the GA (genetic.py) on point-mass predictions
+(point_mass.py) from the current GlideState, warm-started from the previous plan; `Plan.command(t)`
+gives (alpha, bank) along the plan. A target out of reach yields the best-effort plan with
+`reachable = False` and a message, never an exception. The node calls `replan` when `due(t)`
+(every 20 s of glide).
+
+Robust options (issue 15; all off by default, so the thesis's GA stays as it was):
+- wind bias: the prediction flies the modelled profile plus the estimated difference
+  (wind_estimate.WindEstimator, given by the caller), vertical component included; a bias
+  that has moved by more than replan_bias_change_mps since the plan makes it due at once, and
+  once more three filter time constants later, when the estimate has settled;
+- energy reserve (energy_reserve_m > 0): the plan arrives over the target reserve_at(h) above
+  the terminal altitude, the reserve held in full above reserve_release_altitude_m and released
+  linearly down to reserve_spent_altitude_m, so it is burned off late, by the re-plans near the
+  end (wider turns and S-turns of the bank series, as TAEM's S-turns and heading-alignment
+  cone do). An unforeseen sustained sink eats into the reserve instead of the reach; a plan
+  that cannot keep its reserve on target (heading within its tolerance, miss within
+  RESERVE_TOLERANCE of reach_tolerance_m) is re-planned with half of it, then without it (the
+  reserve is spent for that plan; the next one tries again, so a GA that missed once does not
+  cost the reserve);
+- best reach (best_reach): a plan out of reach is re-planned without the heading term
+  (w_azi = 0, the GA's own seeded stream); when that one misses too, the target is out of
+  reach whatever the heading, and it is flown if it lands nearer by more than
+  reach_tolerance_m (the heading is given up only for a gain that counts). Otherwise the
+  heading-weighted plan is kept: the thesis's trade of miss against heading.
 """
 import dataclasses
 import math
@@ -71,6 +92,16 @@ class GuidanceConfig:
     seed: int = 3
     kernel_threads: int = 1              # threads of the population glide (kernels.kernel_threads)
     azimuth_in_degrees: bool = True      # heading error of P_azi (C-3-d) in degrees (genetic.py)
+    wind_estimation: bool = False        # the node learns the wind (wind_estimate.py)
+    wind_time_constant_s: float = 3.0    # its filter's time constant
+    replan_bias_change_mps: float = 2.0  # re-plan at once when the bias moved this much (0: never)
+    polar_estimation: bool = False       # the node learns its lift and drag (polar_estimate.py)
+    polar_time_constant_s: float = 10.0  # its filter's time constant
+    polar_min_dynamic_pressure_pa: float = 2000.0   # samples below it are skipped
+    energy_reserve_m: float = 0.0        # arrival height over the target (0: none)
+    reserve_release_altitude_m: float = 10000.0  # below it the reserve shrinks ...
+    reserve_spent_altitude_m: float = 3000.0     # ... to 0 at this altitude
+    best_reach: bool = False             # re-plan an out-of-reach plan without the heading term
 
     def __post_init__(self):
         big = 1.0e7
@@ -90,6 +121,12 @@ class GuidanceConfig:
             "warm_start_spread": (0.0, 1.0), "bank_lag_s": (0.0, 10.0), "filter_time_constant_s": (0.0, 10.0),
             "reach_tolerance_m": (0.0, big, True), "heading_tolerance_rad": (0.0, math.pi, True),
             "ned_origin_altitude_m": (-1000.0, 86000.0),
+            "wind_time_constant_s": (0.0, 1000.0, True), "replan_bias_change_mps": (0.0, 100.0),
+            "polar_time_constant_s": (0.0, 1000.0, True),
+            "polar_min_dynamic_pressure_pa": (0.0, 1e6),
+            "energy_reserve_m": (0.0, 10000.0),
+            "reserve_release_altitude_m": (-1000.0, 86000.0),
+            "reserve_spent_altitude_m": (-1000.0, 86000.0),
         }
         for name, limits in checks.items():
             object.__setattr__(self, name, _check(name, getattr(self, name), *limits))
@@ -102,7 +139,12 @@ class GuidanceConfig:
             raise ValueError("omega_min_radps must be < omega_max_radps")
         if self.max_prediction_time_s <= self.prediction_step_s:
             raise ValueError("max_prediction_time_s must be > prediction_step_s")
-        for name in ("wind_shear", "azimuth_in_degrees"):
+        if self.energy_reserve_m > 0.0 and not (
+                self.terminal_altitude_m <= self.reserve_spent_altitude_m < self.reserve_release_altitude_m):
+            raise ValueError("the energy reserve needs terminal_altitude_m <= "
+                             "reserve_spent_altitude_m < reserve_release_altitude_m")
+        for name in ("wind_shear", "azimuth_in_degrees", "wind_estimation", "polar_estimation",
+                     "best_reach"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false")
 
@@ -171,6 +213,10 @@ class Plan:
     ned_origin_altitude_m: float = 0.0
     compute_time_s: float = 0.0
     best_history: np.ndarray = None
+    reserve_m: float = 0.0      # the plan arrives this high over the target (energy reserve)
+    best_reach: bool = False    # flown without the heading term: no plan reached with it
+    wind_bias_ned: np.ndarray = None   # constant wind added to the profile in the prediction
+    polar_scale: tuple = None          # (lift, drag) multipliers of the prediction's polar
 
     def _relative(self, t):
         tau = float(t) - self.start_time_s
@@ -204,6 +250,10 @@ class Plan:
         return self.times_s, np.column_stack([self.north_m, self.east_m, down])
 
 
+RESERVE_TOLERANCE = 0.2   # a plan keeps its reserve only within this share of reach_tolerance_m
+RESERVE_SHARES = (1.0, 0.5, 0.0)   # the reserve tried in turn: the whole, half, none
+
+
 class Planner:
     """GA planner; keeps the last plan for the warm start and the re-plan schedule."""
 
@@ -217,13 +267,34 @@ class Planner:
         self.series = self.config.bank_series
         self.schedule = self.config.alpha_schedule
         self.rng = np.random.default_rng(self.config.seed)
+        self.reach_rng = np.random.default_rng([self.config.seed, 1])   # best-reach GA's stream
         self.plan = None
-        # compile the kernels (or load them from the on-disk cache) now, not in the first re-plan
-        self.warm_up_s = self.model.warm_up(self.schedule)
+        self.periodic_due_s = None         # next periodic re-plan (early re-plans leave it)
+        self.settled_due_s = None          # re-plan once the wind estimate has settled
+        # compile the kernels (or load them from the on-disk cache) now, not in the first re-plan;
+        # on the re-plans' thread count, so that no idle pool thread is left spinning
+        with kernel_threads(self.config.kernel_threads):
+            self.warm_up_s = self.model.warm_up(self.schedule)
 
-    def due(self, t):
-        """True when no plan exists or replan_period_s has passed since the last plan's start."""
-        return self.plan is None or float(t) >= self.plan.start_time_s + self.config.replan_period_s - 1e-9
+    def due(self, t, wind_bias_ned=None):
+        """True when no plan exists, replan_period_s has passed since the last periodic plan, or
+        the wind bias has moved (bias_moved): an early re-plan, which leaves the periodic
+        schedule as it was and is followed by one more once the estimate has settled (three
+        filter time constants later)."""
+        t = float(t)
+        if self.plan is None or t >= self.periodic_due_s - 1e-9:
+            return True
+        if self.settled_due_s is not None and t >= self.settled_due_s - 1e-9:
+            return True
+        return self.bias_moved(wind_bias_ned)
+
+    def bias_moved(self, wind_bias_ned):
+        """True when replan_bias_change_mps > 0 and the bias differs from the last plan's by more."""
+        change = self.config.replan_bias_change_mps
+        if change <= 0.0 or wind_bias_ned is None or self.plan is None:
+            return False
+        planned = np.zeros(3) if self.plan.wind_bias_ned is None else self.plan.wind_bias_ned
+        return bool(np.linalg.norm(np.asarray(wind_bias_ned, dtype=float) - planned) > change)
 
     def predict(self, state, genes, record=False, step_s=None):
         """Point-mass prediction of the bank series `genes` (N, n_genes) from GlideState `state`."""
@@ -232,6 +303,16 @@ class Planner:
             state, genes, self.series, self.schedule, c.prediction_step_s if step_s is None else step_s,
             terminal_altitude_m=c.terminal_altitude_m, max_time_s=c.max_prediction_time_s,
             bank_lag_s=c.bank_lag_s, record=record)
+
+    def reserve_at(self, altitude_m):
+        """Energy reserve [m] of a plan made at altitude_m: energy_reserve_m at and above
+        reserve_release_altitude_m, 0 at and below reserve_spent_altitude_m, linear between."""
+        c = self.config
+        if c.energy_reserve_m <= 0.0:
+            return 0.0
+        share = (altitude_m - c.reserve_spent_altitude_m) / (
+            c.reserve_release_altitude_m - c.reserve_spent_altitude_m)
+        return c.energy_reserve_m * min(max(share, 0.0), 1.0)
 
     def _seeds(self, t):
         """Warm-start individuals: the previous plan shifted to t, then noisy copies of it."""
@@ -244,33 +325,69 @@ class Planner:
         noise = self.rng.normal(0.0, c.warm_start_spread, (count - 1, shifted.size)) * (upper - lower)
         return np.clip(np.vstack([shifted, shifted + noise]), lower, upper)
 
-    def replan(self, state, t):
-        """New Plan from GlideState `state` at simulation time t [s]; also kept as `self.plan`."""
+    def replan(self, state, t, wind_bias_ned=None, polar_scale=None):
+        """New Plan from GlideState `state` at simulation time t [s] with the prediction's wind
+        the model's profile plus `wind_bias_ned` (NED [m/s], None: none) and its trimmed CL, CD
+        times `polar_scale` = (lift, drag) (None: the model's); kept as `self.plan`."""
         if not isinstance(state, GlideState):
             raise ValueError("state must be a GlideState")
         t = _check("t", t, -1.0e9, 1.0e9)
         c = self.config
         clock = time.perf_counter()
-        target = c.target
         if state.altitude_m <= c.terminal_altitude_m:
             return self._keep_plan("altitude at or below the terminal altitude: plan kept")
+        model = self.model.with_wind_bias(wind_bias_ned).with_polar_scale(polar_scale)
+        seeds = self._seeds(t)
+        reserve = self.reserve_at(state.altitude_m)
+        if reserve >= state.altitude_m - c.terminal_altitude_m:
+            reserve = 0.0
+        for share in RESERVE_SHARES if reserve > 0.0 else (0.0,):   # the most it can keep
+            plan = self._evolve(state, t, model, seeds, c.weights, self.rng, share * reserve)
+            if share == 0.0 or (plan.heading_met and plan.predicted_miss_m
+                                <= RESERVE_TOLERANCE * c.reach_tolerance_m):
+                break
+        if c.best_reach and not plan.reachable:
+            weights = dataclasses.replace(c.weights, azimuth=0.0)
+            reach = self._evolve(state, t, model, seeds, weights, self.reach_rng, 0.0)
+            if not reach.reachable and (reach.predicted_miss_m
+                                        < plan.predicted_miss_m - c.reach_tolerance_m):
+                plan = dataclasses.replace(
+                    reach, best_reach=True, message="best reach (no heading term): " + reach.message)
+        plan.compute_time_s = time.perf_counter() - clock
+        if self.plan is None or t >= self.periodic_due_s - 1e-9:
+            self.periodic_due_s, self.settled_due_s = t + c.replan_period_s, None
+        elif self.bias_moved(wind_bias_ned):
+            self.settled_due_s = t + 3.0 * c.wind_time_constant_s
+        else:
+            self.settled_due_s = None
+        self.plan = plan
+        return plan
+
+    def _evolve(self, state, t, model, seeds, weights, rng, reserve):
+        """One GA run (appendix C) and its Plan: predictions end `reserve` above the terminal
+        altitude, fitness (C-3) with `weights`, random draws from `rng`."""
+        c = self.config
+        target = c.target
+        terminal = c.terminal_altitude_m + reserve
+
+        predict = model.series_predictor(state, self.series, self.schedule, c.prediction_step_s,
+                                         terminal, c.max_prediction_time_s, c.bank_lag_s)
 
         def fitness(genes):
-            prediction = self.predict(state, genes)
-            return fitness_value(fitness_terms(prediction, state, target, c.terminal_altitude_m,
-                                               c.azimuth_in_degrees), c.weights, prediction)
+            prediction = predict(genes)
+            return fitness_value(fitness_terms(prediction, state, target, terminal,
+                                               c.azimuth_in_degrees), weights, prediction)
 
         lower, upper = self.series.bounds()
-        seeds = self._seeds(t)
         settings = c.genetic
         if seeds is not None and c.warm_start_generations:
             settings = dataclasses.replace(settings, generations=c.warm_start_generations)
         with kernel_threads(c.kernel_threads):
-            evolution = evolve(fitness, lower, upper, settings, self.rng, seeds)
+            evolution = evolve(fitness, lower, upper, settings, rng, seeds)
             best = evolution.best
-            path = self.predict(state, best, record=True)
+            path = predict(best[None, :], record=True)
         p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(
-            path, state, target, c.terminal_altitude_m, c.azimuth_in_degrees))
+            path, state, target, terminal, c.azimuth_in_degrees))
         heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))
         landed = bool(path.landed[0])
         reachable = landed and p_range <= c.reach_tolerance_m
@@ -289,8 +406,10 @@ class Planner:
         else:
             message = (f"on target: predicted miss {p_range:.0f} m, "
                        f"heading error {math.degrees(heading_error):.1f} deg")
+        if reserve > 0.0:
+            message += f" (arriving {reserve:.0f} m above the terminal altitude: energy reserve)"
         states = path.states[:, :, 0]
-        self.plan = Plan(
+        return Plan(
             start_time_s=t, genes=best.copy(), bank_series=self.series, alpha_schedule=self.schedule,
             fitness=float(evolution.fitness[0]),
             terms={"range": p_range, "distance": p_dis, "azimuth": p_azi},
@@ -299,9 +418,8 @@ class Planner:
             heading_met=heading_met, message=message, times_s=t + path.times,
             north_m=states[:, NORTH], east_m=states[:, EAST], altitude_m=states[:, H],
             heading_rad=states[:, CHI],
-            ned_origin_altitude_m=c.ned_origin_altitude_m,
-            compute_time_s=time.perf_counter() - clock, best_history=evolution.best_history)
-        return self.plan
+            ned_origin_altitude_m=c.ned_origin_altitude_m, best_history=evolution.best_history,
+            reserve_m=reserve, wind_bias_ned=model.wind_bias_ned, polar_scale=model.polar_scale)
 
     def _keep_plan(self, message):
         if self.plan is None:
