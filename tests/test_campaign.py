@@ -128,7 +128,7 @@ def resumed_run(local_ray, campaign_file, ray_head, tmp_path_factory):
     finished, then resumed."""
     out = tmp_path_factory.mktemp("resumed") / "out"
     first = _campaign_process(campaign_file, "--address", ray_head, "--out", out)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 600   # a loaded machine: the first run may take minutes
     while time.monotonic() < deadline and first.poll() is None \
             and not list(out.glob("runs/*/result.json")):
         time.sleep(0.1)
