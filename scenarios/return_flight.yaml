@@ -88,6 +88,12 @@ control:
                                #   frequency, the one the servos must hold (rate limits: see the
                                #   pre-flight check). null = the thesis law (PD on the state), 0..50
   feedback_zeta: 0.7071067811865476  # [-] damping of that feedback (model following only)
+  authority_error_deg: null    # [deg] hdi/indi with pd: control-power-aware bandwidth. Where
+                               #   the surfaces' whole travel gives less pitch (roll, yaw)
+                               #   acceleration than omega^2 times this error (low dynamic
+                               #   pressure: the release), the axis's frequency is lowered until
+                               #   it does not; the feedback's with feedback_omega_hz. null = the
+                               #   thesis law (docs/DESIGN.md "Start-up"), 0..90
 
 actuators:
   model: second_order          # second_order (A-83) | first_order (TM-600 2.4)
@@ -98,6 +104,9 @@ actuators:
   rudder_travel_deg: 20.0      # [deg] +- rudder travel
   rate_limit_dps: 1000.0       # [deg/s] rate limit; 1000 = none, as the thesis
                                #   (AERO.md 7 suggests 60 deg/s for a physical actuator)
+  initial_deflection: zero     # zero (table 5.4-1 gives none: the servos start at 0, the
+                               #   thesis) | trim (servos and the controller's servo model start
+                               #   at the moment trim of the model at plant.initial)
   failures: []                 # entries: {surface: elevon_left|elevon_right|rudder, time_s: [s],
                                #   mode: stuck|hard_over|zero, direction: 1|-1 (hard_over side)}
 

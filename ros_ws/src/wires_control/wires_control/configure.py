@@ -1,14 +1,20 @@
 """Core control objects of a scenario's `control` and `actuators` sections (no ROS)."""
 import math
 
+import numpy as np
+
 from wires_control.analysis.hdi_longitudinal import Experiment
 from wires_control.hdi import AttitudeController, AttitudeControllerConfig
 from wires_control.hdi_longitudinal import LongitudinalHDI
 from wires_control.incremental import IncrementalCorrection
 from wires_control.servo import ServoBank, SurfaceConfig
 from wires_msgs.contract import SURFACE_NAMES
+from wires_plant.airframe import AirPoint
+from wires_plant.atmosphere import G0, us1976
 from wires_plant.configure import model_aero_database, model_vehicle
 from wires_plant.longitudinal import LongitudinalModel
+from wires_plant.surfaces import mix
+from wires_plant.trim import moment_trim
 
 THREE_AXIS_LAWS = ("hdi", "indi")      # control.law values flown by AttitudeController
 
@@ -24,6 +30,7 @@ def attitude_controller_config(scenario) -> AttitudeControllerConfig:
         "surface_limit_deg": c.command_limit_deg,
         "max_condition_number": c.singularity_condition_max,
         "inversion_neglect": list(c.neglect),
+        "authority_error_deg": c.authority_error_deg,
         "pseudo_input": {"law": c.pseudo_input, "omega_hz": omega, "zeta": zeta,
                          "integrator_limit_deg_s": c.pid_integrator_limit_deg_s,
                          "feedback_omega_hz": c.feedback_omega_hz,
@@ -97,10 +104,32 @@ def _servo_configs(actuators, scales=None) -> list:
             for name in SURFACE_NAMES]
 
 
+def initial_deflection(scenario):
+    """The surfaces' start position [eL, eR, rudder] rad of actuators.initial_deflection: zero,
+    or trim: the moment trim (wires_plant.trim.moment_trim) of the flight software's model at
+    the release state plant.initial (air-relative, US76 air, standard gravity), within travel."""
+    if scenario.actuators.initial_deflection == "zero":
+        return np.zeros(len(SURFACE_NAMES))
+    i = scenario.plant.initial
+    x1 = np.radians([0.0, i.alpha_deg, i.beta_deg, i.roll_rate_dps, i.pitch_rate_dps,
+                     i.yaw_rate_dps, i.roll_deg, i.pitch_deg])
+    x1[0] = i.airspeed_mps
+    atmosphere = us1976(i.altitude_m)
+    air = AirPoint(atmosphere.density_kgm3, atmosphere.speed_of_sound_mps, G0)
+    trim = mix(*moment_trim(x1, air, model_vehicle(scenario), model_aero_database(scenario)))
+    travel = np.radians([scenario.actuators.elevon_travel_deg] * 2
+                        + [scenario.actuators.rudder_travel_deg])
+    if np.any(np.abs(trim) > travel):
+        raise ValueError(f"actuators.initial_deflection: trim: the moment trim at plant.initial "
+                         f"{np.degrees(trim).round(2).tolist()} deg is beyond the travel")
+    return trim
+
+
 def servo_bank(scenario) -> ServoBank:
     """The real servos of the actuators node: the `actuators` section with the `truth.actuators`
-    scales, failures scheduled."""
-    bank = ServoBank(_servo_configs(scenario.actuators, scenario.truth.actuators))
+    scales, failures scheduled, at rest at `initial_deflection`."""
+    bank = ServoBank(_servo_configs(scenario.actuators, scenario.truth.actuators),
+                     initial_deflection(scenario))
     for failure in scenario.actuators.failures:
         bank.set_failure(failure.surface, failure.mode, failure.time_s, failure.direction)
     return bank
@@ -108,5 +137,5 @@ def servo_bank(scenario) -> ServoBank:
 
 def servo_model(scenario) -> ServoBank:
     """The servos as the flight software models them: the `actuators` section as written (no
-    truth scales, no failures)."""
-    return ServoBank(_servo_configs(scenario.actuators))
+    truth scales, no failures), at rest at `initial_deflection`."""
+    return ServoBank(_servo_configs(scenario.actuators), initial_deflection(scenario))

@@ -215,6 +215,8 @@ class AttitudeControllerConfig:
     integrator_limit: float = math.inf      # PID integrator clamp [rad s]
     feedback_omega: np.ndarray = field(default=None, repr=False)   # PD only: model following,
     feedback_zeta: np.ndarray = field(default=None, repr=False)    # feedback per axis; None: off
+    authority_error: float = None           # PD only: control-power-aware bandwidth, the error
+                                            # [rad] that may ask the surfaces' full range; None: off
 
     @classmethod
     def from_mapping(cls, mapping=None):
@@ -257,12 +259,21 @@ class AttitudeControllerConfig:
                     and np.all(feedback_zeta > 0)):
                 raise ValueError("pseudo_input.feedback_omega_hz and feedback_zeta must be > 0, got "
                                  f"{pseudo['feedback_omega_hz']}, {pseudo['feedback_zeta']}")
+        authority_error = merged["authority_error_deg"]
+        if authority_error is not None:
+            if law != "pd":
+                raise ValueError("authority_error_deg (control-power-aware bandwidth) needs "
+                                 "pseudo_input.law 'pd'")
+            if not 0.0 < float(authority_error) <= 90.0:
+                raise ValueError(f"authority_error_deg must be in (0, 90], got {authority_error}")
+            authority_error = math.radians(float(authority_error))
         return cls(surface_limit=math.radians(limit_deg), max_condition_number=max_cond,
                    inversion_neglect=frozenset(merged["inversion_neglect"]),
                    pseudo_input_law=law, omega=omega, zeta=zeta,
                    pid_pole_ratio=float(pseudo["pole_ratio"]),
                    integrator_limit=math.radians(integrator_limit),
-                   feedback_omega=feedback_omega, feedback_zeta=feedback_zeta)
+                   feedback_omega=feedback_omega, feedback_zeta=feedback_zeta,
+                   authority_error=authority_error)
 
     def make_pseudo_input(self):
         """The pseudo-input law of the three axes (alpha, beta, bank)."""
@@ -330,11 +341,28 @@ class AttitudeController:
             terms = self.inversion_terms(x1, air)
         if isinstance(self.pseudo_input, PIDPseudoInput):
             v = self.pseudo_input.compute(terms.y, terms.y_dot, command, integral=integral)
+        elif self.config.authority_error is not None:
+            v = self.pseudo_input.compute(terms.y, terms.y_dot, command,
+                                          gain_scale=self.bandwidth_scale(terms))
         else:
             v = self.pseudo_input.compute(terms.y, terms.y_dot, command)
         y2_com, condition, fallback = solve_guarded(
             terms.decoupling, v - terms.drift, self.config.max_condition_number)
         return y2_com, terms, v, condition, fallback
+
+    def bandwidth_scale(self, terms):
+        """s per output (alpha, beta, bank), 0 < s <= 1: the control-power-aware bandwidth.
+
+        The surfaces' full range gives each output an acceleration span of
+        A = limit * sum_j |(L_G L_f h)_ij| about the drift (5.2-15, the box |delta_a|,
+        |delta_e|, |delta_r| <= limit). The pseudo-input's frequency omega is lowered to
+        s omega = sqrt(A / e) where omega^2 e > A, e = authority_error: an attitude error e
+        asks for no more than the whole span, so at a low dynamic pressure (the release) the
+        law does not saturate on every small error and bang between the stops."""
+        span = self.config.surface_limit * np.abs(terms.decoupling).sum(axis=1)
+        omega = self.config.feedback_omega if self.config.feedback_omega is not None \
+            else self.config.omega
+        return np.minimum(1.0, np.sqrt(span / self.config.authority_error) / omega)
 
     def compute(self, x1, air, command, dt, terms=None, angular_accel=None):
         """One control step: (surface command [eL, eR, rudder] rad, diagnostics dict); `terms`:

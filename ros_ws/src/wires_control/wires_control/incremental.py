@@ -45,7 +45,7 @@ class IncrementalCorrection:
         self.reset()
 
     def reset(self):
-        """Servo model at rest at zero deflection (as the actuators node starts)."""
+        """Servo model at rest at its initial deflection (as the actuators node starts)."""
         self.servos.reset()
 
     def deflection(self) -> np.ndarray:

@@ -19,6 +19,10 @@ rad/s (omega = 2 pi f). The derivative acts on the measurement, not on the error
     s^2 + P_servo (K_De s + K_Pe), so the feedback frequency can be set for the servos (rate
     limits, docs/DESIGN.md) while commands are still followed at omega.
 
+    Gain scale s (optional, per axis, 0 < s <= 1): the PD frequency omega becomes s omega for
+    one step, K_P -> s^2 K_P, K_D -> s K_D (zeta kept); for model following, the feedback's.
+    The attitude controller's control-power-aware bandwidth sets it (wires_control.hdi).
+
 The thesis's PID run diverged because the integrator wound up while the surfaces saturated
 (end of appendix D); here the integrator is clamped to +-integrator_limit and, when the caller
 reports the pseudo-input that the saturated surfaces actually realise, back-calculated towards
@@ -68,8 +72,10 @@ class PDPseudoInput:
     def __init__(self, omega, zeta):
         self.kp, self.kd = pd_gains(omega, zeta)
 
-    def compute(self, y, y_dot, y_com):
-        return -self.kp * (np.asarray(y) - y_com) - self.kd * np.asarray(y_dot)
+    def compute(self, y, y_dot, y_com, gain_scale=1.0):
+        """v of (4.2-23) at frequency gain_scale * omega."""
+        return (-gain_scale * gain_scale * self.kp * (np.asarray(y) - y_com)
+                - gain_scale * self.kd * np.asarray(y_dot))
 
     def step(self, dt, y, y_dot, y_com, v_achieved=None):
         """Discrete loop: same as compute (no state); dt and v_achieved accepted for symmetry."""
@@ -162,15 +168,16 @@ class ModelFollowingPseudoInput:
         """Forget the reference model; it restarts at the next measured output."""
         self.reference = None               # (r, r_dot) per axis
 
-    def compute(self, y, y_dot, y_com):
-        """v = r_ddot + K_Pe (r - y) + K_De (r_dot - y_dot) at the held reference state."""
+    def compute(self, y, y_dot, y_com, gain_scale=1.0):
+        """v = r_ddot + K_Pe (r - y) + K_De (r_dot - y_dot) at the held reference state, the
+        feedback at frequency gain_scale * feedback_omega."""
         y, y_dot = np.asarray(y, dtype=float), np.asarray(y_dot, dtype=float)
         if self.reference is None:
             self.reference = (np.broadcast_to(y, self.kp.shape).copy(),
                               np.broadcast_to(y_dot, self.kp.shape).copy())
         r, r_dot = self.reference
         r_ddot = self.kp * (np.asarray(y_com) - r) - self.kd * r_dot
-        return r_ddot + self.feedback.kp * (r - y) + self.feedback.kd * (r_dot - y_dot)
+        return r_ddot + self.feedback.compute(y, y_dot - r_dot, r, gain_scale)
 
     def advance(self, dt, y_com):
         """The reference model over dt under the held command (exact for a zero-order hold)."""

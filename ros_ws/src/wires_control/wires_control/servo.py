@@ -144,7 +144,10 @@ class ServoBank:
         self._discrete = {}
         self._failures = [None] * n
         self._stuck_at = np.full(n, np.nan)
-        self.reset(initial_position)
+        self.rest_position = np.clip(self._vector(
+            "initial_position", 0.0 if initial_position is None else initial_position),
+            -self._travel, self._travel)
+        self.reset()
 
     @classmethod
     def default(cls, names=("elevon_left", "elevon_right", "rudder")):
@@ -169,9 +172,11 @@ class ServoBank:
         return ServoState(self._time, self._position.copy(), self._rate.copy())
 
     def reset(self, position=None, time=0.0):
-        """Rest at the given positions [rad] (default 0), failures kept."""
+        """Rest at the given positions [rad] (default: the bank's initial_position, 0 unless
+        given), failures kept."""
         n = len(self.configs)
-        self._position = self._vector("position", 0.0 if position is None else position)
+        self._position = (self.rest_position.copy() if position is None
+                          else self._vector("position", position))
         self._position = np.clip(self._position, -self._travel, self._travel)
         self._rate = np.zeros(n)
         self._time = float(time)

@@ -220,6 +220,7 @@ SCHEMA = {
         },
         "feedback_omega_hz": _positive("Hz", 50.0, nullable=True),
         "feedback_zeta": _ZETA,
+        "authority_error_deg": _deg(0.0, 90.0, open_low=True, nullable=True),
     },
     "actuators": {
         "model": Choice(("second_order", "first_order")),
@@ -229,6 +230,7 @@ SCHEMA = {
         "elevon_travel_deg": _deg(0.0, 90.0, open_low=True),
         "rudder_travel_deg": _deg(0.0, 90.0, open_low=True),
         "rate_limit_dps": _positive("deg/s", 10_000.0),
+        "initial_deflection": Choice(("zero", "trim")),
         "failures": ListOf({
             "surface": Choice(SURFACES),
             "time_s": Number("s", 0.0, 100_000.0),
@@ -482,6 +484,16 @@ def _check_consistency(scenario: Section):
         raise ScenarioError(f"simulation.loop_rate_hz: {rate:g} Hz does not give a whole-"
                             "nanosecond step (use e.g. 50, 100, 200, 250, 400, 500, 1000)")
     sample_steps(scenario)
+    control = scenario.control
+    if control.authority_error_deg is not None and (
+            control.law not in ("hdi", "indi") or control.pseudo_input != "pd"):
+        raise ScenarioError(f"control.authority_error_deg: {control.authority_error_deg:g} needs "
+                            f"control.law hdi or indi with pseudo_input pd (got "
+                            f"{control.law}, {control.pseudo_input}); set it null")
+    if scenario.actuators.initial_deflection == "trim" and scenario.plant.model != "sixdof":
+        raise ScenarioError(f"actuators.initial_deflection: trim is the moment trim of the 6-DOF "
+                            f"airframe at plant.initial; plant.model {scenario.plant.model} "
+                            "needs zero")
     if scenario.plant.model != "sixdof":
         changed = [path for path, value, neutral in _truth_vehicle_fields(scenario.truth)
                    if value != neutral]

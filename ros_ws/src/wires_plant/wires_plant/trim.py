@@ -8,6 +8,8 @@ chapter4_trim: thesis (4.4-1)..(4.4-6) with the Mach-0.7 fit and constants of ta
 sixdof_trim: all six force/moment balances of the airframe model (A-67, A-71, A-73, A-75) with
 beta = P = Q = R = 0, solved for (Vc, Theta, delta_a, delta_e, delta_r, Phi) by scipy root at the
 US76 atmosphere, with the full database (CL_de, CD_de, Mach dependence).
+moment_trim: the surfaces that zero the three angular accelerations (A-75-a) at a given
+airframe state, which need not be a steady glide (the release of table 5.4-1 is not one).
 residual_norm: Euclidean norm of the airframe derivative (A-67..A-76) at the trim point.
 """
 import dataclasses
@@ -138,3 +140,28 @@ def sixdof_trim(alpha_rad, altitude_m, vehicle=None, db=None, gravity_mps2=G0, a
     return TrimResult("sixdof", alpha_rad, float(airspeed), float(pitch), float(pitch - alpha_rad),
                       float(de), float(da), float(dr), float(roll), float(altitude_m), air.density,
                       float(airspeed / air.speed_of_sound), norm)
+
+
+RATE_ROWS = slice(3, 6)            # P_dot, Q_dot, R_dot of the airframe derivative (A-75-a)
+
+
+def moment_trim(x1, air, vehicle=None, db=None):
+    """[delta_a, delta_e, delta_r] [rad] with P_dot = Q_dot = R_dot = 0 (A-75-a) at the airframe
+    state x1 = [Vc, alpha, beta, P, Q, R, Phi, Theta] and AirPoint `air`, the full model
+    (PLANT_OPTIONS, Cm_alphadot with the alpha_dot of x1 included). The moments are affine in the
+    surfaces but for the |delta_e| drag term (A-47-b), so the affine solution is refined by
+    scipy root. Raises ValueError if no trim is found."""
+    vehicle = vehicle or VehicleParameters.load()
+    db = db or AeroDatabase.load()
+    x1 = np.asarray(x1, dtype=float)
+
+    def residual(controls):
+        return airframe_derivative(x1, controls, air, vehicle, db, PLANT_OPTIONS)[RATE_ROWS]
+
+    free = residual(np.zeros(3))
+    columns = np.column_stack([residual(np.eye(3)[i]) - free for i in range(3)])
+    guess = np.linalg.lstsq(columns, -free, rcond=None)[0]
+    solution = root(residual, guess, method="hybr", options={"xtol": 1e-14})
+    if not (solution.success or np.linalg.norm(residual(solution.x)) < 1e-12):
+        raise ValueError(f"x1 {x1.tolist()}: no moment trim found ({solution.message})")
+    return solution.x
