@@ -62,7 +62,7 @@ def test_trim_deflection_zeroes_the_release_angular_accelerations():
     assert np.array_equal(indi.incremental.servos.state.position, trim)
 
 
-def test_bandwidth_is_lowered_only_where_the_surfaces_lack_the_power():
+def test_frequency_limit_follows_the_control_power():
     controller = ControllerLoop(load_scenario(None, ON)).controller
     config = controller.config
     plant, _ = build_plant(load_scenario(None, ON))
@@ -71,17 +71,15 @@ def test_bandwidth_is_lowered_only_where_the_surfaces_lack_the_power():
                    release.euler[0], release.euler[1]])
     air = AirPoint(release.density, release.airspeed / release.mach, G0)
     terms = controller.inversion_terms(x1, air)
-    scale = controller.bandwidth_scale(terms)
+    omega_max = controller.frequency_limit(terms)
     span = config.surface_limit * np.abs(terms.decoupling).sum(axis=1)
-    assert scale[0] < 0.5                                 # pitch power at 285 Pa: ~0.15
-    lowered = scale < 1.0
-    # an error of authority_error asks for the whole span exactly, where lowered
-    assert np.allclose(((scale * config.omega) ** 2 * config.authority_error)[lowered],
-                       span[lowered], rtol=1e-12)
+    # an error of authority_error asks for the whole acceleration span, exactly
+    assert omega_max ** 2 * config.authority_error == pytest.approx(span, rel=1e-12)
+    assert omega_max[0] < 0.2 * config.omega[0]          # pitch power at 285 Pa: 0.10 of 1 Hz
     fast = x1.copy()
     fast[0] = 3.0 * x1[0]                                 # 9x the dynamic pressure
-    assert np.all(controller.bandwidth_scale(controller.inversion_terms(fast, air))
-                  >= scale)
+    ratio = controller.frequency_limit(controller.inversion_terms(fast, air)) / omega_max
+    assert ratio == pytest.approx(3.0, rel=0.1)           # span ~ dynamic pressure
 
 
 def test_thesis_start_is_unchanged_by_default():

@@ -343,26 +343,24 @@ class AttitudeController:
             v = self.pseudo_input.compute(terms.y, terms.y_dot, command, integral=integral)
         elif self.config.authority_error is not None:
             v = self.pseudo_input.compute(terms.y, terms.y_dot, command,
-                                          gain_scale=self.bandwidth_scale(terms))
+                                          omega_max=self.frequency_limit(terms))
         else:
             v = self.pseudo_input.compute(terms.y, terms.y_dot, command)
         y2_com, condition, fallback = solve_guarded(
             terms.decoupling, v - terms.drift, self.config.max_condition_number)
         return y2_com, terms, v, condition, fallback
 
-    def bandwidth_scale(self, terms):
-        """s per output (alpha, beta, bank), 0 < s <= 1: the control-power-aware bandwidth.
+    def frequency_limit(self, terms):
+        """omega_max per output (alpha, beta, bank) [rad/s]: the control-power-aware bandwidth.
 
         The surfaces' full range gives each output an acceleration span of
         A = limit * sum_j |(L_G L_f h)_ij| about the drift (5.2-15, the box |delta_a|,
-        |delta_e|, |delta_r| <= limit). The pseudo-input's frequency omega is lowered to
-        s omega = sqrt(A / e) where omega^2 e > A, e = authority_error: an attitude error e
-        asks for no more than the whole span, so at a low dynamic pressure (the release) the
-        law does not saturate on every small error and bang between the stops."""
+        |delta_e|, |delta_r| <= limit). The pseudo-input runs at no more than
+        omega_max = sqrt(A / e), e = authority_error: an attitude error e asks for no more than
+        the whole span, so at a low dynamic pressure (the release) the law does not saturate
+        on every small error and bang between the stops."""
         span = self.config.surface_limit * np.abs(terms.decoupling).sum(axis=1)
-        omega = self.config.feedback_omega if self.config.feedback_omega is not None \
-            else self.config.omega
-        return np.minimum(1.0, np.sqrt(span / self.config.authority_error) / omega)
+        return np.sqrt(span / self.config.authority_error)
 
     def compute(self, x1, air, command, dt, terms=None, angular_accel=None):
         """One control step: (surface command [eL, eR, rudder] rad, diagnostics dict); `terms`:

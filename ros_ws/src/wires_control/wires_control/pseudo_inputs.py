@@ -19,9 +19,10 @@ rad/s (omega = 2 pi f). The derivative acts on the measurement, not on the error
     s^2 + P_servo (K_De s + K_Pe), so the feedback frequency can be set for the servos (rate
     limits, docs/DESIGN.md) while commands are still followed at omega.
 
-    Gain scale s (optional, per axis, 0 < s <= 1): the PD frequency omega becomes s omega for
-    one step, K_P -> s^2 K_P, K_D -> s K_D (zeta kept); for model following, the feedback's.
-    The attitude controller's control-power-aware bandwidth sets it (wires_control.hdi).
+    Frequency limit omega_max (optional, per axis): for one step the PD law runs at
+    min(omega, omega_max), K_P -> s^2 K_P, K_D -> s K_D with s = min(1, omega_max / omega) (zeta
+    kept); model following limits its reference model and its feedback the same way. The
+    attitude controller's control-power-aware bandwidth sets it (wires_control.hdi).
 
 The thesis's PID run diverged because the integrator wound up while the surfaces saturated
 (end of appendix D); here the integrator is clamped to +-integrator_limit and, when the caller
@@ -42,6 +43,11 @@ def _positive(name, value):
     if array.ndim > 1 or not np.all(np.isfinite(array)) or not np.all(array > 0.0):
         raise ValueError(f"{name} must be finite and > 0 (scalar or 1-D), got {value!r}")
     return array
+
+
+def frequency_scale(kp, omega_max):
+    """s = min(1, omega_max / omega) per axis of a law with K_P = omega^2."""
+    return np.minimum(1.0, np.asarray(omega_max, dtype=float) / np.sqrt(kp))
 
 
 def pd_gains(omega, zeta):
@@ -72,10 +78,12 @@ class PDPseudoInput:
     def __init__(self, omega, zeta):
         self.kp, self.kd = pd_gains(omega, zeta)
 
-    def compute(self, y, y_dot, y_com, gain_scale=1.0):
-        """v of (4.2-23) at frequency gain_scale * omega."""
-        return (-gain_scale * gain_scale * self.kp * (np.asarray(y) - y_com)
-                - gain_scale * self.kd * np.asarray(y_dot))
+    def compute(self, y, y_dot, y_com, omega_max=None):
+        """v of (4.2-23), at min(omega, omega_max) when omega_max is given."""
+        if omega_max is None:
+            return -self.kp * (np.asarray(y) - y_com) - self.kd * np.asarray(y_dot)
+        s = frequency_scale(self.kp, omega_max)
+        return -s * s * self.kp * (np.asarray(y) - y_com) - s * self.kd * np.asarray(y_dot)
 
     def step(self, dt, y, y_dot, y_com, v_achieved=None):
         """Discrete loop: same as compute (no state); dt and v_achieved accepted for symmetry."""
@@ -167,17 +175,24 @@ class ModelFollowingPseudoInput:
     def reset(self):
         """Forget the reference model; it restarts at the next measured output."""
         self.reference = None               # (r, r_dot) per axis
+        self._scale = None                  # s of the reference in the last compute (or None)
 
-    def compute(self, y, y_dot, y_com, gain_scale=1.0):
-        """v = r_ddot + K_Pe (r - y) + K_De (r_dot - y_dot) at the held reference state, the
-        feedback at frequency gain_scale * feedback_omega."""
+    def compute(self, y, y_dot, y_com, omega_max=None):
+        """v = r_ddot + K_Pe (r - y) + K_De (r_dot - y_dot) at the held reference state; with
+        omega_max, the reference and the feedback at min(their omega, omega_max) (advance then
+        moves the reference at that frequency)."""
         y, y_dot = np.asarray(y, dtype=float), np.asarray(y_dot, dtype=float)
         if self.reference is None:
             self.reference = (np.broadcast_to(y, self.kp.shape).copy(),
                               np.broadcast_to(y_dot, self.kp.shape).copy())
         r, r_dot = self.reference
-        r_ddot = self.kp * (np.asarray(y_com) - r) - self.kd * r_dot
-        return r_ddot + self.feedback.compute(y, y_dot - r_dot, r, gain_scale)
+        self._scale = None if omega_max is None else frequency_scale(self.kp, omega_max)
+        if self._scale is None:
+            r_ddot = self.kp * (np.asarray(y_com) - r) - self.kd * r_dot
+        else:
+            s = self._scale
+            r_ddot = s * s * self.kp * (np.asarray(y_com) - r) - s * self.kd * r_dot
+        return r_ddot + self.feedback.compute(y, y_dot - r_dot, r, omega_max)
 
     def advance(self, dt, y_com):
         """The reference model over dt under the held command (exact for a zero-order hold)."""
@@ -192,13 +207,17 @@ class ModelFollowingPseudoInput:
         self.reference = (new[:, 0].reshape(self.kp.shape), new[:, 1].reshape(self.kp.shape))
 
     def _transition(self, dt):
-        """(Phi, Gamma) per axis of [r, r_dot] over dt, cached per dt."""
+        """(Phi, Gamma) per axis of [r, r_dot] over dt: cached per dt at the nominal frequency,
+        computed afresh for an axis the last compute slowed down."""
         key = round(dt * 1e12)
         if key not in self._discrete:
-            self._discrete[key] = [exact_discretization(np.array([[0.0, 1.0], [-kp, -kd]]),
-                                                        np.array([0.0, kp]), dt)
-                                   for kp, kd in zip(np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
-        return self._discrete[key]
+            self._discrete[key] = [_reference_transition(kp, kd, dt) for kp, kd in
+                                   zip(np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
+        if self._scale is None:
+            return self._discrete[key]
+        return [nominal if s == 1.0 else _reference_transition(s * s * kp, s * kd, dt)
+                for nominal, s, kp, kd in zip(self._discrete[key], np.atleast_1d(self._scale),
+                                              np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
 
     def polynomials(self):
         """(n_com, n_fb, d) per axis: n_com = K_P (s^2 + K_De s + K_Pe), n_fb = (K_De s + K_Pe) d,
@@ -215,6 +234,11 @@ class ModelFollowingPseudoInput:
         """y/y_com with perfect actuators: the reference model K_P / (s^2 + K_D s + K_P) (4.3-7)
         (times the error loop's polynomial over itself)."""
         return _ideal(self.polynomials(), 2)
+
+
+def _reference_transition(kp, kd, dt):
+    """(Phi, Gamma) of r_ddot = K_P (y_com - r) - K_D r_dot over dt, zero-order-held y_com."""
+    return exact_discretization(np.array([[0.0, 1.0], [-kp, -kd]]), np.array([0.0, kp]), dt)
 
 
 def _per_axis(n_com, n_fb, den, reference):

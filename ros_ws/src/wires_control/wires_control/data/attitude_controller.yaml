@@ -4,7 +4,7 @@ max_condition_number: 1.0e4      # of L_G L_f h (5.2-14); above it the law is da
 inversion_neglect: [CL_de, CD_de, CL_q]   # terms the inversion model drops (section 5.2)
 authority_error_deg: null        # PD only: control-power-aware bandwidth, the attitude error
                                  # [deg] that may ask the surfaces' full acceleration range
-                                 # (wires_control.hdi AttitudeController.bandwidth_scale); null = off
+                                 # (wires_control.hdi AttitudeController.frequency_limit); null = off
 pseudo_input:
   law: pd                        # pd (5.2-19) or pid (appendix D, anti-windup)
   omega_hz: [1.0, 1.0, 1.0]      # attitude natural frequency alpha, beta, bank [Hz] (table 5.4-1)
