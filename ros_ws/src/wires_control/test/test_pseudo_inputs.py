@@ -158,3 +158,54 @@ def test_model_following_needs_pd_and_positive_feedback():
     config = AttitudeControllerConfig.from_mapping({"pseudo_input": {"feedback_omega_hz": 0.6}})
     np.testing.assert_allclose(config.feedback_omega, 2 * math.pi * 0.6)
     assert type(config.make_pseudo_input()).__name__ == "ModelFollowingPseudoInput"
+
+
+def _second_order_step(omega, t):
+    """Step response of omega^2 / (s^2 + 2 zeta omega s + omega^2) (4.3-7), zeta = ZETA."""
+    wd = omega * math.sqrt(1 - ZETA ** 2)
+    return 1 - math.exp(-ZETA * omega * t) * (math.cos(wd * t) + ZETA * omega / wd * math.sin(wd * t))
+
+
+def test_frequency_limit_runs_the_laws_at_the_lower_frequency():
+    """omega_max (the control-power-aware bandwidth) at or above omega changes no bit; below it,
+    the PD law is the law of omega_max, and model following's loop on y'' = v follows the
+    reference model's step response at omega_max (within omega dt, as above)."""
+    from wires_control.pseudo_inputs import ModelFollowingPseudoInput
+    y, y_dot, command = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.1, -0.4]), np.zeros(3)
+    law = PDPseudoInput(OMEGAS, ZETA)
+    assert np.array_equal(law.compute(y, y_dot, command, omega_max=OMEGAS * 1.5),
+                          law.compute(y, y_dot, command))
+    slow = 0.3 * OMEGAS
+    assert np.allclose(law.compute(y, y_dot, command, omega_max=slow),
+                       PDPseudoInput(slow, ZETA).compute(y, y_dot, command), rtol=1e-14)
+    omega, dt = 2 * math.pi, 1e-3
+    free, limited = (ModelFollowingPseudoInput(omega, ZETA, 0.5 * omega, ZETA) for _ in range(2))
+    states = {"free": (0.0, 0.0), "limited": (0.0, 0.0)}
+    for k in range(3000):
+        for name, law, limit in (("free", free, None), ("limited", limited, 0.25 * omega)):
+            y, y_dot = states[name]
+            v = law.compute(y, y_dot, 1.0, omega_max=limit)
+            law.advance(dt, 1.0)
+            states[name] = (y + y_dot * dt + 0.5 * v * dt * dt, y_dot + v * dt)
+        t = (k + 1) * dt
+        assert abs(states["limited"][0] - _second_order_step(0.25 * omega, t)) < omega * dt
+        assert abs(states["free"][0] - _second_order_step(omega, t)) < omega * dt
+    unlimited = ModelFollowingPseudoInput(omega, ZETA, 0.5 * omega, ZETA)
+    above = ModelFollowingPseudoInput(omega, ZETA, 0.5 * omega, ZETA)
+    for _ in range(50):
+        assert unlimited.compute(0.2, 0.1, 1.0) == above.compute(0.2, 0.1, 1.0, omega_max=4 * omega)
+        unlimited.advance(dt, 1.0)
+        above.advance(dt, 1.0)
+
+
+@pytest.mark.parametrize("kp, kd", [(39.48, 8.886), (1.0, 3.0), (4.0, 4.0), (0.01, 0.1414)])
+def test_slowed_reference_transition_is_the_matrix_exponential(kp, kd):
+    """The closed form a slowed reference axis uses = scipy's expm (under, over, critically
+    damped) to 1e-15."""
+    from wires_control.pseudo_inputs import _reference_transition
+    from wires_control.servo import exact_discretization
+    phi, gamma = _reference_transition(kp, kd, 0.01)
+    phi_ref, gamma_ref = exact_discretization(np.array([[0.0, 1.0], [-kp, -kd]]),
+                                              np.array([0.0, kp]), 0.01)
+    assert np.allclose(phi, phi_ref, rtol=0, atol=1e-15)
+    assert np.allclose(gamma, gamma_ref, rtol=0, atol=1e-15)

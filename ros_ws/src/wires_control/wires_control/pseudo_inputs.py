@@ -237,8 +237,23 @@ class ModelFollowingPseudoInput:
 
 
 def _reference_transition(kp, kd, dt):
-    """(Phi, Gamma) of r_ddot = K_P (y_com - r) - K_D r_dot over dt, zero-order-held y_com."""
-    return exact_discretization(np.array([[0.0, 1.0], [-kp, -kd]]), np.array([0.0, kp]), dt)
+    """(Phi, Gamma) of r_ddot = K_P (y_com - r) - K_D r_dot over dt, zero-order-held y_com: the
+    closed form of the 2x2 matrix exponential, exp(A t) = e^(mu t) [c I + s (A - mu I)] with
+    mu = -K_D / 2, d^2 = mu^2 - K_P, c = cos(d t) or cosh(d t), s = sin(d t) / d or sinh(d t) / d
+    (a per-step slowed axis: scipy's expm costs ~1000x more), Gamma = A^-1 (Phi - I) B."""
+    a = np.array([[0.0, 1.0], [-kp, -kd]])
+    mu, square = -0.5 * kd, 0.25 * kd * kd - kp
+    if square < 0.0:
+        d = math.sqrt(-square)
+        c, s = math.cos(d * dt), math.sin(d * dt) / d
+    elif square > 0.0:
+        d = math.sqrt(square)
+        c, s = math.cosh(d * dt), math.sinh(d * dt) / d
+    else:
+        c, s = 1.0, dt
+    phi = math.exp(mu * dt) * (c * np.eye(2) + s * (a - mu * np.eye(2)))
+    inverse = np.array([[-kd, -1.0], [kp, 0.0]]) / kp
+    return phi, inverse @ ((phi - np.eye(2)) @ np.array([0.0, kp]))
 
 
 def _per_axis(n_com, n_fb, den, reference):
