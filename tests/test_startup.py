@@ -5,6 +5,7 @@ there; with control.authority_error_deg the first 15 s no longer bang the elevon
 stops, for both three-axis laws and through both engines; with both off (the default) the
 thesis's start is today's to the last bit."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,10 +20,12 @@ from wires_plant.airframe import AirPoint
 from wires_plant.atmosphere import G0
 from wires_plant.configure import build_plant
 
+ROBUST = Path(__file__).resolve().parents[1] / "scenarios" / "robust"
 ON = ("actuators.initial_deflection=trim", "control.authority_error_deg=6")
 WINDOW_S = 15.0
 ELEVONS = ("elevon_left", "elevon_right")
 SATURATION_BOUND = 0.10       # elevon commands at the 20 deg limit in the first 15 s (thesis: 0.84)
+RATE_LIMITED_SATURATION_BOUND = 0.15   # the same for rate_limit_60 (without the option: 0.97)
 ALPHA_SETTLED_DEG = 1.0       # |alpha - command| at 15 s
 
 
@@ -35,8 +38,8 @@ def _start(recording, limit_rad):
     return saturated, peak
 
 
-def _window(overrides=()):
-    scenario = load_scenario(None, (*overrides, f"simulation.duration_s={WINDOW_S - 0.01}"))
+def _window(overrides=(), path=None):
+    scenario = load_scenario(path, (*overrides, f"simulation.duration_s={WINDOW_S - 0.01}"))
     return scenario, run_bare(scenario).recording
 
 
@@ -102,8 +105,18 @@ def test_start_without_banging(law):
     assert abs(math.degrees(air["alpha"][-1] - command["alpha"][-1])) < ALPHA_SETTLED_DEG
 
 
+def test_start_of_the_rate_limited_model_following_law():
+    """rate_limit_60 (indi, 0.6 Hz feedback, 60 deg/s): the limit applies to the reference model
+    and the feedback; 97 % of the first 15 s at the stops without it, 6-12 % with it."""
+    scenario, recording = _window(ON, ROBUST / "rate_limit_60.yaml")
+    saturated, _ = _start(recording, math.radians(scenario.control.command_limit_deg))
+    assert max(saturated.values()) < RATE_LIMITED_SATURATION_BOUND, saturated
+
+
 def test_graph_flies_the_bare_start(tmp_path):
-    scenario = load_scenario(None, (*ON, "control.law=indi", "simulation.duration_s=2"))
+    """indi with the 0.6 Hz model following (its slowed reference and feedback, the servo
+    model at the trim): the same surface commands through the node graph."""
+    scenario = load_scenario(ROBUST / "rate_limit_60.yaml", (*ON, "simulation.duration_s=2"))
     graph = run_graph(scenario, nodes=NODE_NAMES, out_dir=tmp_path)
     graph_commands = load_recording(graph.bag_dir).series["surface_command"]
     bare_commands = run_bare(scenario).recording.series["surface_command"]
