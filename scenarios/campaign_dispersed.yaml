@@ -1,5 +1,7 @@
-# Dispersion campaign: the default flight (return_flight.yaml) with the real vehicle, its servos,
-# its release state and the atmosphere dispersed about the model the flight software flies.
+# Dispersion campaign: the default flight, flown by the robust flight software
+# (robust_flight_software.yaml: return_flight.yaml with issue 15's options), with the real
+# vehicle, its servos, its release state and the atmosphere dispersed about the model the
+# flight software flies.
 # The controller's inversion model and the guidance's point-mass model stay nominal: every
 # vehicle and servo difference goes through the scenario's `truth` section.
 # Run: ./scripts/campaign scenarios/campaign_dispersed.yaml [--runs N]
@@ -14,10 +16,11 @@
 #            section 7 (EMA servo class: bandwidth 5-10 Hz, zeta 0.7)
 #   [judg]   engineering judgment where no source gives a number (release state, wind scale)
 description: >-
-  Default return flight with the truth dispersed: aero +-10 % (1 sigma) on the main
+  Default return flight, robust flight software, with the truth dispersed: aero +-10 % (1 sigma) on the main
   coefficients, mass, inertia, Ixz and CG, servo frequency and damping, release state, wind
   from any direction with a dispersed speed, light to moderate turbulence.
-scenario: return_flight.yaml
+scenario: robust_flight_software.yaml   # the flight software under test (the thesis's:
+                                         #   return_flight.yaml)
 set:
   environment.turbulence.enabled: true
 seed: 20261218
@@ -69,8 +72,8 @@ dispersions:
   # = 1e-3 probability of exceedance); moderate one run in four [judg]; its own seed per run
   environment.turbulence.intensity: {dist: choice, values: [light, moderate], weights: [3, 1]}
   environment.turbulence.seed:      {dist: uniform, low: 0, high: 4294967295}
-criteria:
+criteria:                          # issue 15's acceptance
   miss_distance_m: 500.0           # [m] the guidance's own reach tolerance (reach_tolerance_m)
-  final_heading_error_deg: 10.0    # [deg] twice guidance.heading_tolerance_deg
-  max_load_factor: 2.5             # [-] judgment: the default flight peaks at 1.63 g
+  final_heading_error_deg: 5.0     # [deg] guidance.heading_tolerance_deg
+  max_load_factor: 3.0             # [-] the default flight peaks at 1.63 g
   no_divergence: true

@@ -22,7 +22,9 @@ from wires_msgs.scenario import SCENARIO_DIR, load_scenario
 from wires_plant.configure import model_aero_database, model_vehicle
 
 ROBUST = SCENARIO_DIR / "robust"
-THESIS_LAW = ["control.law=hdi", "control.feedback_omega_hz=null"]
+# the thesis's attitude law and start in place of scenarios/robust_flight_software.yaml's
+THESIS_LAW = ["control.law=hdi", "control.feedback_omega_hz=null", "control.authority_error_deg=null",
+              "actuators.initial_deflection=zero"]
 SETTLED_S = (30.0, 60.0)      # after the release transient (dynamic pressure below 1 kPa)
 
 

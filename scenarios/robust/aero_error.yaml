@@ -3,16 +3,10 @@
 # The controller keeps the model; INDI replaces its moment model by the measured angular
 # acceleration. The guidance learns the truth's lift and drag per mass from the accelerometers
 # (polar estimate) and predicts with its model's trimmed polar scaled by them.
-extends: ../return_flight.yaml
+extends: ../robust_flight_software.yaml
 
 truth:
   aero:
     Cm_de: {scale: 0.85, offset: 0.0}
     Cl_da: {scale: 0.85, offset: 0.0}
     CD: {scale: 1.10, offset: 0.0}
-
-control:
-  law: indi
-
-guidance:
-  polar_estimate: {enabled: true}   # the guidance learns the lift and drag the truth has

@@ -2,13 +2,9 @@
 # second order as table 5.4-2 with a rate limit of 60 deg/s (shared/aero AERO.md 7).
 # The thesis law (PD on the state at 1 Hz) falls into the rate-limit limit cycle at release and
 # never leaves it (pre-flight check: describing-function gain margin -3 dB; surfaces at their
-# limits 93 % of the time). Here the commands are followed through the 1 Hz reference model
-# (4.3-7) and the servos are held by a 0.6 Hz feedback (margin 8.9 dB); INDI on top.
-extends: ../return_flight.yaml
+# limits 93 % of the time). The robust flight software follows the commands through the 1 Hz
+# reference model (4.3-7) and holds the servos by a 0.6 Hz feedback (margin 8.9 dB), INDI on top.
+extends: ../robust_flight_software.yaml
 
 actuators:
   rate_limit_dps: 60.0         # [deg/s] AERO.md 7
-
-control:
-  law: indi
-  feedback_omega_hz: 0.6       # [Hz] the highest 0.1 Hz step with the 6 dB margin at 60 deg/s
