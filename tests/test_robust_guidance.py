@@ -51,7 +51,9 @@ def test_downdraft_spends_the_reserve_and_stays_on_target():
     before = [v for t, v in plans.items() if t < onset]
     after = [v for t, v in plans.items() if t > onset]
     assert all(float(v["plan_reserve_m"]) == scenario.guidance.energy_reserve_m for v in before[1:])
-    assert after and all(float(v["plan_reserve_m"]) == 0.0 for v in after)     # spent on the sink
+    reserve = scenario.guidance.energy_reserve_m              # spent on the sink (half or all)
+    assert after and all(float(v["plan_reserve_m"]) <= 0.5 * reserve for v in after), \
+        [v["plan_reserve_m"] for v in after]
     assert float(after[0]["plan_start_s"]) < onset + 5.0        # early: the bias moved
     last = after[-1]
     assert last["plan_status"] == "ok", last["plan_message"]

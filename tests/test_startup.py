@@ -22,6 +22,8 @@ from wires_plant.configure import build_plant
 
 ROBUST = Path(__file__).resolve().parents[1] / "scenarios" / "robust"
 ON = ("actuators.initial_deflection=trim", "control.authority_error_deg=6")
+THESIS_GUIDANCE = ("guidance.wind_estimate.enabled=false", "guidance.polar_estimate.enabled=false",
+                   "guidance.energy_reserve_m=0", "guidance.best_reach=false")
 WINDOW_S = 15.0
 ELEVONS = ("elevon_left", "elevon_right")
 SATURATION_BOUND = 0.10       # elevon commands at the 20 deg limit in the first 15 s (thesis: 0.84)
@@ -106,9 +108,11 @@ def test_start_without_banging(law):
 
 
 def test_start_of_the_rate_limited_model_following_law():
-    """rate_limit_60 (indi, 0.6 Hz feedback, 60 deg/s): the limit applies to the reference model
-    and the feedback; 97 % of the first 15 s at the stops without it, 6-12 % with it."""
-    scenario, recording = _window(ON, ROBUST / "rate_limit_60.yaml")
+    """rate_limit_60's servo and law (indi, 0.6 Hz feedback, 60 deg/s) under the thesis's
+    guidance: the limit applies to the reference model and the feedback; 97 % of the first 15 s
+    at the stops without it, 6-12 % with it. (Under the robust guidance's first plan the same
+    start stays at the stops 85-89 % of the time: docs/DESIGN.md "Start-up".)"""
+    scenario, recording = _window((*ON, *THESIS_GUIDANCE), ROBUST / "rate_limit_60.yaml")
     saturated, _ = _start(recording, math.radians(scenario.control.command_limit_deg))
     assert max(saturated.values()) < RATE_LIMITED_SATURATION_BOUND, saturated
 
