@@ -167,7 +167,9 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
                                #   model's at the same airspeed, alpha and altitude; false: the
                                #   model's trimmed polar (plant.aero_database_dir, vehicle file)
     time_constant_s: 10.0      # [s] first-order filter of both, (0, 1000]
-    min_dynamic_pressure_pa: 2000.0  # [Pa] samples below it are skipped (the release's low q)
+    min_dynamic_pressure_pa: 1000.0  # [Pa] samples below it are skipped (the release's low q)
+    replan_change: 0.03        # [-] 0..1: re-plan at once when a scale has moved this much
+                               #   since the plan (the first estimate: at about 15 s); 0 = never
   energy_reserve_m: 0.0        # [m] 0..10000: the plan arrives this high over the target (an
                                #   energy reserve against an unforeseen sink), burned off late;
                                #   0 = the thesis's plan to the terminal altitude

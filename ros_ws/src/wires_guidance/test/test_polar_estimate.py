@@ -82,3 +82,35 @@ def test_scaled_polar_in_both_integrators_and_a_shorter_glide_with_more_drag():
     series = BankSeries(math.radians(60.0), 0.002, 0.015, 3)
     compiled = TRUTH.predict_series(start, np.zeros((1, series.n_genes)), series, schedule, 1.0)
     assert float(compiled.landing_state[4, 0]) == pytest.approx(glide(TRUTH), abs=1e-6)
+
+
+def test_against_the_command_once_steady():
+    """With the commanded alpha the model is taken there, and only once the command has been
+    steady for settle_time_s: a vehicle holding 19.5 deg for a 20 deg command gives the lift
+    scale of L_truth(19.5) / L_model(20), and a moving command (the alpha switch) adds no
+    sample until 5 s after it stops."""
+    estimator = PolarEstimator(MODEL, time_constant_s=10.0, min_dynamic_pressure_pa=0.0,
+                               settle_time_s=5.0)
+    flown, commanded = math.radians(19.5), math.radians(20.0)
+    lift, drag = TRUTH.lift_drag_per_mass(200.0, flown, 15000.0)
+    force = specific_force_body(lift, drag, flown, 0.0)
+    for t in np.arange(0.0, 4.99, 0.01):
+        assert estimator.update(t, force, 200.0, flown, 0.0, 15000.0, 5000.0, commanded) is None
+    for t in np.arange(5.0, 30.0, 0.01):
+        scale = estimator.update(t, force, 200.0, flown, 0.0, 15000.0, 5000.0, commanded)
+    model_lift, model_drag = MODEL.lift_drag_per_mass(200.0, commanded, 15000.0)
+    assert scale == pytest.approx((lift / model_lift, drag / model_drag), rel=1e-12)
+    assert scale[0] < TRUTH_SCALE[0]              # the untracked half degree costs lift
+    held = estimator.scale
+    for t in np.arange(30.0, 34.99, 0.01):        # the command moves, then settles for 5 s
+        moving = commanded - math.radians(min(t - 30.0, 1.0))
+        assert estimator.update(t, force, 200.0, flown, 0.0, 15000.0, 5000.0, moving) == held
+
+
+def test_a_moved_polar_scale_re_plans_early():
+    from wires_guidance.planner import GuidanceConfig, Planner
+    planner = Planner(GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0, seed=11))
+    planner.replan(GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, 0.0), 0.0)
+    assert not planner.due(1.0, polar_scale=(1.02, 0.98))
+    assert planner.due(1.0, polar_scale=(1.0, 1.04))
+    assert not planner.due(1.0, polar_scale=None)

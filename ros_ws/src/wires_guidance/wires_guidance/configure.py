@@ -72,6 +72,7 @@ def guidance_config(scenario) -> GuidanceConfig:
         "polar_estimation": g.polar_estimate.enabled,
         "polar_time_constant_s": g.polar_estimate.time_constant_s,
         "polar_min_dynamic_pressure_pa": g.polar_estimate.min_dynamic_pressure_pa,
+        "replan_polar_change": g.polar_estimate.replan_change,
         "energy_reserve_m": g.energy_reserve_m,
         "reserve_release_altitude_m": g.reserve_release_altitude_m,
         "reserve_spent_altitude_m": g.reserve_spent_altitude_m, "best_reach": g.best_reach,

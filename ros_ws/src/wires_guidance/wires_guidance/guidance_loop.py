@@ -100,7 +100,8 @@ class GuidanceLoop:
         return None if self.polar_estimator is None else self.polar_estimator.scale
 
     def replan_due(self, stamp_ns: int) -> bool:
-        return self.planner is not None and self.planner.due(stamp_ns * 1e-9, self.wind_bias_ned)
+        return self.planner is not None and self.planner.due(stamp_ns * 1e-9, self.wind_bias_ned,
+                                                             self.polar_scale)
 
     @staticmethod
     def glide_state(odometry, navsat, wind_ned) -> GlideState:
@@ -136,12 +137,15 @@ class GuidanceLoop:
             pass
 
     def _estimate_polar(self, stamp_ns, accel, air):
-        """Feed the polar estimator this step's specific force and air data (a rejected sample
-        keeps the estimate)."""
+        """Feed the polar estimator this step's specific force and air data, against the alpha
+        commanded (the filter's output; none before the first command) (a rejected sample keeps
+        the estimate)."""
+        if self.filter.state is None:
+            return
         try:
             self.polar_estimator.update(stamp_ns * 1e-9, accel.specific_force_body, air[AIRSPEED],
                                         air[ALPHA], air[BETA], air[ALTITUDE],
-                                        air[DYNAMIC_PRESSURE])
+                                        air[DYNAMIC_PRESSURE], self.filter.state[0])
         except ValueError:
             pass
 

@@ -97,7 +97,8 @@ class GuidanceConfig:
     replan_bias_change_mps: float = 2.0  # re-plan at once when the bias moved this much (0: never)
     polar_estimation: bool = False       # the node learns its lift and drag (polar_estimate.py)
     polar_time_constant_s: float = 10.0  # its filter's time constant
-    polar_min_dynamic_pressure_pa: float = 2000.0   # samples below it are skipped
+    polar_min_dynamic_pressure_pa: float = 1000.0   # samples below it are skipped
+    replan_polar_change: float = 0.03    # re-plan at once when a scale moved this much (0: never)
     energy_reserve_m: float = 0.0        # arrival height over the target (0: none)
     reserve_release_altitude_m: float = 10000.0  # below it the reserve shrinks ...
     reserve_spent_altitude_m: float = 3000.0     # ... to 0 at this altitude
@@ -123,7 +124,7 @@ class GuidanceConfig:
             "ned_origin_altitude_m": (-1000.0, 86000.0),
             "wind_time_constant_s": (0.0, 1000.0, True), "replan_bias_change_mps": (0.0, 100.0),
             "polar_time_constant_s": (0.0, 1000.0, True),
-            "polar_min_dynamic_pressure_pa": (0.0, 1e6),
+            "polar_min_dynamic_pressure_pa": (0.0, 1e6), "replan_polar_change": (0.0, 1.0),
             "energy_reserve_m": (0.0, 10000.0),
             "reserve_release_altitude_m": (-1000.0, 86000.0),
             "reserve_spent_altitude_m": (-1000.0, 86000.0),
@@ -276,17 +277,26 @@ class Planner:
         with kernel_threads(self.config.kernel_threads):
             self.warm_up_s = self.model.warm_up(self.schedule)
 
-    def due(self, t, wind_bias_ned=None):
+    def due(self, t, wind_bias_ned=None, polar_scale=None):
         """True when no plan exists, replan_period_s has passed since the last periodic plan, or
         the wind bias has moved (bias_moved): an early re-plan, which leaves the periodic
         schedule as it was and is followed by one more once the estimate has settled (three
-        filter time constants later)."""
+        filter time constants later); or the polar scale has moved (polar_moved): an early
+        re-plan too."""
         t = float(t)
         if self.plan is None or t >= self.periodic_due_s - 1e-9:
             return True
         if self.settled_due_s is not None and t >= self.settled_due_s - 1e-9:
             return True
-        return self.bias_moved(wind_bias_ned)
+        return self.bias_moved(wind_bias_ned) or self.polar_moved(polar_scale)
+
+    def polar_moved(self, polar_scale):
+        """True when replan_polar_change > 0 and a scale differs from the last plan's by more."""
+        change = self.config.replan_polar_change
+        if change <= 0.0 or polar_scale is None or self.plan is None:
+            return False
+        planned = (1.0, 1.0) if self.plan.polar_scale is None else self.plan.polar_scale
+        return max(abs(a - b) for a, b in zip(polar_scale, planned)) > change
 
     def bias_moved(self, wind_bias_ned):
         """True when replan_bias_change_mps > 0 and the bias differs from the last plan's by more."""

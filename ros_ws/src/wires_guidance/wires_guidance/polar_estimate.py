@@ -9,7 +9,11 @@ alongside, and the polar scale is the ratio of the filtered values:
   k_L = <L/m>_measured / <L/m>_model,  k_D = <D/m>_measured / <D/m>_model,
 which the prediction multiplies its CL and CD by (with_polar_scale). The ratio of the means (not
 the mean of the ratios) weighs each sample by its force, so the low-q samples of the release
-count little. It takes up what a model error moves in the glide: CL and CD errors, the trim
+count little. The model is taken at the commanded alpha when the guidance gives it: the
+prediction flies the command, so the scale then also takes up what the vehicle does not track
+(an elevator at its stop holding 19.5 deg for a 20 deg command loses 2.5 % of the lift the
+prediction counts on). Such samples wait until the command has been steady for
+settle_time_s (the release's pull-up and the alpha switch are transients, not the polar). It takes up what a model error moves in the glide: CL and CD errors, the trim
 drag of a displaced CG or a weaker elevon, a mass error (per mass), a density error.
 """
 import math
@@ -21,6 +25,7 @@ from wires_plant.frames import dcm_body_to_wind
 
 SCALE_LIMITS = (0.5, 2.0)      # the estimate is held within these (a failed sensor cannot
                                # make the prediction fly a polar twice off)
+STEADY_COMMAND_RAD = 1e-5      # a commanded alpha moving less per sample is steady
 
 
 def lift_drag_per_mass(specific_force_body, alpha_rad, beta_rad) -> tuple:
@@ -37,14 +42,17 @@ class PolarEstimator:
     the transient).
     """
 
-    def __init__(self, model, time_constant_s=10.0, min_dynamic_pressure_pa=2000.0):
+    def __init__(self, model, time_constant_s=10.0, min_dynamic_pressure_pa=1000.0,
+                 settle_time_s=5.0):
         tau = float(time_constant_s)
         if not (math.isfinite(tau) and tau > 0.0):
             raise ValueError(f"time_constant_s must be finite and > 0, got {time_constant_s}")
         self.model = model
         self.min_dynamic_pressure_pa = float(min_dynamic_pressure_pa)
         self.filter = CommandFilter(tau)        # (L meas, D meas, L model, D model)
+        self.settle_time_s = float(settle_time_s)
         self.time_s = None
+        self.command_rad = self.steady_since_s = None   # the commanded alpha and since when
 
     @property
     def scale(self):
@@ -55,17 +63,30 @@ class PolarEstimator:
         return tuple(float(np.clip(value / model, *SCALE_LIMITS))
                      for value, model in ((lift, lift_model), (drag, drag_model)))
 
+    def _steady(self, t, commanded_alpha_rad):
+        """Whether the commanded alpha has been steady for settle_time_s at time t."""
+        if self.command_rad is None or abs(commanded_alpha_rad - self.command_rad) > STEADY_COMMAND_RAD:
+            self.steady_since_s = t
+        self.command_rad = commanded_alpha_rad
+        return t - self.steady_since_s >= self.settle_time_s
+
     def update(self, time_s, specific_force_body, airspeed_mps, alpha_rad, beta_rad, altitude_m,
-               dynamic_pressure_pa):
-        """Take one accel + air-data sample (same stamp); returns the scale. A sample not after
+               dynamic_pressure_pa, commanded_alpha_rad=None):
+        """Take one accel + air-data sample (same stamp); returns the scale. The model is taken
+        at `commanded_alpha_rad` (once steady; None: at the measured alpha). A sample not after
         the previous one, or a non-finite one, is rejected (ValueError) and the estimate kept."""
         t = float(time_s)
         if not math.isfinite(t) or (self.time_s is not None and t <= self.time_s):
             raise ValueError(f"polar sample time {time_s} s must be finite and after {self.time_s} s")
+        reference = alpha_rad
+        if commanded_alpha_rad is not None:
+            reference = float(commanded_alpha_rad)
+            if not (math.isfinite(reference) and self._steady(t, reference)):
+                return self.scale
         if not dynamic_pressure_pa >= self.min_dynamic_pressure_pa:
             return self.scale
         sample = np.array(lift_drag_per_mass(specific_force_body, alpha_rad, beta_rad)
-                          + self.model.lift_drag_per_mass(airspeed_mps, alpha_rad, altitude_m))
+                          + self.model.lift_drag_per_mass(airspeed_mps, reference, altitude_m))
         if not (np.all(np.isfinite(sample)) and sample[2] > 0.0 and sample[3] > 0.0):
             raise ValueError("polar sample is not finite (or the model's lift or drag is not > 0)")
         if self.filter.state is None:

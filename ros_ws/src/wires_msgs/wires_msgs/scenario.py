@@ -293,6 +293,7 @@ SCHEMA = {
             "enabled": Flag(),
             "time_constant_s": _positive("s", 1000.0),
             "min_dynamic_pressure_pa": Number("Pa", 0.0, 1e6),
+            "replan_change": Number("-", 0.0, 1.0),
         },
         "energy_reserve_m": Number("m", 0.0, 10_000.0),
         "reserve_release_altitude_m": Number("m", -1000.0, 86_000.0),
