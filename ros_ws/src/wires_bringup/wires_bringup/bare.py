@@ -8,13 +8,16 @@ wires_guidance.guidance_loop, wires_control.controller_loop / actuators_loop) ar
 nodes step; here one loop calls them in the lockstep protocol's order (docs/DESIGN.md section 4):
 the plant's outputs of step k, the guidance's command (re-planning first when a re-plan is due),
 the controller's surface command, the actuators' surface state, the plant's step to k+1. Every
-value crosses the wire through wires_msgs.contract.deliver (the decoders' checks and conversions
-without the bytes), so the flight is the graph's bit for bit (tests/test_bare.py). A value the
-graph's subscriber would reject, or a core that raises, ends the run with an error naming it
-(the graph would stop at the input timeout).
+value crosses the wire as its wire floats (wires_msgs.contract.wire: what the encoder packs) and
+reaches the topic's subscribers through wires_msgs.contract.from_wire (the decoders' own checks
+and conversions), so the flight is the graph's bit for bit (tests/test_bare.py); a topic nobody
+subscribes to (the clock; accel unless the controller's law reads it) is recorded only, as in
+the graph. A value the graph's subscriber would reject, or a core that raises, ends the run
+with an error naming it (the graph would stop at the input timeout).
 
 What the recorder would have received is kept as the run goes: a Recording
-(wires_msgs.recording, the series `summarize` reads) and, with `bag=True`, the run's bag
+(wires_msgs.recording, the series `summarize` reads, from the wire floats of each message) and,
+with `bag=True`, the run's bag
 (`out_dir/bag`: the recorder's MCAP writer, the same CDR bytes on every data topic; the
 diagnostics hold the cores' values, without the nodes' input counters). Nothing here imports
 rclpy.
@@ -28,9 +31,10 @@ from wires_bringup.run_result import RunResult
 from wires_control.actuators_loop import ActuatorsLoop
 from wires_control.controller_loop import ControllerLoop
 from wires_guidance.guidance_loop import GuidanceLoop
-from wires_msgs.contract import (TOPICS, ContractError, NamedValues, PlanData, deliver, encode,
-                                 encode_diagnostics, encode_plan, format_value)
-from wires_msgs.recording import RecordingBuilder, value_columns
+from wires_msgs.contract import (TOPICS, ContractError, NamedValues, PlanData, deliver,
+                                 encode_diagnostics, encode_plan, encode_wire, format_value,
+                                 from_wire, wire)
+from wires_msgs.recording import RecordingBuilder
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns
 from wires_plant.plant_loop import PlantLoop
@@ -52,14 +56,11 @@ class _Recorder:
             from wires_msgs.recorder import scenario_bag
             self.bag = scenario_bag(bag_dir, scenario)
 
-    def send(self, key: str, value):
-        """A per-step message of topic `key` (its contract value), stamped by the value."""
-        name = TOPICS[key].name
-        stamp = value if key == "clock" else (value[0] if key == "wind" else value.stamp_ns)
-        self.builder.count(name)
-        self.builder.message(key, stamp, value_columns(key, value))
+    def send(self, key: str, stamp_ns: int, floats):
+        """A per-step message of topic `key` by its wire floats (wires_msgs.contract.wire)."""
+        self.builder.sample(key, stamp_ns, floats)
         if self.bag is not None:
-            self.bag.write(name, encode(key, value), stamp)
+            self.bag.write(TOPICS[key].name, encode_wire(key, stamp_ns, floats), stamp_ns)
 
     def plan(self, data: PlanData):
         name = TOPICS["plan"].name
@@ -88,11 +89,33 @@ class _Stop(Exception):
     """The run ends with an error (a rejected value or a failing core)."""
 
 
-def _deliver(key: str, value):
+def _wire(key: str, value) -> tuple:
+    """(stamp_ns, wire floats) of a value sent on `key`; a value that does not fit its
+    topic's layout (the cores never send one) ends the run, with the decoder's reason when it
+    would be rejected."""
+    values = wire(key, value)
+    if values is None:
+        try:
+            deliver(key, value)
+        except ContractError as error:
+            raise _Stop(f"error: {key} rejected: {error}") from None
+        raise _Stop(f"error: {key}: {value!r} does not fit the message layout")
+    return values
+
+
+def _deliver(key: str, values: tuple):
+    """What the topic's subscribers decode of a message's (stamp_ns, wire floats)."""
     try:
-        return deliver(key, value)
+        return from_wire(key, *values)
     except ContractError as error:
         raise _Stop(f"error: {key} rejected: {error}") from None
+
+
+def _send(recorder: _Recorder, key: str, value):
+    """Send a core's value on `key`: recorded, and delivered to the topic's subscribers."""
+    values = _wire(key, value)
+    recorder.send(key, *values)
+    return _deliver(key, values)
 
 
 def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) -> RunResult:
@@ -116,6 +139,10 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
     recorder = _Recorder(scenario, bag_dir)
     period_ns = seconds_to_ns(scenario.simulation.diagnostics_period_s)
     next_diagnostics_ns = 0
+    # the plant's outputs that a node subscribes to (the controller reads accel with law sas
+    # only; nobody reads the clock): the others are recorded, not decoded
+    subscribed = {"odometry", "air_data", "navsat", "wind"} | (
+        {"accel"} if controller.reads_accel else set())
     held = {}
     started, cpu = time.perf_counter(), time.process_time()
     try:
@@ -126,9 +153,10 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
         while plant.sent:
             stamp = plant.stamp_ns
             for key in plant.due_outputs():
-                value = plant.output(key)
-                recorder.send(key, value)
-                held[key] = _deliver(key, value)
+                values = _wire(key, plant.output(key))
+                recorder.send(key, *values)
+                if key in subscribed:
+                    held[key] = _deliver(key, values)
             odometry, air = held["odometry"], held["air_data"].position
             due = stamp >= next_diagnostics_ns and not plant.end_reason
             if due:                     # the plant reports first, before the others answer
@@ -144,25 +172,22 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
                     plan = guidance.replan(stamp, state)
                     if plan is not None:
                         recorder.plan(PlanData(stamp, *guidance.plan_path(plan)))
-                command = NamedValues(stamp, guidance.command(stamp, odometry, air))
+                command = guidance.command(stamp, odometry, air)
             except Exception as error:
                 raise _Stop(f"error: guidance: {error!r}") from None
-            recorder.send("attitude_command", command)
-            command = _deliver("attitude_command", command)
+            command = _send(recorder, "attitude_command", NamedValues(stamp, command))
             try:
-                surfaces = NamedValues(stamp, controller.compute(
-                    stamp, odometry, air, held["accel"], command.position, False))
+                surfaces = controller.compute(stamp, odometry, air, held.get("accel"),
+                                              command.position, False)
             except Exception as error:
                 raise _Stop(f"error: controller: {error!r}") from None
-            recorder.send("surface_command", surfaces)
-            surfaces = _deliver("surface_command", surfaces)
+            surfaces = _send(recorder, "surface_command", NamedValues(stamp, surfaces))
             try:
                 servo = actuators.answer(stamp, surfaces.position)
             except Exception as error:
                 raise _Stop(f"error: actuators: {error!r}") from None
-            state = NamedValues(stamp, servo.position, servo.rate)
-            recorder.send("surface_state", state)
-            state = _deliver("surface_state", state)
+            state = _send(recorder, "surface_state", NamedValues(stamp, servo.position,
+                                                                 servo.rate))
             if due or stamp >= next_diagnostics_ns:
                 next_diagnostics_ns = (stamp // period_ns + 1) * period_ns
                 for node in ("guidance", "controller", "actuators"):

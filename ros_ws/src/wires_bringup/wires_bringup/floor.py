@@ -224,7 +224,7 @@ class FloorRecorder(Node):
     def _take(self, _data):
         self.count += 1
 
-    def record(self, _name, _data):
+    def tap(self, _name, _data):
         self.count += 1
 
     def handled(self) -> int:

@@ -277,7 +277,7 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
         if "recorder" in created:       # one process: the recorder takes each message as sent
             for node in created.values():
                 if isinstance(node, WiresNode):
-                    node.tap = created["recorder"].record
+                    node.tap = created["recorder"].tap
         gc.freeze()     # the set-up's objects are never scanned again by the cyclic collector
         plant = created["plant"]
         plant.ready_check = functools.partial(_all_matched, created, expected_endpoints(

@@ -31,11 +31,12 @@ class ControllerNode(WiresNode):
             self.subscribe(key, DECODERS[key], self._on_input, on_duplicate=self.resend_answer)
         self.odometry, self.air_data = self.inputs["odometry"], self.inputs["air_data"]
         self.accel, self.command = self.inputs.get("accel"), self.inputs["attitude_command"]
-        self._lockstep_inputs = state + (("attitude_command",) if self.wait_for_guidance else ())
+        self._lockstep_inputs = tuple(self.inputs[key] for key in state + (
+            ("attitude_command",) if self.wait_for_guidance else ()))
 
     def waiting_for(self, stamp_ns) -> list:
         """Inputs not yet held at stamp_ns (for lockstep timeout messages)."""
-        return [key for key in self._lockstep_inputs if not self.inputs[key].has(stamp_ns)]
+        return [state.key for state in self._lockstep_inputs if state.stamp_ns != stamp_ns]
 
     def _on_input(self, value):
         stamp = self.odometry.stamp_ns
@@ -43,10 +44,10 @@ class ControllerNode(WiresNode):
             return
         if self.lockstep:
             missing = self.waiting_for(stamp)
-            if missing == ["attitude_command"] and self.loop.prepares:
-                # the state's part while the command is on its way
-                self.loop.prepare(stamp, self.odometry.value, self.air_data.value.position)
             if missing:
+                if missing == ["attitude_command"] and self.loop.prepares:
+                    # the state's part while the command is on its way
+                    self.loop.prepare(stamp, self.odometry.value, self.air_data.value.position)
                 return
         elif value is not self.odometry.value or self.air_data.value is None \
                 or (self.accel is not None and self.accel.value is None):

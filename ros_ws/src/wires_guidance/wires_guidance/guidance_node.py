@@ -37,20 +37,21 @@ class GuidanceNode(WiresNode):
             stale_s = max(stale_after_s, 2.0 * self._sample_every.get(key, 0) * self.dt)
             self.subscribe(key, DECODERS[key], self._on_input, stale_after_s=stale_s,
                            on_duplicate=self.resend_answer)
+        # (input, its sample period in steps or None: every step)
+        self._waits = tuple((self.inputs[key], self._sample_every.get(key)) for key in INPUTS)
 
     def waiting_for(self, stamp_ns) -> list:
         """Inputs not yet held for the step stamped stamp_ns: the sample of that stamp (sampled
         topics: the latest sample at or before it, or a newer one)."""
         missing = []
-        for key in INPUTS:
-            held = self.inputs[key].stamp_ns
-            every = self._sample_every.get(key)
+        for state, every in self._waits:
+            held = state.stamp_ns
             if every is None:
                 ready = held == stamp_ns
             else:
                 ready = held is not None and held >= sample_stamp_ns(stamp_ns, self.step_ns, every)
             if not ready:
-                missing.append(key)
+                missing.append(state.key)
         return missing
 
     # ------------------------------------------------------------ inputs

@@ -42,15 +42,28 @@ def test_layout_writes_what_the_writer_writes_and_reads_only_its_own_layout():
                 .doubles(position).uint32(len(velocity)).doubles(velocity).uint32(0))
 
     layout = CdrLayout(lambda w: joint_state(w, (0.0, 0.0), (0.0,)))
-    data = layout.pack(12_000_000_005, ((1.5, -2.5), (4.0,)))
+    data = layout.pack(12_000_000_005, (1.5, -2.5, 4.0))          # the floats in wire order
     assert data == joint_state(CdrWriter().time(12_000_000_005), (1.5, -2.5), (4.0,)).data()
-    assert layout.size == len(data)
-    assert layout.unpack(data) == (12_000_000_005, ((1.5, -2.5), (4.0,)))
+    assert layout.size == len(data) and layout.count == 3
+    assert layout.unpack(data) == (12_000_000_005, (1.5, -2.5, 4.0))
+    count = data.index(b"\x01\x00\x00\x00", 40)                  # the velocity count
     for foreign in (joint_state(CdrWriter().time(1), (1.5, -2.5, 3.0), ()).data(),  # sizes
-                    data.replace(b"bb", b"bc"), b"\x00\x00" + data[2:]):       # names, order
+                    data.replace(b"bb", b"bc"), b"\x00\x00" + data[2:],       # names, order
+                    data[:count] + b"\x02" + data[count + 1:]):                 # a count
         assert layout.unpack(foreign) is None
     msg = deserialize_message(data, JointState)                   # rclpy reads the layout
     assert list(msg.position) == [1.5, -2.5] and list(msg.velocity) == [4.0]
+
+
+def test_layout_reads_past_its_zero_runs():
+    """A zero run (an unused covariance) is not compared: any bytes there read the same."""
+    layout = CdrLayout(lambda w: w.string("map").doubles((0.0,) * 2).zeros(4).doubles((0.0,)))
+    data = layout.pack(5, (1.0, 2.0, 3.0))
+    assert data == CdrWriter().time(5).string("map").doubles((1.0, 2.0)).zeros(4).doubles(
+        (3.0,)).data()
+    start = data.index(struct.pack("<d", 2.0)) + 8
+    noisy = data[:start] + bytes(range(1, 33)) + data[start + 32:]
+    assert layout.unpack(noisy) == layout.unpack(data) == (5, (1.0, 2.0, 3.0))
 
 
 @pytest.mark.parametrize("data, words", [

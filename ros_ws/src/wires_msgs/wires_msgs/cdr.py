@@ -29,14 +29,15 @@ class CdrWriter:
     """Appends fields to a little-endian CDR message; `data()` gives the bytes. `start` is the
     message so far (a head() of constant fields), else a new message; `format()` is the struct
     format of what this writer appended (pads as 'x'), for reading such a layout back; `runs`
-    the (item index, length, byte offset) of each float64 run (CdrLayout)."""
-    __slots__ = ("_buffer", "_format", "_items", "runs")
+    the (byte offset, length) of each float64 run and `zero_runs` those of each `zeros` call
+    (CdrLayout)."""
+    __slots__ = ("_buffer", "_format", "runs", "zero_runs")
 
     def __init__(self, start: bytes = ENCAPSULATION_LE):
         self._buffer = bytearray(start)
         self._format = []
-        self._items = 0
         self.runs = []
+        self.zero_runs = []
 
     def _align(self, size: int):
         pad = -(len(self._buffer) - _HEADER_SIZE) % size
@@ -47,7 +48,6 @@ class CdrWriter:
     def _append(self, fmt: str, *values):
         self._buffer += struct.pack("<" + fmt, *values)
         self._format.append(fmt)
-        self._items += len(values)
 
     def time(self, stamp_ns: int) -> "CdrWriter":
         """builtin_interfaces/Time: int32 sec, uint32 nanosec."""
@@ -90,7 +90,7 @@ class CdrWriter:
         """A fixed run of float64 (fields or an array)."""
         if len(values):
             self._align(8)
-            self.runs.append((self._items, len(values), len(self._buffer)))
+            self.runs.append((len(self._buffer), len(values)))
             self._append(f"{len(values)}d", *values)
         return self
 
@@ -98,6 +98,7 @@ class CdrWriter:
         """`count` float64 zeros (an unused covariance)."""
         if count:
             self._align(8)
+            self.zero_runs.append((len(self._buffer), count))
             self._append(f"{8 * count}x")
         return self
 
@@ -115,44 +116,75 @@ class CdrWriter:
 
 class CdrLayout:
     """A message whose fields all have fixed places, as `write(writer)` writes them after the
-    stamp: constant fields (frame ids, names, sequence counts, flags, zero covariances) and
-    float64 runs of fixed lengths. `pack(stamp_ns, runs)` writes it with one struct call (runs:
-    one sequence of floats per `doubles` call, in order); `unpack(data)` gives (stamp_ns, runs as
-    tuples) after one comparison per constant stretch of bytes, or None when the bytes are not
-    this layout (another size or byte order, other constant fields, or padding that is not zero
-    as Fast CDR may leave it): the caller then parses them field by field."""
-    __slots__ = ("_struct", "_items", "_slices", "_runs", "_constants", "size")
+    stamp: constant fields (frame ids, names, sequence counts, flags), zero runs (unused
+    covariances) and float64 runs of fixed lengths; `count` floats in all, in wire order.
+
+    `pack(stamp_ns, floats)` writes it with one struct call. `unpack(data)` gives (stamp_ns,
+    floats) with one struct call after one comparison per stretch of constant bytes, or None
+    when the bytes are not this layout (another size or byte order, other constant fields, or
+    padding that is not zero as Fast CDR may leave it): the caller then parses them field by
+    field. A zero run is not compared: no reader interprets it (a covariance is never read),
+    so any bytes there decode to the same value."""
+    __slots__ = ("_pack", "_read", "_checks", "_pieces", "_ends", "count", "size")
 
     def __init__(self, write):
         writer = CdrWriter().time(0)
         write(writer)
         data = writer.data()
-        self._struct = struct.Struct(writer.format())
         self.size = len(data)
-        self._items = list(self._struct.unpack_from(data, _HEADER_SIZE))
-        self._slices = [slice(item, item + count) for item, count, _ in writer.runs]
-        self._runs = [(struct.Struct(f"<{count}d"), offset) for _, count, offset in writer.runs]
-        edges = [_STAMP_END] + [edge for _, count, offset in writer.runs
-                                for edge in (offset, offset + 8 * count)] + [len(data)]
-        self._constants = [(start, end, data[start:end])
-                           for start, end in zip(edges[::2], edges[1::2]) if end > start]
+        spans = sorted([(offset, 8 * count, "d") for offset, count in writer.runs]
+                       + [(offset, 8 * count, "x") for offset, count in writer.zero_runs])
+        spans.append((self.size, 0, "x"))
+        pack, read = ["<4siI"], ["<4xiI"]
+        self._checks = [(0, data[:2])]          # the byte order (the reader ignores bytes 2-3)
+        pieces = []                             # constant bytes, or the length of a float run
+        position = _STAMP_END
+        for offset, length, kind in spans:
+            if offset > position:              # constant fields before this span
+                constant = data[position:offset]
+                self._checks.append((position, constant))
+                pieces.append(constant)
+                pack.append(f"{len(constant)}s")
+                read.append(f"{len(constant)}x")
+            if kind == "d":
+                pieces.append(length // 8)
+            if length:
+                run = f"{length // 8}d" if kind == "d" else f"{length}x"
+                pack.append(run)
+                read.append(run)
+            position = offset + length
+        self.count = sum(n for n in pieces if isinstance(n, int))
+        runs = [i for i, piece in enumerate(pieces) if isinstance(piece, int)] or [len(pieces)]
+        first, last = runs[0], runs[-1]
+        # constants only before and after the floats: their (head, tail) items, else None
+        self._ends = None if any(isinstance(p, bytes) for p in pieces[first:last]) else (
+            tuple(pieces[:first]), tuple(pieces[last + 1:]))
+        self._pieces = pieces
+        self._pack = struct.Struct("".join(pack)).pack
+        self._read = struct.Struct("".join(read)).unpack_from
 
-    def pack(self, stamp_ns: int, runs) -> bytes:
-        items = self._items.copy()
-        items[0], items[1] = divmod(stamp_ns, NS_PER_S)
-        for part, values in zip(self._slices, runs):
-            items[part] = values
-        return ENCAPSULATION_LE + self._struct.pack(*items)
+    def pack(self, stamp_ns: int, floats) -> bytes:
+        sec, nanosec = divmod(stamp_ns, NS_PER_S)
+        if self._ends is not None:
+            head, tail = self._ends
+            return self._pack(ENCAPSULATION_LE, sec, nanosec, *head, *floats, *tail)
+        items, start = [ENCAPSULATION_LE, sec, nanosec], 0
+        for piece in self._pieces:
+            if isinstance(piece, bytes):
+                items.append(piece)
+            else:
+                items += floats[start:start + piece]
+                start += piece
+        return self._pack(*items)
 
     def unpack(self, data):
-        if len(data) != self.size or data[:_HEADER_SIZE] != ENCAPSULATION_LE:
+        if len(data) != self.size:
             return None
-        for start, end, constant in self._constants:
-            if data[start:end] != constant:
+        for offset, constant in self._checks:
+            if not data.startswith(constant, offset):
                 return None
-        sec, nanosec = _STAMP.unpack_from(data, _HEADER_SIZE)
-        return sec * NS_PER_S + nanosec, tuple(run.unpack_from(data, offset)
-                                                for run, offset in self._runs)
+        values = self._read(data)
+        return values[0] * NS_PER_S + values[1], values[2:]
 
 
 class CdrReader:
@@ -222,11 +254,13 @@ class CdrReader:
         return count
 
 
+_STAMPS = (struct.Struct(">iI").unpack_from, _STAMP.unpack_from)     # by the byte-order bit
+
+
 def stamp_from_cdr(data) -> int:
     """Stamp [ns] of a CDR message whose first field is a builtin_interfaces/Time
     (std_msgs/Header.stamp or rosgraph_msgs/Clock.clock): int32 sec, uint32 nanosec at byte 4."""
     if len(data) < 12:
         raise CdrError(f"data: {len(data)} bytes, a stamped CDR message has at least 12")
-    endian = "<" if data[1] & 1 else ">"
-    sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
+    sec, nanosec = _STAMPS[data[1] & 1](data, 4)
     return sec * NS_PER_S + nanosec

@@ -18,6 +18,7 @@ only to turn message objects into bytes and back).
 """
 from dataclasses import dataclass, field
 import math
+import operator
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -250,6 +251,30 @@ def to_message(key: str, data: bytes):
     return _as_message(data, TOPICS[key].msg_type)
 
 
+# ---------------------------------------------------------------- the per-step topics
+#
+# Each per-step value has its wire floats: the float64 runs of its topic's layout in wire order
+# (`_WIRE[key](value)`, None when the value does not fit the layout), which the encoder packs
+# and the decoder unpacks; `_FROM_WIRE[key](stamp_ns, floats)` is the value a subscriber holds
+# of them. A decoder of bytes in the layout and `deliver` both take that one path, so the bare
+# loop's values are the decoders' bit for bit. Its checks are one expression over the floats;
+# when it fails, the general checks below (the `*_value` functions) raise the reason.
+
+
+def _items(values):
+    """A run of floats as a sequence (a numpy array's items as Python floats, in one call)."""
+    return values.tolist() if type(values) is np.ndarray else values
+
+
+def _stamp(key: str, value) -> int:
+    """Stamp [ns] of a per-step value."""
+    if key == "clock":
+        return int(value)
+    if key == "wind":
+        return value[0]
+    return value.stamp_ns
+
+
 # ---------------------------------------------------------------- clock
 
 def encode_clock(stamp_ns: int) -> bytes:
@@ -264,19 +289,23 @@ def decode_clock(msg) -> int:
 
 # ---------------------------------------------------------------- odometry
 
+def _odometry_wire(data: OdometryData) -> tuple:
+    """pose.pose (position, orientation x y z w), twist.twist (linear, angular)."""
+    w, x, y, z = _items(data.quaternion_wxyz)
+    return (*_items(data.position_ned), x, y, z, w, *_items(data.velocity_body),
+            *_items(data.rates_body))
+
+
 def encode_odometry(data: OdometryData) -> bytes:
     """nav_msgs/Odometry: pose.pose (position, orientation x y z w), twist.twist (linear,
     angular); covariances zero."""
-    w, x, y, z = data.quaternion_wxyz
-    return _LAYOUTS["odometry"].pack(data.stamp_ns, (
-        (*data.position_ned, x, y, z, w), (*data.velocity_body, *data.rates_body)))
+    return _LAYOUTS["odometry"].pack(data.stamp_ns, _odometry_wire(data))
 
 
 def decode_odometry(msg) -> OdometryData:
     fast = _layout_values("odometry", msg)
     if fast:
-        stamp, (pose, twist) = fast
-        return odometry_value(stamp, pose[0:3], (pose[6], *pose[3:6]), twist[0:3], twist[3:6])
+        return _odometry_from_wire(*fast)
 
     def read(r):
         head = (r.time(), *_frame_ids("odometry", r), r.doubles(7))
@@ -288,6 +317,18 @@ def decode_odometry(msg) -> OdometryData:
     _check_frame(child, BODY_FRAME, "odometry child")
     x, y, z, w = pose[3:7]
     return odometry_value(stamp, pose[0:3], (w, x, y, z), twist[0:3], twist[3:6])
+
+
+def _odometry_from_wire(stamp_ns, floats) -> OdometryData:
+    px, py, pz, x, y, z, w, u, v, vz, p, q, r = floats
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    if (math.isfinite(w + x + y + z) and abs(norm - 1.0) <= QUATERNION_NORM_TOLERANCE
+            and math.isfinite(px + py + pz) and math.isfinite(u + v + vz)
+            and math.isfinite(p + q + r)):
+        return OdometryData(stamp_ns, np.array((px, py, pz), float),
+                            np.array((w / norm, x / norm, y / norm, z / norm), float),
+                            np.array((u, v, vz), float), np.array((p, q, r), float))
+    return odometry_value(stamp_ns, floats[0:3], (w, x, y, z), floats[7:10], floats[10:13])
 
 
 def odometry_value(stamp_ns, position, quaternion_wxyz, velocity, rates) -> OdometryData:
@@ -318,17 +359,24 @@ def navsat_fields(data: NavSatData) -> tuple:
 def encode_navsat(data: NavSatData) -> bytes:
     """sensor_msgs/NavSatFix: status FIX / GPS, latitude and longitude [deg], altitude [m],
     covariance unknown."""
-    return _LAYOUTS["navsat"].pack(data.stamp_ns, (navsat_fields(data),))
+    return _LAYOUTS["navsat"].pack(data.stamp_ns, navsat_fields(data))
 
 
 def decode_navsat(msg) -> NavSatData:
     fast = _layout_values("navsat", msg)
     if fast:
-        return navsat_value(fast[0], fast[1][0])
+        return _navsat_from_wire(*fast)
     stamp, (frame,), _status, _service, position = _read("navsat", msg, lambda r: (
         r.time(), _frame_ids("navsat", r), r.int8(), r.uint16(), r.doubles(3)))
     _check_frame(frame, BODY_FRAME, "navsat")
     return navsat_value(stamp, position)
+
+
+def _navsat_from_wire(stamp_ns, floats) -> NavSatData:
+    lat, lon, height = floats
+    if math.isfinite(lat + lon + height) and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0:
+        return NavSatData(stamp_ns, math.radians(lat), math.radians(lon), float(height))
+    return navsat_value(stamp_ns, floats)
 
 
 def navsat_value(stamp_ns, position_deg) -> NavSatData:
@@ -341,21 +389,30 @@ def navsat_value(stamp_ns, position_deg) -> NavSatData:
 
 # ---------------------------------------------------------------- accel
 
+def _accel_wire(data: AccelData) -> tuple:
+    return (*_items(data.specific_force_body), *_items(data.angular_accel_body))
+
+
 def encode_accel(data: AccelData) -> bytes:
     """geometry_msgs/AccelStamped: accel.linear, accel.angular."""
-    return _LAYOUTS["accel"].pack(data.stamp_ns, (
-        (*data.specific_force_body, *data.angular_accel_body),))
+    return _LAYOUTS["accel"].pack(data.stamp_ns, _accel_wire(data))
 
 
 def decode_accel(msg) -> AccelData:
     fast = _layout_values("accel", msg)
     if fast:
-        values = fast[1][0]
-        return accel_value(fast[0], values[0:3], values[3:6])
+        return _accel_from_wire(*fast)
     stamp, (frame,), values = _read("accel", msg, lambda r: (
         r.time(), _frame_ids("accel", r), r.doubles(6)))
     _check_frame(frame, BODY_FRAME, "accel")
     return accel_value(stamp, values[0:3], values[3:6])
+
+
+def _accel_from_wire(stamp_ns, floats) -> AccelData:
+    a, b, c, p, q, r = floats
+    if math.isfinite(a + b + c) and math.isfinite(p + q + r):
+        return AccelData(stamp_ns, np.array((a, b, c), float), np.array((p, q, r), float))
+    return accel_value(stamp_ns, floats[0:3], floats[3:6])
 
 
 def accel_value(stamp_ns, linear, angular) -> AccelData:
@@ -364,23 +421,34 @@ def accel_value(stamp_ns, linear, angular) -> AccelData:
 
 # ---------------------------------------------------------------- wind
 
+def _wind_wire(value) -> tuple | None:
+    vector = tuple(_items(value[1]))
+    return vector if len(vector) == 3 else None
+
+
 def encode_wind(stamp_ns: int, wind_ned) -> bytes:
     """geometry_msgs/Vector3Stamped."""
-    vector = tuple(wind_ned)
-    if len(vector) == 3:
-        return _LAYOUTS["wind"].pack(stamp_ns, (vector,))
-    return CdrWriter().time(stamp_ns).string(MAP_FRAME).doubles(vector).data()
+    vector = _wind_wire((stamp_ns, wind_ned))
+    if vector is not None:
+        return _LAYOUTS["wind"].pack(stamp_ns, vector)
+    return CdrWriter().time(stamp_ns).string(MAP_FRAME).doubles(tuple(wind_ned)).data()
 
 
 def decode_wind(msg) -> tuple:
     """(stamp_ns, wind NED array)."""
     fast = _layout_values("wind", msg)
     if fast:
-        return wind_value(fast[0], fast[1][0])
+        return _wind_from_wire(*fast)
     stamp, (frame,), vector = _read("wind", msg, lambda r: (
         r.time(), _frame_ids("wind", r), r.doubles(3)))
     _check_frame(frame, MAP_FRAME, "wind")
     return wind_value(stamp, vector)
+
+
+def _wind_from_wire(stamp_ns, floats) -> tuple:
+    if math.isfinite(sum(floats)):
+        return stamp_ns, np.array(floats, float)
+    return wind_value(stamp_ns, floats)
 
 
 def wind_value(stamp_ns, vector) -> tuple:
@@ -389,16 +457,27 @@ def wind_value(stamp_ns, vector) -> tuple:
 
 # ---------------------------------------------------------------- named values
 
+def named_wire(topic_key: str, position, velocity=()) -> tuple | None:
+    """The wire floats of named values (position[], then velocity[] for surface_state), or None
+    when their counts do not fit the topic (the encoder then writes them field by field)."""
+    position = _items(position)
+    velocity = () if velocity is None else _items(velocity)
+    count = len(TOPICS[topic_key].names)
+    if len(position) == count and len(velocity) == (count if topic_key in _RATES else 0):
+        return (*position, *velocity)
+    return None
+
+
 def encode_named_values(topic_key: str, stamp_ns: int, position, velocity=None) -> bytes:
     """sensor_msgs/JointState: the contract's names, position[] (and velocity[]), no effort."""
+    floats = named_wire(topic_key, position, velocity)
+    if floats is not None:
+        return _LAYOUTS[topic_key].pack(stamp_ns, floats)
     topic = TOPICS[topic_key]
-    position = tuple(position)
     velocity = () if velocity is None else tuple(velocity)
-    n = len(topic.names)
-    if len(position) == n and len(velocity) == (n if topic_key in _RATES else 0):
-        return _LAYOUTS[topic_key].pack(stamp_ns, (position, velocity) if velocity else (position,))
     return (CdrWriter().time(stamp_ns).string(topic.frame_id).strings(topic.names)
-            .double_sequence(position).double_sequence(velocity).double_sequence(()).data())
+            .double_sequence(tuple(position)).double_sequence(velocity).double_sequence(())
+            .data())
 
 
 # (name, low, high) of each value of a named-values topic, in contract order
@@ -414,8 +493,7 @@ def decode_named_values(topic_key: str, msg) -> NamedValues:
     """Check names, frame, finiteness and ranges; values come back in contract order."""
     fast = _layout_values(topic_key, msg)
     if fast:
-        stamp, runs = fast
-        return named_value(topic_key, stamp, runs[0], runs[1] if len(runs) > 1 else ())
+        return _FROM_WIRE[topic_key](*fast)
     topic = TOPICS[topic_key]
     stamp, frame, names, position, velocity = _read(topic_key, msg, lambda r: (
         r.time(), r.string(), tuple(r.strings()), r.double_sequence(), r.double_sequence()))
@@ -423,6 +501,26 @@ def decode_named_values(topic_key: str, msg) -> NamedValues:
     if tuple(names) != topic.names:
         raise ContractError(f"{topic_key}: names {list(names)} (expected {list(topic.names)})")
     return named_value(topic_key, stamp, position, velocity)
+
+
+def _named_from_wire(topic_key: str):
+    """The `(stamp_ns, floats) -> NamedValues` of a named-values topic: every value within its
+    range (which a NaN or an inf never is), the rates of surface_state within
+    SURFACE_RATE_RANGE."""
+    bounds = _BOUNDS[topic_key]
+    count = len(bounds)
+    rates = count if topic_key in _RATES else 0
+    low = tuple(b[1] for b in bounds) + (SURFACE_RATE_RANGE[0],) * rates
+    high = tuple(b[2] for b in bounds) + (SURFACE_RATE_RANGE[1],) * rates
+
+    def from_wire(stamp_ns, floats) -> NamedValues:
+        if all(map(operator.le, low, floats)) and all(map(operator.le, floats, high)):
+            if rates:
+                return NamedValues(stamp_ns, np.array(floats[:count], float),
+                                   np.array(floats[count:], float))
+            return NamedValues(stamp_ns, np.array(floats, float), _EMPTY)
+        return named_value(topic_key, stamp_ns, floats[:count], floats[count:])
+    return from_wire
 
 
 def named_value(topic_key: str, stamp_ns, position, velocity=()) -> NamedValues:
@@ -503,6 +601,37 @@ def decode_diagnostics(msg) -> dict:
 
 # ---------------------------------------------------------------- the wire without the bytes
 
+# The wire floats of each per-step value (None: it does not fit the topic's layout)
+_WIRE = {"clock": lambda value: (), "odometry": _odometry_wire, "navsat": navsat_fields,
+         "accel": _accel_wire, "wind": _wind_wire,
+         **{key: (lambda value, key=key: named_wire(key, value.position, value.velocity))
+            for key in _NAMED_KEYS}}
+# The value a subscriber holds of a per-step topic's wire floats (raises ContractError)
+_FROM_WIRE = {"clock": lambda stamp_ns, floats: stamp_ns, "odometry": _odometry_from_wire,
+              "navsat": _navsat_from_wire, "accel": _accel_from_wire, "wind": _wind_from_wire,
+              **{key: _named_from_wire(key) for key in _NAMED_KEYS}}
+
+
+def wire(key: str, value):
+    """(stamp_ns, wire floats) of a per-step topic's value: what `encode` packs, `deliver`
+    checks and a recording's columns hold (wires_msgs.recording); None when the value does not
+    fit the topic's fixed layout."""
+    floats = _WIRE[key](value)
+    if floats is None or len(floats) != _LAYOUTS[key].count:
+        return None
+    return _stamp(key, value), floats
+
+
+def encode_wire(key: str, stamp_ns: int, floats) -> bytes:
+    """The CDR message of a per-step topic's wire floats (`wire`)."""
+    return _LAYOUTS[key].pack(stamp_ns, floats)
+
+
+def from_wire(key: str, stamp_ns: int, floats):
+    """What a subscriber of `key` decodes from the message of these wire floats (raises
+    ContractError with the decoder's reason)."""
+    return _FROM_WIRE[key](stamp_ns, floats)
+
 
 def encode(key: str, value) -> bytes:
     """The CDR message of a per-step topic's value: OdometryData (odometry), NavSatData
@@ -518,20 +647,19 @@ def encode(key: str, value) -> bytes:
 def deliver(key: str, value):
     """What a subscriber of `key` decodes from the message `encode(key, value)` writes: the
     same checks and conversions (raises the same ContractError), without the bytes."""
-    if key in _NAMED_KEYS:
+    if key not in _WIRE:
+        raise KeyError(f"deliver: {key!r} is not a per-step topic")
+    values = wire(key, value)
+    if values is not None:
+        return _FROM_WIRE[key](*values)
+    if key in _NAMED_KEYS:                     # a value that does not fit the layout
         return named_value(key, value.stamp_ns, value.position, value.velocity)
     if key == "odometry":
         return odometry_value(value.stamp_ns, value.position_ned, value.quaternion_wxyz,
                               value.velocity_body, value.rates_body)
-    if key == "navsat":
-        return navsat_value(value.stamp_ns, navsat_fields(value))
     if key == "accel":
         return accel_value(value.stamp_ns, value.specific_force_body, value.angular_accel_body)
-    if key == "wind":
-        return wind_value(*value)
-    if key == "clock":
-        return int(value)
-    raise KeyError(f"deliver: {key!r} is not a per-step topic")
+    return wind_value(*value)
 
 
 _ENCODERS = {"odometry": encode_odometry, "navsat": encode_navsat, "accel": encode_accel,

@@ -51,6 +51,7 @@ INPUT_DEPTH = 100
 # process every subscriber of a topic gets the same bytes, and all but the first take the value
 # (shared: a node never changes a decoded value in place).
 _DECODED = {}
+_NEVER_STALE = 1 << 62                    # [ns] (a node without inputs)
 
 
 def stamp_of(data) -> int:
@@ -112,8 +113,11 @@ class WiresNode(Node):
         self.now_ns = None                       # the node's sim time (last advance)
         self.fault = ""
         self.inputs: dict[str, InputState] = {}
-        self._contract_publishers = {}
+        self._input_states = ()                  # self.inputs' values (advance counts them)
+        self._fresh_until_ns = -1                # no input is stale up to this sim time
+        self._contract_publishers = {}           # key -> (publisher, topic name)
         self._last_answer = None                 # [key, stamp, message, re-sent] of the last step
+        self.answered_ns = None                  # stamp of the step answered last
         self.published: dict[str, int] = {}      # messages published per topic key
         self._diag_period_ns = seconds_to_ns(scenario.simulation.diagnostics_period_s)
         self._next_diag_ns = 0
@@ -134,34 +138,33 @@ class WiresNode(Node):
         """The (single) publisher of contract topic `key`."""
         if key not in self._contract_publishers:
             topic = TOPICS[key]
-            self._contract_publishers[key] = self.create_publisher(topic.msg_type, topic.name,
-                                                                   qos_profile(topic))
+            self._contract_publishers[key] = (
+                self.create_publisher(topic.msg_type, topic.name, qos_profile(topic)), topic.name)
             self.published[key] = 0
-        return self._contract_publishers[key]
+        return self._contract_publishers[key][0]
 
     def publishers_matched(self, endpoints: dict) -> bool:
         """Each of this node's contract publishers reaches the subscribers `endpoints`
         ({topic name: (publishers, subscribers)}) expects on its topic."""
         return all(
-            publisher.get_subscription_count() >= endpoints.get(TOPICS[key].name, (0, 0))[1]
-            for key, publisher in self._contract_publishers.items())
+            publisher.get_subscription_count() >= endpoints.get(name, (0, 0))[1]
+            for publisher, name in self._contract_publishers.values())
 
     def publish(self, key: str, msg):
-        publisher = self._contract_publishers.get(key) or self.publisher(key)
-        publisher.publish(msg)
+        entry = self._contract_publishers.get(key)
+        if entry is None:
+            self.publisher(key)
+            entry = self._contract_publishers[key]
+        entry[0].publish(msg)
         self.published[key] += 1
         if self.tap is not None:              # one process: the recorder takes its copy here
-            self.tap(TOPICS[key].name, msg)
-
-    @property
-    def answered_ns(self) -> int | None:
-        """Stamp of the step this node answered last (None before its first answer)."""
-        return None if self._last_answer is None else self._last_answer[1]
+            self.tap(entry[1], msg)
 
     def answer(self, key: str, stamp_ns: int, msg):
         """Publish this node's answer to step `stamp_ns` and keep it for one re-send."""
         self.publish(key, msg)
         self._last_answer = [key, stamp_ns, msg, False]
+        self.answered_ns = stamp_ns
 
     def resend_answer(self, value):
         """on_duplicate of a lockstep node: a repeated input of the step answered last gets that
@@ -179,41 +182,30 @@ class WiresNode(Node):
         stale_ns = self._stale_after_ns if stale_after_s is None else seconds_to_ns(stale_after_s)
         state = InputState(key, stale_ns)
         self.inputs[key] = state
+        self._input_states = tuple(self.inputs.values())
+        self._fresh_until_ns = -1
 
         def receive(msg):
             if self.halted:
                 return
-            try:
-                last = _DECODED.get(key)
-                if last is not None and last[0] == msg and last[1] is decode:
-                    value = last[2]
-                else:
+            last = _DECODED.get(key)
+            if last is not None and last[0] == msg and last[1] is decode:
+                value, stamp = last[2], last[3]
+            else:
+                try:
                     value = decode(msg)
-                    if isinstance(msg, bytes):
-                        _DECODED[key] = (msg, decode, value)
-                stamp = stamp_of(value)
-            except (ContractError, ValueError, TypeError, AttributeError) as error:
-                self._reject(state, str(error))
-                return
-            if stamp < 0:
-                self._reject(state, f"stamp {stamp} ns before the simulation start")
-                return
-            if state.stamp_ns is not None and stamp < state.stamp_ns:
-                self._reject(state, f"stamp {stamp} ns older than the last accepted "
-                                    f"{state.stamp_ns}")
-                return
-            reference = self.now_ns if self.lockstep else self.sim_time_ns()
-            if reference is None:
-                reference = self._newest_ns
-            if reference is not None and stamp > reference + self._future_ns:
-                self._reject(state, f"stamp {stamp} ns more than {FUTURE_TOLERANCE_S} s beyond "
-                                    f"the sim time {reference}")
-                return
-            if stamp == state.stamp_ns:
-                state.duplicates += 1
-                if on_duplicate is not None:
-                    self._guarded(on_duplicate, value)
-                return
+                    stamp = stamp_of(value)
+                except (ContractError, ValueError, TypeError, AttributeError) as error:
+                    self._reject(state, str(error))
+                    return
+                if isinstance(msg, bytes):
+                    _DECODED[key] = (msg, decode, value, stamp)
+            held = state.stamp_ns
+            # lockstep's every message: the next stamp, within the tolerance of the sim time
+            if not (held is not None and held < stamp and self.lockstep
+                    and self.now_ns is not None and stamp <= self.now_ns + self._future_ns):
+                if not self._accepted(state, stamp, value, on_duplicate):
+                    return
             state.received += 1
             state.value, state.stamp_ns = value, stamp
             if self._newest_ns is None or stamp > self._newest_ns:
@@ -227,6 +219,29 @@ class WiresNode(Node):
         self.create_subscription(topic.msg_type, topic.name, receive, self.input_qos(topic),
                                  raw=True)
         return state
+
+    def _accepted(self, state: InputState, stamp: int, value, on_duplicate) -> bool:
+        """Whether a decoded input is new (else it is rejected or counted as a duplicate)."""
+        if stamp < 0:
+            self._reject(state, f"stamp {stamp} ns before the simulation start")
+            return False
+        if state.stamp_ns is not None and stamp < state.stamp_ns:
+            self._reject(state, f"stamp {stamp} ns older than the last accepted "
+                                f"{state.stamp_ns}")
+            return False
+        reference = self.now_ns if self.lockstep else self.sim_time_ns()
+        if reference is None:
+            reference = self._newest_ns
+        if reference is not None and stamp > reference + self._future_ns:
+            self._reject(state, f"stamp {stamp} ns more than {FUTURE_TOLERANCE_S} s beyond "
+                                f"the sim time {reference}")
+            return False
+        if stamp == state.stamp_ns:
+            state.duplicates += 1
+            if on_duplicate is not None:
+                self._guarded(on_duplicate, value)
+            return False
+        return True
 
     def input_qos(self, topic):
         """QoS of an input: the contract's, deeper in lockstep (INPUT_DEPTH)."""
@@ -264,13 +279,30 @@ class WiresNode(Node):
     def advance(self, now_ns: int):
         """The node reached sim time `now_ns`: count stale inputs, publish due diagnostics."""
         self.now_ns = now_ns
-        self._advanced_wall = time.monotonic()
-        for state in self.inputs.values():
-            if state.is_stale(now_ns):
-                state.stale_steps += 1
+        if self._wall_rate:
+            self._advanced_wall = time.monotonic()
+        if now_ns > self._fresh_until_ns:
+            self._count_stale(now_ns)
         if self.DIAGNOSTICS_KEY and now_ns >= self._next_diag_ns:
             self._next_diag_ns = (now_ns // self._diag_period_ns + 1) * self._diag_period_ns
             self.publish_diagnostics()
+
+    def _count_stale(self, now_ns: int):
+        """Count the inputs stale at `now_ns` (InputState.is_stale), and keep the sim time up to
+        which none can be: the earliest stamp + stale_after_ns of them (an input's stamp only
+        grows), so that a step with every input fresh costs one comparison."""
+        fresh_until = _NEVER_STALE
+        for state in self._input_states:
+            if state.stamp_ns is None:
+                state.stale_steps += 1
+                fresh_until = -1
+                continue
+            until = state.stamp_ns + state.stale_after_ns
+            if now_ns > until:
+                state.stale_steps += 1
+            if until < fresh_until:
+                fresh_until = until
+        self._fresh_until_ns = fresh_until
 
     def sim_time_ns(self):
         """The node's sim time: the last advance (real time: plus the wall time since then at

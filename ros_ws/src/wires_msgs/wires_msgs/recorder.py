@@ -177,6 +177,7 @@ def _git_commit(start: Path) -> str:
 # time u64 (MCAP spec), then the payload.
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _MESSAGE_FIXED = _MESSAGE_HEAD.size - 9
+_MESSAGE_OPCODE = int(Opcode.MESSAGE)
 
 
 def _message_index(channel_id: int, entries) -> bytes:
@@ -247,8 +248,9 @@ class McapFile:
         offset, length = self._write(Metadata(name=name, metadata=metadata))
         self._metadata_indexes.append(MetadataIndex(offset=offset, length=length, name=name))
 
-    def add_message(self, channel_id: int, sequence: int, time_ns: int, data: bytes):
-        """Append a message (log_time = publish_time = time_ns) to the open chunk."""
+    def add_message(self, channel_id: int, time_ns: int, data: bytes):
+        """Append a message (log_time = publish_time = time_ns; sequence: the channel's
+        messages before it, modulo 2**32) to the open chunk."""
         chunk = self._chunk
         if not chunk:
             self._chunk_start = self._chunk_end = time_ns
@@ -260,10 +262,23 @@ class McapFile:
         if index is None:
             index = self._chunk_index[channel_id] = []
         index.append((time_ns, len(chunk)))
-        chunk += _MESSAGE_HEAD.pack(Opcode.MESSAGE, _MESSAGE_FIXED + len(data), channel_id,
-                                    sequence, time_ns, time_ns)
+        sequence = self._channel_counts[channel_id]
+        self._channel_counts[channel_id] = sequence + 1
+        chunk += _MESSAGE_HEAD.pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + len(data), channel_id,
+                                    sequence & 0xFFFFFFFF, time_ns, time_ns)
         chunk += data
-        self._channel_counts[channel_id] += 1
+
+    def channel_count(self, channel_id: int) -> int:
+        """Messages of a channel so far."""
+        return self._channel_counts[channel_id]
+
+    def time_range(self) -> tuple:
+        """(first, last) message time [ns] so far, (None, None) before any message."""
+        start, end = self._start, self._end
+        if self._chunk:
+            start = self._chunk_start if start is None else min(start, self._chunk_start)
+            end = self._chunk_end if end is None else max(end, self._chunk_end)
+        return start, end
 
     def close_chunk(self):
         """Write the open chunk (compressed) and its message indexes; flush to the OS."""
@@ -367,12 +382,8 @@ class BagWriter:
         self.scenario_name = scenario_name
         self._topics = {}
         self._channel = {}
-        self._sequence = {}
-        self.message_counts = {}
         self.flushed_count = 0            # messages in closed chunks (on disk after a kill)
         self.chunk_count = 0
-        self.start_ns = None
-        self.end_ns = None
         self._chunk_start_ns = None
         self._chunk_payload = 0
         self._chunk_messages = 0
@@ -407,40 +418,48 @@ class BagWriter:
             metadata={"offered_qos_profiles": _yaml_text(entry["offered_qos_profiles"]),
                       "topic_type_hash": entry["type_description_hash"]})
         self._topics[topic.name] = entry
-        self._sequence[topic.name] = 0
-        self.message_counts[topic.name] = 0
+
+    @property
+    def message_counts(self) -> dict:
+        """{topic: messages written}."""
+        return {name: self._file.channel_count(channel) for name, channel in self._channel.items()}
 
     @property
     def message_count(self) -> int:
         return sum(self.message_counts.values())
 
+    @property
+    def start_ns(self):
+        """Stamp of the earliest message written (None before any)."""
+        return self._file.time_range()[0]
+
+    @property
+    def end_ns(self):
+        """Stamp of the latest message written (None before any)."""
+        return self._file.time_range()[1]
+
     def write(self, topic: str, data: bytes, stamp_ns: int):
         """Record one serialized message of a registered topic at simulation time stamp_ns."""
-        if self._closed:
-            raise ValueError(f"write({topic!r}): the bag '{self.bag_dir}' is closed")
         channel_id = self._channel.get(topic)
-        if channel_id is None:
-            raise ValueError(f"topic '{topic}' is not registered (known: {sorted(self._channel)})")
-        if stamp_ns < 0:
-            raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
+        if channel_id is None or stamp_ns < 0 or self._closed:
+            self._refuse(topic, stamp_ns)
         if not self._chunk_messages:
             self._chunk_start_ns = stamp_ns
         elif (stamp_ns - self._chunk_start_ns >= self.chunk_duration_ns
               or self._chunk_payload >= self.chunk_bytes):
             self.flush()
             self._chunk_start_ns = stamp_ns
-        sequence = self._sequence[topic]
-        self._file.add_message(channel_id, sequence, stamp_ns, data)
-        self._sequence[topic] = (sequence + 1) & 0xFFFFFFFF
-        self.message_counts[topic] += 1
+        self._file.add_message(channel_id, stamp_ns, data)
         self._chunk_payload += len(data)
         self._chunk_messages += 1
-        if self.end_ns is None:
-            self.start_ns = self.end_ns = stamp_ns
-        elif stamp_ns > self.end_ns:
-            self.end_ns = stamp_ns
-        elif stamp_ns < self.start_ns:
-            self.start_ns = stamp_ns
+
+    def _refuse(self, topic: str, stamp_ns: int):
+        """Raise why a message cannot be written."""
+        if self._closed:
+            raise ValueError(f"write({topic!r}): the bag '{self.bag_dir}' is closed")
+        if topic not in self._channel:
+            raise ValueError(f"topic '{topic}' is not registered (known: {sorted(self._channel)})")
+        raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
 
     def flush(self):
         """Close the open chunk (if it holds messages) and hand the file to the OS."""
@@ -455,9 +474,11 @@ class BagWriter:
 
     def metadata(self) -> dict:
         """The rosbag2 metadata (version 9) of what has been written so far."""
-        start = self.start_ns or 0
-        duration = (self.end_ns - start) if self.end_ns is not None else 0
-        count = self.message_count
+        first, last = self._file.time_range()
+        start = first or 0
+        duration = (last - start) if last is not None else 0
+        counts = self.message_counts
+        count = sum(counts.values())
         return {"rosbag2_bagfile_information": {
             "version": METADATA_VERSION,
             "storage_identifier": "mcap",
@@ -465,7 +486,7 @@ class BagWriter:
             "starting_time": {"nanoseconds_since_epoch": start},
             "message_count": count,
             "topics_with_message_count": [
-                {"topic_metadata": entry, "message_count": self.message_counts[name]}
+                {"topic_metadata": entry, "message_count": counts[name]}
                 for name, entry in self._topics.items()],
             "compression_format": "",
             "compression_mode": "",

@@ -9,8 +9,12 @@ overrides (the resolved scenario is stored in the bag), diagnostics_period_s, ch
 (sim time per chunk), and use_sim_time (accepted; the recording's times come from the messages
 either way).
 The bag is closed (summary + metadata.yaml) by close(), destroy_node(), the context's shutdown,
-SIGINT or SIGTERM.
+SIGINT or SIGTERM. In one process (`subscribe=False`) the other nodes hand it each message they
+publish (`tap`); it writes them in batches of TAP_BATCH, in the order taken (the same bag: each
+message at its own stamp, the same chunks), so that the writer's code runs once per batch
+instead of between every two steps of the loop.
 """
+import collections
 from datetime import datetime, timezone
 import functools
 from pathlib import Path
@@ -37,6 +41,7 @@ NODE_NAME = "recorder"
 # Reader-side history: deep, so a momentarily slow recorder queues instead of dropping.
 RECORDER_DEPTH = 1000
 BATCH_S = 0.01             # [s] wall period of the batches (one wake-up per batch, not per message)
+TAP_BATCH = 512            # messages the taps of one process hold before they are written
 # First field of each contract type that carries the stamp (checked at start-up).
 _STAMP_FIELDS = {("header", "std_msgs/Header"), ("clock", "builtin_interfaces/Time")}
 
@@ -101,6 +106,7 @@ class RecorderNode(Node):
                 raise ValueError(f"topic {topic.name}: {topic.type_name} does not start with a "
                                  "header or a Time, the recorder cannot read its stamp")
         self._lock = threading.RLock()
+        self._tapped = collections.deque()     # (topic, data) taken by `tap`, not yet written
         self.dropped_after_close = 0
         self.rejected = 0                 # messages too short to hold a stamp
         self.writer = contract_bag(
@@ -121,28 +127,46 @@ class RecorderNode(Node):
             period_s, self.publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording {len(TOPICS)} topics into {self.writer.bag_dir}")
 
-    def record(self, name: str, data: bytes):
-        """Record one message of topic `name` (its subscription's callback, or the tap of a
-        node in the same process) at its own stamp."""
+    def tap(self, name: str, data: bytes):
+        """Take one message of topic `name` from a node in the same process (written with the
+        next batch)."""
+        self._tapped.append((name, data))
+        if len(self._tapped) >= TAP_BATCH:
+            self.write_tapped()
+
+    def write_tapped(self):
+        """Write the messages taken by `tap` so far."""
         with self._lock:
-            writer = self.writer
-            if writer.closed:
+            tapped = self._tapped
+            while tapped:
+                self._write(*tapped.popleft())
+
+    def record(self, name: str, data: bytes):
+        """Record one message of topic `name` (its subscription's callback) at its own
+        stamp."""
+        with self._lock:
+            self._write(name, data)
+
+    def _write(self, name: str, data: bytes):
+        try:
+            self.writer.write(name, data, stamp_from_cdr(data))
+        except ValueError as error:
+            if self.writer.closed:
                 self.dropped_after_close += 1
                 return
-            try:
-                writer.write(name, data, stamp_from_cdr(data))
-            except ValueError as error:
-                self.rejected += 1
-                self.get_logger().warning(f"{name}: not recorded ({error})",
-                                          throttle_duration_sec=5.0)
+            self.rejected += 1
+            self.get_logger().warning(f"{name}: not recorded ({error})",
+                                      throttle_duration_sec=5.0)
 
     @property
     def message_counts(self) -> dict:
         """{topic: messages recorded}."""
+        self.write_tapped()
         return dict(self.writer.message_counts)
 
     def handled(self) -> int:
         """Messages taken so far (recorded, rejected or dropped)."""
+        self.write_tapped()
         return self.writer.message_count + self.rejected + self.dropped_after_close
 
     def drain(self, executor):
@@ -156,6 +180,7 @@ class RecorderNode(Node):
     def publish_diagnostics(self):
         """Publish the message counts (total, flushed to disk, per topic)."""
         with self._lock:
+            self.write_tapped()
             values = {"messages": self.writer.message_count,
                       "flushed_messages": self.writer.flushed_count,
                       "chunks": self.writer.chunk_count,
@@ -169,13 +194,14 @@ class RecorderNode(Node):
                                      "closed" if level == "warn" else "recording", values)
         self._diagnostics.publish(message)
         if not self.subscribed:
-            self.record(TOPICS["diagnostics_recorder"].name, message)
+            self.tap(TOPICS["diagnostics_recorder"].name, message)
 
     def close(self):
         """Close the bag (idempotent): summary, metadata record and metadata.yaml written."""
         with self._lock:
             if self.writer.closed:
                 return
+            self.write_tapped()
             self.writer.close()
         if self.context.ok():        # after shutdown the rosout log publisher is gone
             self.get_logger().info(

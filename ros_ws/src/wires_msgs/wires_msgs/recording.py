@@ -10,7 +10,7 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from wires_msgs.contract import TOPICS, navsat_fields
+from wires_msgs.contract import TOPICS
 from wires_msgs.recorder import recover
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -114,41 +114,51 @@ def _mcap_records(run_dir: Path):
     return metadata, attachments
 
 
-def value_columns(key: str, value) -> dict:
-    """The columns `_extract` reads back from the message a contract encoder writes of `value`
-    (wires_msgs.contract.encode): a recording filled without the bytes (the bare loop)."""
+# Where `_extract`'s columns of each per-step topic sit in the topic's wire floats
+# (wires_msgs.contract.wire: the float64 runs of its message in wire order): an index, or a list
+# of them for a vector column. Named values: `name` at i, `name_rate` at len(names) + i.
+_WIRE_COLUMNS = {
+    "clock": {},
+    "odometry": {"position_ned": [0, 1, 2], "quaternion_wxyz": [6, 3, 4, 5],
+                 "velocity_body": [7, 8, 9], "rates_body": [10, 11, 12]},
+    "navsat": {"latitude_deg": 0, "longitude_deg": 1, "height_m": 2},
+    "accel": {"specific_force_body": [0, 1, 2], "angular_accel_body": [3, 4, 5]},
+    "wind": {"wind_ned": [0, 1, 2]},
+}
+
+
+def _wire_columns(key: str, count: int) -> dict:
+    """{column: index or indices} of a per-step topic whose wire floats number `count`."""
     names = TOPICS[key].names
-    if names:
-        columns = dict(zip(names, value.position))
-        columns.update({f"{name}_rate": v for name, v in zip(names, value.velocity)})
-        return columns
-    if key == "odometry":
-        return {"position_ned": value.position_ned, "quaternion_wxyz": value.quaternion_wxyz,
-                "velocity_body": value.velocity_body, "rates_body": value.rates_body}
-    if key == "navsat":
-        return dict(zip(("latitude_deg", "longitude_deg", "height_m"), navsat_fields(value)))
-    if key == "accel":
-        return {"specific_force_body": value.specific_force_body,
-                "angular_accel_body": value.angular_accel_body}
-    if key == "wind":
-        return {"wind_ned": value[1]}
-    if key == "clock":
-        return {}
-    raise KeyError(f"value_columns: {key!r} is not a per-step topic")
+    if not names:
+        return _WIRE_COLUMNS[key]
+    columns = {name: i for i, name in enumerate(names)}
+    if count > len(names):
+        columns.update({f"{name}_rate": len(names) + i for i, name in enumerate(names)})
+    return columns
 
 
 class RecordingBuilder:
-    """A Recording assembled message by message: `load_recording` fills one from a bag, the bare
-    loop (wires_bringup.bare) from the values it sends."""
+    """A Recording assembled message by message: `load_recording` fills one from a bag (decoded
+    messages), the bare loop (wires_bringup.bare) from the wire floats of the values it sends
+    (`sample`: one append per message; the columns are cut out of them at `build`)."""
 
     def __init__(self):
         self.rows, self.plans, self.diagnostics, self.counts = {}, [], {}, {}
+        self.samples = {}                  # topic key -> [(stamp_ns, wire floats)]
 
     def count(self, topic_name: str):
         self.counts[topic_name] = self.counts.get(topic_name, 0) + 1
 
     def message(self, key: str, stamp_ns: int, columns: dict):
         self.rows.setdefault(key, []).append((stamp_ns, columns))
+
+    def sample(self, key: str, stamp_ns: int, floats):
+        """A per-step message of topic `key` by its wire floats (counted too)."""
+        rows = self.samples.get(key)
+        if rows is None:
+            rows = self.samples[key] = []
+        rows.append((stamp_ns, floats))
 
     def plan(self, stamp_ns: int, times_ns, positions):
         self.plans.append((stamp_ns * 1e-9, np.asarray(times_ns) * 1e-9,
@@ -159,13 +169,20 @@ class RecordingBuilder:
         self.diagnostics.setdefault(node, []).append((stamp_ns * 1e-9, values))
 
     def build(self, complete=True, metadata=None, attachments=None) -> Recording:
-        series = {}
+        series, counts = {}, dict(self.counts)
         for key, entries in self.rows.items():
             t = np.array([stamp for stamp, _ in entries], dtype=float) * 1e-9
             names = entries[0][1].keys()
             series[key] = Series(t, {name: np.array([c.get(name, np.nan) for _, c in entries],
                                                     dtype=float) for name in names})
-        return Recording(series, self.plans, self.diagnostics, self.counts, complete,
+        for key, entries in self.samples.items():
+            t = np.array([stamp for stamp, _ in entries], dtype=float) * 1e-9
+            floats = np.array([values for _, values in entries], dtype=float)
+            series[key] = Series(t, {name: np.ascontiguousarray(floats[:, index]) for name, index
+                                     in _wire_columns(key, floats.shape[1]).items()})
+            name = TOPICS[key].name
+            counts[name] = counts.get(name, 0) + len(entries)
+        return Recording(series, self.plans, self.diagnostics, counts, complete,
                          metadata or {}, attachments or {})
 
 
