@@ -15,13 +15,15 @@ import sys
 import time
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from wires_msgs.cdr import stamp_from_cdr
 from wires_msgs.contract import (TOPICS, AccelData, NamedValues, NavSatData, OdometryData,
                                  PlanData, encode, encode_plan)
 from wires_msgs.node_base import WiresNode, run_standalone
-from wires_msgs.recorder_node import RecorderNode, recorder_qos, run_batches
+from wires_msgs.recorder_node import (DIAGNOSTICS_PERIOD_S, RecorderNode, recorder_qos,
+                                      run_batches, take_all)
 from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import NS_PER_S, seconds_to_ns
 from wires_plant.plant_loop import OUTPUT_KEYS
@@ -211,23 +213,30 @@ class FloorActuators(FloorNode):
 
 class FloorRecorder(Node):
     """Every contract topic, raw, at the recorder's depth (or, in one process, from the others'
-    taps, as the recorder); each message only counted."""
+    taps into a list, taken in a batch at each diagnostics period, as the recorder); each
+    message only counted."""
 
     def __init__(self, context=None, subscribe=True, **_ignored):
         super().__init__("recorder", context=context)
         self.count = 0
+        self._tapped = []
+        self.tap = self._tapped.append
         if subscribe:
             for topic in TOPICS.values():
                 self.create_subscription(topic.msg_type, topic.name, self._take,
                                          recorder_qos(), raw=True)
+        else:
+            self.create_timer(DIAGNOSTICS_PERIOD_S, self._take_tapped,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _take(self, _data):
         self.count += 1
 
-    def tap(self, _name, _data):
-        self.count += 1
+    def _take_tapped(self):
+        self.count += len(take_all(self._tapped))
 
     def handled(self) -> int:
+        self._take_tapped()
         return self.count
 
     drain = RecorderNode.drain               # the recorder's batch: until two idle rounds

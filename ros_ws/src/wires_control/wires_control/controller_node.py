@@ -31,8 +31,9 @@ class ControllerNode(WiresNode):
             self.subscribe(key, DECODERS[key], self._on_input, on_duplicate=self.resend_answer)
         self.odometry, self.air_data = self.inputs["odometry"], self.inputs["air_data"]
         self.accel, self.command = self.inputs.get("accel"), self.inputs["attitude_command"]
-        self._lockstep_inputs = tuple(self.inputs[key] for key in state + (
-            ("attitude_command",) if self.wait_for_guidance else ()))
+        self._state_inputs = tuple(self.inputs[key] for key in state)
+        self._lockstep_inputs = self._state_inputs + (
+            (self.command,) if self.wait_for_guidance else ())
 
     def waiting_for(self, stamp_ns) -> list:
         """Inputs not yet held at stamp_ns (for lockstep timeout messages)."""
@@ -43,10 +44,11 @@ class ControllerNode(WiresNode):
         if stamp is None or (self.answered_ns is not None and stamp <= self.answered_ns):
             return
         if self.lockstep:
-            missing = self.waiting_for(stamp)
-            if missing:
-                if missing == ["attitude_command"] and self.loop.prepares:
-                    # the state's part while the command is on its way
+            for state in self._state_inputs:
+                if state.stamp_ns != stamp:
+                    return
+            if self.wait_for_guidance and self.command.stamp_ns != stamp:
+                if self.loop.prepares:      # the state's part while the command is on its way
                     self.loop.prepare(stamp, self.odometry.value, self.air_data.value.position)
                 return
         elif value is not self.odometry.value or self.air_data.value is None \

@@ -16,9 +16,16 @@ from wires_guidance.guidance_loop import GuidanceLoop
 from wires_msgs.contract import DECODERS, PlanData, encode_named_values, encode_plan
 from wires_msgs.node_base import WiresNode, run_standalone
 from wires_msgs.scenario import sample_steps
-from wires_msgs.timebase import sample_stamp_ns
 
 INPUTS = ("odometry", "navsat", "air_data", "wind")
+
+
+def _holds(held_ns, stamp_ns, period_ns) -> bool:
+    """An input stamped held_ns serves the step stamped stamp_ns: the same stamp, or (a topic
+    sampled every period_ns) the latest sample at or before it, or a newer one."""
+    if period_ns is None:
+        return held_ns == stamp_ns
+    return held_ns is not None and held_ns >= stamp_ns // period_ns * period_ns
 
 
 class GuidanceNode(WiresNode):
@@ -37,22 +44,27 @@ class GuidanceNode(WiresNode):
             stale_s = max(stale_after_s, 2.0 * self._sample_every.get(key, 0) * self.dt)
             self.subscribe(key, DECODERS[key], self._on_input, stale_after_s=stale_s,
                            on_duplicate=self.resend_answer)
-        # (input, its sample period in steps or None: every step)
-        self._waits = tuple((self.inputs[key], self._sample_every.get(key)) for key in INPUTS)
+        # (input, its sample period [ns], or None: every step)
+        self._sample_periods = tuple(
+            (self.inputs[key], self._sample_every[key] * self.step_ns
+             if key in self._sample_every else None) for key in INPUTS)
 
     def waiting_for(self, stamp_ns) -> list:
         """Inputs not yet held for the step stamped stamp_ns: the sample of that stamp (sampled
         topics: the latest sample at or before it, or a newer one)."""
-        missing = []
-        for state, every in self._waits:
+        return [state.key for state, period in self._sample_periods
+                if not _holds(state.stamp_ns, stamp_ns, period)]
+
+    def _holds_step(self, stamp_ns) -> bool:
+        """waiting_for(stamp_ns) is empty (without a call per input: the loop's path)."""
+        for state, period in self._sample_periods:
             held = state.stamp_ns
-            if every is None:
-                ready = held == stamp_ns
-            else:
-                ready = held is not None and held >= sample_stamp_ns(stamp_ns, self.step_ns, every)
-            if not ready:
-                missing.append(state.key)
-        return missing
+            if period is None:
+                if held != stamp_ns:
+                    return False
+            elif held is None or held < stamp_ns // period * period:
+                return False
+        return True
 
     # ------------------------------------------------------------ inputs
 
@@ -62,7 +74,7 @@ class GuidanceNode(WiresNode):
         if now is None or (self.answered_ns is not None and now <= self.answered_ns):
             return
         if self.lockstep:
-            if self.waiting_for(now):
+            if not self._holds_step(now):
                 return
         elif value is not odometry.value or any(self.inputs[k].value is None for k in INPUTS):
             return

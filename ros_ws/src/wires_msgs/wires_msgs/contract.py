@@ -673,8 +673,25 @@ def _named_decoder(key: str):
     return decode
 
 
+def _stamped_decoder(key: str, decode):
+    """`msg -> (stamp_ns, value)` of `decode` on topic `key`: bytes in the topic's layout by one
+    unpack and the wire floats' path (what `decode` takes for them), other messages by `decode`."""
+    unpack, value_of = _LAYOUTS[key].unpack, _FROM_WIRE[key]
+
+    def stamped(msg) -> tuple:
+        fast = unpack(msg) if type(msg) is bytes else None
+        if fast:
+            return fast[0], value_of(*fast)
+        value = decode(msg)
+        return _stamp(key, value), value
+    return stamped
+
+
 # The decoder of each per-step topic (one object per topic: a node's subscription names it, so
-# that one process can decode a message once for all its subscribers).
+# that one process can decode a message once for all its subscribers); `decode.stamped(msg)`
+# gives (stamp_ns, value), the receive path of the nodes.
 DECODERS = {"clock": decode_clock, "odometry": decode_odometry, "navsat": decode_navsat,
             "accel": decode_accel, "wind": decode_wind,
             **{key: _named_decoder(key) for key in _NAMED_KEYS}}
+for _key, _decode in DECODERS.items():
+    _decode.stamped = _stamped_decoder(_key, _decode)

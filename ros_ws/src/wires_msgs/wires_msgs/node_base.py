@@ -20,6 +20,7 @@ diagnostics are identical run to run in lockstep).
 """
 from __future__ import annotations
 
+import functools
 import gc
 import signal
 import threading
@@ -47,7 +48,7 @@ REJECT_LOG_PERIOD_S = 5.0  # wall period of the (throttled) rejection warnings i
 # Real time keeps the contract depth: a starved node should drop old samples, not work through
 # a backlog of stale ones.
 INPUT_DEPTH = 100
-# The last message decoded on each topic in this process, with its decoder and value: in one
+# The last message decoded on each topic in this process: (bytes, decoder, stamp, value); in one
 # process every subscriber of a topic gets the same bytes, and all but the first take the value
 # (shared: a node never changes a decoded value in place).
 _DECODED = {}
@@ -61,6 +62,12 @@ def stamp_of(data) -> int:
     if isinstance(data, tuple):
         return data[0]
     return data.stamp_ns
+
+
+def _decode_stamped(decode, msg) -> tuple:
+    """(stamp_ns, value) of a decoder without a `stamped` form."""
+    value = decode(msg)
+    return stamp_of(value), value
 
 
 class InputState:
@@ -128,7 +135,7 @@ class WiresNode(Node):
         # real time: sim time runs on with the wall clock between advances
         self._wall_rate = 0.0 if self.lockstep else scenario.simulation.realtime_factor
         self.halted = False                      # halt(): inputs ignored, timers gone
-        self.tap = None                          # callable(topic name, data) of each message sent
+        self.tap = None                          # callable((topic name, data)) of each message sent
         if self.DIAGNOSTICS_KEY:
             self.publisher(self.DIAGNOSTICS_KEY)
 
@@ -158,7 +165,7 @@ class WiresNode(Node):
         entry[0].publish(msg)
         self.published[key] += 1
         if self.tap is not None:              # one process: the recorder takes its copy here
-            self.tap(entry[1], msg)
+            self.tap((entry[1], msg))
 
     def answer(self, key: str, stamp_ns: int, msg):
         """Publish this node's answer to step `stamp_ns` and keep it for one re-send."""
@@ -185,21 +192,22 @@ class WiresNode(Node):
         self._input_states = tuple(self.inputs.values())
         self._fresh_until_ns = -1
 
+        stamped = getattr(decode, "stamped", None) or functools.partial(_decode_stamped, decode)
+
         def receive(msg):
             if self.halted:
                 return
             last = _DECODED.get(key)
-            if last is not None and last[0] == msg and last[1] is decode:
-                value, stamp = last[2], last[3]
+            if last is not None and last[1] is decode and last[0] == msg:
+                stamp, value = last[2], last[3]
             else:
                 try:
-                    value = decode(msg)
-                    stamp = stamp_of(value)
+                    stamp, value = stamped(msg)
                 except (ContractError, ValueError, TypeError, AttributeError) as error:
                     self._reject(state, str(error))
                     return
-                if isinstance(msg, bytes):
-                    _DECODED[key] = (msg, decode, value, stamp)
+                if type(msg) is bytes:
+                    _DECODED[key] = (msg, decode, stamp, value)
             held = state.stamp_ns
             # lockstep's every message: the next stamp, within the tolerance of the sim time
             if not (held is not None and held < stamp and self.lockstep

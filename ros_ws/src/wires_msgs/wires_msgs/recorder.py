@@ -251,22 +251,31 @@ class McapFile:
     def add_message(self, channel_id: int, time_ns: int, data: bytes):
         """Append a message (log_time = publish_time = time_ns; sequence: the channel's
         messages before it, modulo 2**32) to the open chunk."""
-        chunk = self._chunk
+        self.add_messages(((channel_id, time_ns, data),))
+
+    def add_messages(self, messages):
+        """add_message of each (channel_id, time_ns, data), in order (one loop for a batch)."""
+        chunk, indexes, counts = self._chunk, self._chunk_index, self._channel_counts
+        if not messages:
+            return
         if not chunk:
-            self._chunk_start = self._chunk_end = time_ns
-        elif time_ns > self._chunk_end:
-            self._chunk_end = time_ns
-        elif time_ns < self._chunk_start:
-            self._chunk_start = time_ns
-        index = self._chunk_index.get(channel_id)
-        if index is None:
-            index = self._chunk_index[channel_id] = []
-        index.append((time_ns, len(chunk)))
-        sequence = self._channel_counts[channel_id]
-        self._channel_counts[channel_id] = sequence + 1
-        chunk += _MESSAGE_HEAD.pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + len(data), channel_id,
-                                    sequence & 0xFFFFFFFF, time_ns, time_ns)
-        chunk += data
+            self._chunk_start = self._chunk_end = messages[0][1]
+        start, end, pack = self._chunk_start, self._chunk_end, _MESSAGE_HEAD.pack
+        for channel_id, time_ns, data in messages:
+            if time_ns > end:
+                end = time_ns
+            elif time_ns < start:
+                start = time_ns
+            index = indexes.get(channel_id)
+            if index is None:
+                index = indexes[channel_id] = []
+            index.append((time_ns, len(chunk)))
+            sequence = counts[channel_id]
+            counts[channel_id] = sequence + 1
+            chunk += pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + len(data), channel_id,
+                          sequence & 0xFFFFFFFF, time_ns, time_ns)
+            chunk += data
+        self._chunk_start, self._chunk_end = start, end
 
     def channel_count(self, channel_id: int) -> int:
         """Messages of a channel so far."""
@@ -440,18 +449,29 @@ class BagWriter:
 
     def write(self, topic: str, data: bytes, stamp_ns: int):
         """Record one serialized message of a registered topic at simulation time stamp_ns."""
-        channel_id = self._channel.get(topic)
-        if channel_id is None or stamp_ns < 0 or self._closed:
-            self._refuse(topic, stamp_ns)
-        if not self._chunk_messages:
-            self._chunk_start_ns = stamp_ns
-        elif (stamp_ns - self._chunk_start_ns >= self.chunk_duration_ns
-              or self._chunk_payload >= self.chunk_bytes):
-            self.flush()
-            self._chunk_start_ns = stamp_ns
-        self._file.add_message(channel_id, stamp_ns, data)
-        self._chunk_payload += len(data)
-        self._chunk_messages += 1
+        self.write_many(((topic, data, stamp_ns),))
+
+    def write_many(self, messages):
+        """`write` of each (topic, data, stamp_ns), in order; when one cannot be written, the
+        ValueError comes before any of them is."""
+        channel = self._channel
+        entries = [(channel.get(topic), stamp_ns, data) for topic, data, stamp_ns in messages]
+        for i, (channel_id, stamp_ns, _) in enumerate(entries):
+            if channel_id is None or stamp_ns < 0 or self._closed:
+                self._refuse(messages[i][0], stamp_ns)
+        first = 0                          # entries[first:] not yet in the file
+        for i, (_, stamp_ns, data) in enumerate(entries):
+            if not self._chunk_messages:
+                self._chunk_start_ns = stamp_ns
+            elif (stamp_ns - self._chunk_start_ns >= self.chunk_duration_ns
+                  or self._chunk_payload >= self.chunk_bytes):
+                self._file.add_messages(entries[first:i])
+                first = i
+                self.flush()
+                self._chunk_start_ns = stamp_ns
+            self._chunk_payload += len(data)
+            self._chunk_messages += 1
+        self._file.add_messages(entries[first:])
 
     def _refuse(self, topic: str, stamp_ns: int):
         """Raise why a message cannot be written."""

@@ -10,11 +10,11 @@ overrides (the resolved scenario is stored in the bag), diagnostics_period_s, ch
 either way).
 The bag is closed (summary + metadata.yaml) by close(), destroy_node(), the context's shutdown,
 SIGINT or SIGTERM. In one process (`subscribe=False`) the other nodes hand it each message they
-publish (`tap`); it writes them in batches of TAP_BATCH, in the order taken (the same bag: each
-message at its own stamp, the same chunks), so that the writer's code runs once per batch
-instead of between every two steps of the loop.
+publish (`tap((topic, data))`: a list append, no Python call per message); it writes them in
+batches, in the order taken (the same bag: each message at its own stamp, the same chunks), at
+each of its diagnostics and whenever its counts are read or it closes, so that the writer's code
+runs once per batch instead of between every two steps of the loop.
 """
-import collections
 from datetime import datetime, timezone
 import functools
 from pathlib import Path
@@ -40,8 +40,9 @@ from wires_msgs.timebase import seconds_to_ns
 NODE_NAME = "recorder"
 # Reader-side history: deep, so a momentarily slow recorder queues instead of dropping.
 RECORDER_DEPTH = 1000
+DIAGNOSTICS_PERIOD_S = 1.0  # [s] default steady period of the diagnostics (and, in one process,
+                           # of the tapped batches)
 BATCH_S = 0.01             # [s] wall period of the batches (one wake-up per batch, not per message)
-TAP_BATCH = 512            # messages the taps of one process hold before they are written
 # First field of each contract type that carries the stamp (checked at start-up).
 _STAMP_FIELDS = {("header", "std_msgs/Header"), ("clock", "builtin_interfaces/Time")}
 
@@ -77,7 +78,7 @@ class RecorderNode(Node):
         self.declare_parameter("output_dir", "")
         self.declare_parameter("scenario_file", "")
         self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY)
-        self.declare_parameter("diagnostics_period_s", 1.0)
+        self.declare_parameter("diagnostics_period_s", DIAGNOSTICS_PERIOD_S)
         self.declare_parameter("chunk_duration_s", 1.0)
         bag_dir = self.get_parameter("output_dir").value or (
             "recording_" + datetime.now(timezone.utc).strftime("%Y_%m_%d-%H_%M_%S"))
@@ -106,7 +107,8 @@ class RecorderNode(Node):
                 raise ValueError(f"topic {topic.name}: {topic.type_name} does not start with a "
                                  "header or a Time, the recorder cannot read its stamp")
         self._lock = threading.RLock()
-        self._tapped = collections.deque()     # (topic, data) taken by `tap`, not yet written
+        self._tapped = []                 # (topic, data) taken by `tap`, not yet written
+        self.tap = self._tapped.append
         self.dropped_after_close = 0
         self.rejected = 0                 # messages too short to hold a stamp
         self.writer = contract_bag(
@@ -127,19 +129,19 @@ class RecorderNode(Node):
             period_s, self.publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording {len(TOPICS)} topics into {self.writer.bag_dir}")
 
-    def tap(self, name: str, data: bytes):
-        """Take one message of topic `name` from a node in the same process (written with the
-        next batch)."""
-        self._tapped.append((name, data))
-        if len(self._tapped) >= TAP_BATCH:
-            self.write_tapped()
-
     def write_tapped(self):
-        """Write the messages taken by `tap` so far."""
+        """Write the messages taken by `tap` so far (one batch; a batch holding a message that
+        cannot be written is written one by one, each refusal counted with its reason)."""
         with self._lock:
-            tapped = self._tapped
-            while tapped:
-                self._write(*tapped.popleft())
+            batch = take_all(self._tapped)
+            if not batch:
+                return
+            try:
+                self.writer.write_many([(name, data, stamp_from_cdr(data))
+                                        for name, data in batch])
+            except ValueError:
+                for name, data in batch:
+                    self._write(name, data)
 
     def record(self, name: str, data: bytes):
         """Record one message of topic `name` (its subscription's callback) at its own
@@ -194,7 +196,7 @@ class RecorderNode(Node):
                                      "closed" if level == "warn" else "recording", values)
         self._diagnostics.publish(message)
         if not self.subscribed:
-            self.tap(TOPICS["diagnostics_recorder"].name, message)
+            self.tap((TOPICS["diagnostics_recorder"].name, message))
 
     def close(self):
         """Close the bag (idempotent): summary, metadata record and metadata.yaml written."""
@@ -210,6 +212,15 @@ class RecorderNode(Node):
     def destroy_node(self):
         self.close()
         return super().destroy_node()
+
+
+def take_all(items: list) -> list:
+    """The items of a list that others append to, removed from it (an append from another
+    thread meanwhile stays for the next take)."""
+    count = len(items)
+    taken = items[:count]
+    del items[:count]
+    return taken
 
 
 def _text(path):

@@ -30,9 +30,3 @@ def step_ns(rate_hz: float) -> int:
     if abs(period - round(period)) > 1e-6:
         raise ValueError(f"loop rate {rate_hz} Hz does not give a whole-nanosecond period")
     return int(round(period))
-
-
-def sample_stamp_ns(now_ns: int, period_ns: int, every: int) -> int:
-    """Stamp of the latest sample at or before `now_ns` of a topic sent every `every` steps."""
-    sample_ns = period_ns * every
-    return (now_ns // sample_ns) * sample_ns
