@@ -19,6 +19,8 @@ ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 _HEADER_SIZE = 4
 _STAMP_END = _HEADER_SIZE + 8           # every contract message starts with its stamp
 _STAMP = struct.Struct("<iI")
+_UINT32 = struct.Struct("<I")
+_PADS = tuple(bytes(n) for n in range(8))
 
 
 class CdrError(ValueError):
@@ -56,17 +58,27 @@ class CdrWriter:
         return self
 
     def string(self, text: str) -> "CdrWriter":
-        encoded = text.encode("utf-8") + b"\x00"
-        self._align(4)
-        self._append(f"I{len(encoded)}s", len(encoded), encoded)
+        return self.string_run((text,))
+
+    def string_run(self, texts) -> "CdrWriter":
+        """Strings one after another (each aligned: a sequence's elements, key/value pairs)."""
+        buffer, formats = self._buffer, self._format
+        for text in texts:
+            encoded = text.encode("utf-8")
+            pad = -(len(buffer) - _HEADER_SIZE) % 4
+            if pad:
+                buffer += _PADS[pad]
+                formats.append(f"{pad}x")
+            size = len(encoded) + 1
+            buffer += _UINT32.pack(size)
+            buffer += encoded
+            buffer += b"\x00"
+            formats.append(f"I{size}s")
         return self
 
     def strings(self, texts) -> "CdrWriter":
         """sequence<string>."""
-        self.uint32(len(texts))
-        for text in texts:
-            self.string(text)
-        return self
+        return self.uint32(len(texts)).string_run(texts)
 
     def uint32(self, value: int) -> "CdrWriter":
         self._align(4)
@@ -112,6 +124,14 @@ class CdrWriter:
 
     def format(self) -> str:
         return "<" + "".join(self._format)
+
+
+def _floats(_stamp_ns, floats):
+    return floats
+
+
+def _no_layout(_data):
+    return None
 
 
 class CdrLayout:
@@ -178,13 +198,19 @@ class CdrLayout:
         return self._pack(*items)
 
     def unpack(self, data):
-        if len(data) != self.size:
-            return None
+        return self.decode(_floats, _no_layout, data)
+
+    def decode(self, value_of, otherwise, data) -> tuple:
+        """(stamp_ns, value_of(stamp_ns, floats)) of bytes in this layout, else otherwise(data)
+        (unpack and its use in one call: a subscriber's path, with the first two bound)."""
+        if type(data) is not bytes or len(data) != self.size:
+            return otherwise(data)
         for offset, constant in self._checks:
             if not data.startswith(constant, offset):
-                return None
+                return otherwise(data)
         values = self._read(data)
-        return values[0] * NS_PER_S + values[1], values[2:]
+        stamp_ns = values[0] * NS_PER_S + values[1]
+        return stamp_ns, value_of(stamp_ns, values[2:])
 
 
 class CdrReader:
@@ -264,3 +290,11 @@ def stamp_from_cdr(data) -> int:
         raise CdrError(f"data: {len(data)} bytes, a stamped CDR message has at least 12")
     sec, nanosec = _STAMPS[data[1] & 1](data, 4)
     return sec * NS_PER_S + nanosec
+
+
+def stamps_from_cdr(messages) -> list:
+    """stamp_from_cdr of each message (without a call per message: a batch's)."""
+    if min(map(len, messages), default=12) < 12:
+        raise CdrError("data: a stamped CDR message has at least 12 bytes")
+    return [sec * NS_PER_S + nanosec for sec, nanosec in
+            (_STAMPS[data[1] & 1](data, 4) for data in messages)]

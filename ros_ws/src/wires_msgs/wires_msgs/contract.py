@@ -17,6 +17,7 @@ conversions; the bare loop's wire). This module imports no rclpy (its serializat
 only to turn message objects into bytes and back).
 """
 from dataclasses import dataclass, field
+import functools
 import math
 import operator
 
@@ -576,9 +577,8 @@ def encode_diagnostics(stamp_ns: int, node_name: str, level: str, message: str,
     writer = (CdrWriter().time(stamp_ns).string("").uint32(1).uint8(LEVELS[level])
               .string(f"wires/{node_name}").string(message).string("wires_sim")
               .uint32(len(values)))
-    for key, value in values.items():
-        writer.string(str(key)).string(format_value(value))
-    return writer.data()
+    return writer.string_run([text for key, value in values.items()
+                              for text in (str(key), format_value(value))]).data()
 
 
 def format_value(value) -> str:
@@ -676,15 +676,10 @@ def _named_decoder(key: str):
 def _stamped_decoder(key: str, decode):
     """`msg -> (stamp_ns, value)` of `decode` on topic `key`: bytes in the topic's layout by one
     unpack and the wire floats' path (what `decode` takes for them), other messages by `decode`."""
-    unpack, value_of = _LAYOUTS[key].unpack, _FROM_WIRE[key]
-
-    def stamped(msg) -> tuple:
-        fast = unpack(msg) if type(msg) is bytes else None
-        if fast:
-            return fast[0], value_of(*fast)
+    def otherwise(msg) -> tuple:
         value = decode(msg)
         return _stamp(key, value), value
-    return stamped
+    return functools.partial(_LAYOUTS[key].decode, _FROM_WIRE[key], otherwise)
 
 
 # The decoder of each per-step topic (one object per topic: a node's subscription names it, so

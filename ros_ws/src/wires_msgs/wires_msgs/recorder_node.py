@@ -31,7 +31,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from wires_msgs.cdr import stamp_from_cdr
+from wires_msgs.cdr import stamp_from_cdr, stamps_from_cdr
 from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
 from wires_msgs.recorder import contract_bag
 from wires_msgs.scenario import Scenario, load_scenario, scenario_text as resolved_scenario_text
@@ -136,9 +136,9 @@ class RecorderNode(Node):
             batch = take_all(self._tapped)
             if not batch:
                 return
+            names, messages = zip(*batch)
             try:
-                self.writer.write_many([(name, data, stamp_from_cdr(data))
-                                        for name, data in batch])
+                self.writer.write_many(tuple(zip(names, messages, stamps_from_cdr(messages))))
             except ValueError:
                 for name, data in batch:
                     self._write(name, data)
