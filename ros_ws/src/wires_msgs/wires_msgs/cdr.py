@@ -11,6 +11,7 @@ fields in declaration order, each aligned to its own size counted from the end o
 strings are uint32 length (with the NUL), the bytes and a NUL; sequences are a uint32 count
 and the elements (an empty sequence has no padding after its count).
 """
+import operator
 import struct
 
 from wires_msgs.timebase import NS_PER_S
@@ -145,7 +146,7 @@ class CdrLayout:
     padding that is not zero as Fast CDR may leave it): the caller then parses them field by
     field. A zero run is not compared: no reader interprets it (a covariance is never read),
     so any bytes there decode to the same value."""
-    __slots__ = ("_pack", "_read", "_checks", "_pieces", "_ends", "count", "size")
+    __slots__ = ("_pack", "_read", "_checks", "_ends", "_constants", "_arrange", "count", "size")
 
     def __init__(self, write):
         writer = CdrWriter().time(0)
@@ -179,7 +180,17 @@ class CdrLayout:
         # constants only before and after the floats: their (head, tail) items, else None
         self._ends = None if any(isinstance(p, bytes) for p in pieces[first:last]) else (
             tuple(pieces[:first]), tuple(pieces[last + 1:]))
-        self._pieces = pieces
+        # else: the struct's items picked from (header, sec, nanosec, *floats, *constants)
+        self._constants = tuple(p for p in pieces if isinstance(p, bytes))
+        order, next_float, next_constant = [0, 1, 2], 3, 3 + self.count
+        for piece in pieces:
+            if isinstance(piece, bytes):
+                order.append(next_constant)
+                next_constant += 1
+            else:
+                order.extend(range(next_float, next_float + piece))
+                next_float += piece
+        self._arrange = operator.itemgetter(*order)
         self._pack = struct.Struct("".join(pack)).pack
         self._read = struct.Struct("".join(read)).unpack_from
 
@@ -188,14 +199,8 @@ class CdrLayout:
         if self._ends is not None:
             head, tail = self._ends
             return self._pack(ENCAPSULATION_LE, sec, nanosec, *head, *floats, *tail)
-        items, start = [ENCAPSULATION_LE, sec, nanosec], 0
-        for piece in self._pieces:
-            if isinstance(piece, bytes):
-                items.append(piece)
-            else:
-                items += floats[start:start + piece]
-                start += piece
-        return self._pack(*items)
+        return self._pack(*self._arrange((ENCAPSULATION_LE, sec, nanosec, *floats,
+                                          *self._constants)))
 
     def unpack(self, data):
         return self.decode(_floats, _no_layout, data)
