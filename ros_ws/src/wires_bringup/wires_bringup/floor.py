@@ -226,18 +226,17 @@ class FloorRecorder(Node):
                 self.create_subscription(topic.msg_type, topic.name, self._take,
                                          recorder_qos(), raw=True)
         else:
-            self.create_timer(DIAGNOSTICS_PERIOD_S, self._take_tapped,
+            self.create_timer(DIAGNOSTICS_PERIOD_S, self.write_tapped,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _take(self, _data):
         self.count += 1
 
-    def _take_tapped(self):
+    def write_tapped(self):
         self.count += len(take_all(self._tapped))
 
     def handled(self) -> int:
-        self._take_tapped()
-        return self.count
+        return self.count + len(self._tapped)
 
     drain = RecorderNode.drain               # the recorder's batch: until two idle rounds
 

@@ -9,11 +9,13 @@ overrides (the resolved scenario is stored in the bag), diagnostics_period_s, ch
 (sim time per chunk), and use_sim_time (accepted; the recording's times come from the messages
 either way).
 The bag is closed (summary + metadata.yaml) by close(), destroy_node(), the context's shutdown,
-SIGINT or SIGTERM. In one process (`subscribe=False`) the other nodes hand it each message they
-publish (`tap((topic, data))`: a list append, no Python call per message); it writes them in
-batches, in the order taken (the same bag: each message at its own stamp, the same chunks), at
-each of its diagnostics and whenever its counts are read or it closes, so that the writer's code
-runs once per batch instead of between every two steps of the loop.
+SIGINT or SIGTERM. Messages are taken as they come and written in batches, in the order taken
+(the same bag: each message at its own stamp, the same chunks), so that the writer's code runs
+once per batch instead of between every two steps of the loop: as a process, each subscription
+callback appends its message and every `drain` (run_batches: every BATCH_S) writes them; in one
+process (`subscribe=False`) the other nodes hand it each message they publish
+(`tap((topic, data))`, a list append, no Python call per message), written at each of its
+diagnostics. Reading its counts or closing it writes what is waiting first.
 """
 from datetime import datetime, timezone
 import functools
@@ -107,7 +109,8 @@ class RecorderNode(Node):
                 raise ValueError(f"topic {topic.name}: {topic.type_name} does not start with a "
                                  "header or a Time, the recorder cannot read its stamp")
         self._lock = threading.RLock()
-        self._tapped = []                 # (topic, data) taken by `tap`, not yet written
+        self._tapped = []                 # (topic, data) taken, not yet written
+        self._handled = 0                 # messages taken and written (or refused)
         self.tap = self._tapped.append
         self.dropped_after_close = 0
         self.rejected = 0                 # messages too short to hold a stamp
@@ -136,6 +139,7 @@ class RecorderNode(Node):
             batch = take_all(self._tapped)
             if not batch:
                 return
+            self._handled += len(batch)
             names, messages = zip(*batch)
             try:
                 self.writer.write_many(tuple(zip(names, messages, stamps_from_cdr(messages))))
@@ -144,10 +148,9 @@ class RecorderNode(Node):
                     self._write(name, data)
 
     def record(self, name: str, data: bytes):
-        """Record one message of topic `name` (its subscription's callback) at its own
-        stamp."""
-        with self._lock:
-            self._write(name, data)
+        """Take one message of topic `name` (its subscription's callback), written with the
+        next batch (`drain`) at its own stamp."""
+        self._tapped.append((name, data))
 
     def _write(self, name: str, data: bytes):
         try:
@@ -167,17 +170,18 @@ class RecorderNode(Node):
         return dict(self.writer.message_counts)
 
     def handled(self) -> int:
-        """Messages taken so far (recorded, rejected or dropped)."""
-        self.write_tapped()
-        return self.writer.message_count + self.rejected + self.dropped_after_close
+        """Messages taken so far (recorded, rejected, dropped or waiting for their batch)."""
+        return self._handled + len(self._tapped)
 
     def drain(self, executor):
-        """Run the executor's queued events until two calls in a row handle no message."""
+        """Run the executor's queued events until two calls in a row take no message, then
+        write what they took (one batch)."""
         idle = 0
         while idle < 2:
             before = self.handled()
             executor.spin_once(timeout_sec=0.0)
             idle = idle + 1 if self.handled() == before else 0
+        self.write_tapped()
 
     def publish_diagnostics(self):
         """Publish the message counts (total, flushed to disk, per topic)."""
