@@ -139,10 +139,11 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
     recorder = _Recorder(scenario, bag_dir)
     period_ns = seconds_to_ns(scenario.simulation.diagnostics_period_s)
     next_diagnostics_ns = 0
-    # the plant's outputs that a node subscribes to (the controller reads accel with law sas
-    # only; nobody reads the clock): the others are recorded, not decoded
+    # the plant's outputs that a node subscribes to (accel: the controller with laws sas and
+    # indi, the guidance with its polar estimate; nobody reads the clock): the others are
+    # recorded, not decoded
     subscribed = {"odometry", "air_data", "navsat", "wind"} | (
-        {"accel"} if controller.reads_accel else set())
+        {"accel"} if controller.reads_accel or guidance.reads_accel else set())
     held = {}
     started, cpu = time.perf_counter(), time.process_time()
     try:
@@ -172,7 +173,7 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
                     plan = guidance.replan(stamp, state)
                     if plan is not None:
                         recorder.plan(PlanData(stamp, *guidance.plan_path(plan)))
-                command = guidance.command(stamp, odometry, air)
+                command = guidance.command(stamp, odometry, air, held.get("accel"))
             except Exception as error:
                 raise _Stop(f"error: guidance: {error!r}") from None
             command = _send(recorder, "attitude_command", NamedValues(stamp, command))

@@ -155,21 +155,26 @@ class FloorPlant(FloorNode):
 class FloorGuidance(FloorNode):
     NODE_NAME = "guidance"
     DIAGNOSTICS_KEY = "diagnostics_guidance"
-    INPUTS = ("odometry", "navsat", "air_data", "wind")
 
     def __init__(self, scenario=None, context=None, **kwargs):
         super().__init__(scenario, context, **kwargs)
+        from wires_bringup.graph import wiring
+        needs = wiring(self.scenario, in_process=False)["guidance"][1]
         self.sample_ns = {key: every * self.step_ns
                           for key, every in sample_steps(self.scenario).items()}
+        self.every_step = tuple(key for key in needs if key not in self.sample_ns)
         self.replan_ns = seconds_to_ns(self.scenario.guidance.replan_period_s)
         self.publisher("attitude_command")
         self.publisher("plan")
-        self.listen(self.INPUTS, self._on_input)
+        self.listen(needs, self._on_input)
 
     def _on_input(self):
         held, stamp = self.held, self.held.get("odometry")
-        if stamp is None or stamp <= self.answered or held.get("air_data") != stamp:
+        if stamp is None or stamp <= self.answered:
             return
+        for key in self.every_step:
+            if held.get(key) != stamp:
+                return
         for key, period in self.sample_ns.items():
             if held.get(key, -1) < stamp // period * period:
                 return

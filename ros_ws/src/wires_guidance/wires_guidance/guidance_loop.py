@@ -5,7 +5,7 @@ command filter.
     loop = GuidanceLoop(scenario)
     if loop.replan_due(stamp_ns):
         plan = loop.replan(stamp_ns, loop.glide_state(odometry, navsat, wind_ned))
-    alpha, beta, bank = loop.command(stamp_ns, odometry, air)
+    alpha, beta, bank = loop.command(stamp_ns, odometry, air, accel)
 
 `odometry` is a wires_msgs.contract.OdometryData, `navsat` a NavSatData, `wind_ned` the wind
 [m/s] NED, `air` the air-data values in contract order (AIR_DATA_NAMES). Law `ga` re-plans every
@@ -17,6 +17,18 @@ filter (guidance.filter_time_constant_s; engaged at the measured alpha and roll)
 controller tracks (5.2-1; frames.roll_for_velocity_bank). `replan` may run in another thread
 than `command` (real time): the plan is swapped under a lock. The guidance node
 (wires_guidance.guidance_node) and the bare loop (wires_bringup.bare) both drive this class.
+
+guidance.wind_estimate.enabled (issue 15): `command` feeds each step's odometry and air data to
+the wind estimator (wires_guidance.wind_estimate: ground velocity minus the air-relative
+velocity, at the loop rate, as an INS and an air-data system measure it), and the re-plans fly
+the forecast profile plus its filtered bias (vertical included) and come early when the bias
+moves (Planner.due); the bias a re-plan takes is that of the step before (10 ms old). The
+re-plan's initial state keeps the wind topic's sample for the air-relative velocity (a sensed
+value at its own rate: on the 20 s re-plan grid it is the sample of that step).
+guidance.polar_estimate.enabled: `command` also feeds the accel topic's specific force to the
+polar estimator (wires_guidance.polar_estimate; `reads_accel`), and the re-plans fly the
+model's trimmed CL and CD times its (lift, drag) scale. The diagnostics count the plans flagged out of reach (predicted miss above
+guidance.reach_tolerance_m) and list their start times, and count the best-reach plans.
 """
 import math
 import threading
@@ -24,14 +36,22 @@ import threading
 import numpy as np
 
 from wires_guidance.command_filter import CommandFilter
-from wires_guidance.configure import guidance_config, guidance_wind
+from wires_guidance.configure import guidance_config, point_mass_model
 from wires_guidance.planner import Planner
+from wires_guidance.polar_estimate import PolarEstimator
 from wires_guidance.point_mass import GlideState
+from wires_guidance.wind_estimate import WindEstimator
 from wires_msgs.timebase import seconds_to_ns, step_ns
-from wires_plant.frames import quat_to_dcm, quat_to_euler, roll_for_velocity_bank
+from wires_plant.frames import quat_to_euler, roll_for_velocity_bank
 
-ALPHA, ALTITUDE, FLIGHT_PATH = 1, 6, 7     # air-data value indices (contract AIR_DATA_NAMES)
-MAX_STATE_BANK = math.radians(89.0)        # GlideState needs |bank| < 90 deg
+# air-data value indices (contract AIR_DATA_NAMES)
+AIRSPEED, ALPHA, BETA, DYNAMIC_PRESSURE, ALTITUDE, FLIGHT_PATH = 0, 1, 2, 4, 6, 7
+
+
+def reads_accel(scenario) -> bool:
+    """The guidance of `scenario` reads the accel topic: law ga with the polar estimate."""
+    g = scenario.guidance
+    return g.law == "ga" and g.polar_estimate.enabled
 
 
 class GuidanceLoop:
@@ -45,39 +65,85 @@ class GuidanceLoop:
         self.schedule = self.config.alpha_schedule
         self.hold_bank = math.radians(g.hold_bank_deg)
         self.planner = None
+        self.estimator = self.polar_estimator = None
         if g.law == "ga":
-            self.planner = Planner(self.config, wind_ned=guidance_wind(scenario).wind_ned)
+            self.planner = Planner(self.config, model=point_mass_model(scenario))
+            if self.config.wind_estimation:
+                self.estimator = WindEstimator(self.planner.model.steady_wind_ned,
+                                               self.config.wind_time_constant_s)
+            if self.config.polar_estimation:
+                self.polar_estimator = PolarEstimator(
+                    self.planner.model, self.config.polar_time_constant_s,
+                    self.config.polar_min_dynamic_pressure_pa)
         self.filter = CommandFilter(self.config.filter_time_constant_s)
         self.plan = None
         self.replans = 0
+        self.out_of_reach_s = []            # start times of the plans flagged out of reach
+        self.best_reach_plans = 0
         self.replan_error = ""
         self._lock = threading.Lock()
 
+    @property
+    def wind_bias_ned(self):
+        """The estimated wind bias NED [m/s] (None without the estimator)."""
+        return None if self.estimator is None else self.estimator.bias_ned
+
+    @property
+    def reads_accel(self) -> bool:
+        """The loop reads the accel topic (the polar estimate's specific force: reads_accel)."""
+        return self.polar_estimator is not None
+
+    @property
+    def polar_scale(self):
+        """The estimated (lift, drag) scale of the polar (None without the estimator or before
+        its first sample)."""
+        return None if self.polar_estimator is None else self.polar_estimator.scale
+
     def replan_due(self, stamp_ns: int) -> bool:
-        return self.planner is not None and self.planner.due(stamp_ns * 1e-9)
+        return self.planner is not None and self.planner.due(stamp_ns * 1e-9, self.wind_bias_ned)
 
     @staticmethod
     def glide_state(odometry, navsat, wind_ned) -> GlideState:
         """The planner's initial condition: map_ned position, navsat height, air-relative
         velocity (odometry ground velocity minus the wind), roll as the bank."""
-        velocity_ned = quat_to_dcm(odometry.quaternion_wxyz) @ odometry.velocity_body
-        roll = quat_to_euler(odometry.quaternion_wxyz)[0]
-        return GlideState.from_ground_velocity(
-            float(odometry.position_ned[0]), float(odometry.position_ned[1]), navsat.height_m,
-            velocity_ned, wind_ned, float(np.clip(roll, -MAX_STATE_BANK, MAX_STATE_BANK)))
+        return GlideState.from_odometry(odometry.position_ned, navsat.height_m,
+                                        odometry.quaternion_wxyz, odometry.velocity_body, wind_ned)
 
     def replan(self, stamp_ns: int, state: GlideState):
         """A new plan from `state` at `stamp_ns` (the current one from then on), or None when
         the planner refuses (the previous plan is kept, `replan_error` says why)."""
+        t = stamp_ns * 1e-9
         try:
-            plan = self.planner.replan(state, stamp_ns * 1e-9)
+            plan = self.planner.replan(state, t, self.wind_bias_ned, self.polar_scale)
         except ValueError as error:                        # keep flying the previous plan
             self.replan_error = str(error)
             return None
         with self._lock:
             self.plan = plan
             self.replans += 1
+            if not plan.reachable:
+                self.out_of_reach_s.append(t)
+            self.best_reach_plans += plan.best_reach
         return plan
+
+    def _estimate_wind(self, stamp_ns, odometry, air):
+        """Feed the wind estimator this step's odometry and air data (a rejected sample keeps
+        the estimate)."""
+        try:
+            self.estimator.update(stamp_ns * 1e-9, odometry.quaternion_wxyz, odometry.velocity_body,
+                                  air[AIRSPEED], air[ALPHA], air[BETA], air[ALTITUDE])
+        except ValueError:
+            pass
+
+    def _estimate_polar(self, stamp_ns, accel, air):
+        """Feed the polar estimator this step's specific force and air data (a rejected sample
+        keeps the estimate)."""
+        try:
+            self.polar_estimator.update(stamp_ns * 1e-9, accel.specific_force_body, air[AIRSPEED],
+                                        air[ALPHA], air[BETA], air[ALTITUDE],
+                                        air[DYNAMIC_PRESSURE])
+        except ValueError:
+            pass
 
     @staticmethod
     def plan_path(plan) -> tuple:
@@ -85,9 +151,14 @@ class GuidanceLoop:
         times_s, positions = plan.predicted_path
         return np.array([seconds_to_ns(x) for x in times_s]), positions
 
-    def command(self, stamp_ns: int, odometry, air) -> tuple:
+    def command(self, stamp_ns: int, odometry, air, accel=None) -> tuple:
         """The filtered attitude command (alpha, beta, roll) [rad] of step `stamp_ns`: the
-        filter's output y_k, which then holds this step's command u_k (ZOH)."""
+        filter's output y_k, which then holds this step's command u_k (ZOH). `accel` (an
+        AccelData) is read when `reads_accel`."""
+        if self.estimator is not None:
+            self._estimate_wind(stamp_ns, odometry, air)
+        if self.polar_estimator is not None and accel is not None:
+            self._estimate_polar(stamp_ns, accel, air)
         altitude, flight_path = air[ALTITUDE], air[FLIGHT_PATH]
         with self._lock:
             plan = self.plan
@@ -106,9 +177,17 @@ class GuidanceLoop:
     def diagnostic_values(self) -> dict:
         with self._lock:
             plan, replans = self.plan, self.replans
+            out_of_reach, best_reach = list(self.out_of_reach_s), self.best_reach_plans
         values = {"law": self.law, "replans": replans,
                   "target_north_m": self.config.target_north_m,
-                  "target_east_m": self.config.target_east_m}
+                  "target_east_m": self.config.target_east_m,
+                  "out_of_reach_plans": len(out_of_reach),
+                  "out_of_reach_times_s": ",".join(f"{t:.2f}" for t in out_of_reach),
+                  "best_reach_plans": best_reach}
+        if self.estimator is not None:
+            values["wind_bias_ned_mps"] = ",".join(f"{v:.3f}" for v in self.estimator.bias_ned)
+        if self.polar_scale is not None:
+            values["polar_scale_lift"], values["polar_scale_drag"] = self.polar_scale
         if self.planner is not None:
             values["kernel_warm_up_s"] = self.planner.warm_up_s
         if self.replan_error:
@@ -121,5 +200,6 @@ class GuidanceLoop:
                 "predicted_miss_m": plan.predicted_miss_m,
                 "predicted_heading_error_deg": math.degrees(plan.heading_error_rad),
                 "predicted_landing_time_s": plan.landing_time_s, "plan_status": plan.status,
-                "plan_message": plan.message, "replan_wall_time_s": plan.compute_time_s})
+                "plan_message": plan.message, "replan_wall_time_s": plan.compute_time_s,
+                "plan_reserve_m": plan.reserve_m})
         return values

@@ -6,7 +6,12 @@ Corrected equations (docs/DESIGN.md section 7, gamma positive up), air-relative 
   north_dot = V cos(gamma) cos(chi) + W_n(h);  east_dot = V cos(gamma) sin(chi) + W_e(h).
 The steady horizontal wind W(h) moves the vehicle; its altitude gradient adds the wind-shear
 inertial terms -dW/dt projected on the wind axes (the plant integrates the ground velocity, so a
-shear changes the airspeed): omitted by the thesis, switchable here.
+shear changes the airspeed): omitted by the thesis, switchable here. A constant wind bias b
+(`with_wind_bias`: the guidance's estimate of the truth minus its profile, vertical included)
+adds to the kinematics only: north_dot += b_n, east_dot += b_e, h_dot = V sin(gamma) - b_d (a
+constant wind has no inertial term; the shear term takes the ground h_dot, dW/dt = dW/dh h_dot).
+A polar scale (`with_polar_scale`: the guidance's estimate of the truth's lift and drag per mass
+against its model's, polar_estimate.py) multiplies the trimmed CL and CD.
 
 The atmosphere (`wires_plant.atmosphere.us1976`), the CL/CD database
 (`wires_plant.aero_database.AeroDatabase.trimmed_lift_drag`, the trimmed polar), the wind callable and the altitude-only
@@ -19,6 +24,7 @@ Two integrators, one algorithm: `predict_series` (the GA's path: bank Fourier se
 AlphaSchedule) runs the compiled kernel of kernels.py on the same tables; `predict` (numpy, any
 bank/alpha callables: predict_trajectory) is the general path and the kernel's test reference.
 """
+import copy
 import dataclasses
 import math
 
@@ -27,11 +33,13 @@ import numpy as np
 from wires_guidance import kernels
 from wires_plant.aero_database import AeroDatabase
 from wires_plant.atmosphere import G0, MAX_ALTITUDE_M, MIN_ALTITUDE_M, us1976
+from wires_plant.frames import quat_to_dcm, quat_to_euler
 from wires_plant.vehicle import VehicleParameters
 
 STATE_NAMES = ("airspeed", "flight_path_angle", "heading", "altitude", "north", "east")
 V, GAMMA, CHI, H, NORTH, EAST = range(len(STATE_NAMES))
 _KEY_OFFSET = 100.0        # Mach-key offset between the bands of a scheduled CL/CD table
+MAX_BANK_RAD = math.radians(89.0)   # GlideState.from_odometry holds the roll within this
 
 
 def _finite(name, value):
@@ -80,6 +88,15 @@ class GlideState:
             raise ValueError("velocity_ned - wind_ned must be non-zero (airspeed > 0)")
         return cls(north_m, east_m, altitude_m, speed, math.asin(-air[2] / speed),
                    math.atan2(air[1], air[0]), bank_rad)
+
+    @classmethod
+    def from_odometry(cls, position_ned, altitude_m, quaternion_wxyz, velocity_body, wind_ned):
+        """State from odometry (map_ned position, attitude, body ground velocity), an altitude
+        and the wind NED; the bank is the Euler roll, held within +-MAX_BANK_RAD."""
+        velocity_ned = quat_to_dcm(quaternion_wxyz) @ np.asarray(velocity_body, dtype=float)
+        roll = float(np.clip(quat_to_euler(quaternion_wxyz)[0], -MAX_BANK_RAD, MAX_BANK_RAD))
+        return cls.from_ground_velocity(float(position_ned[0]), float(position_ned[1]), altitude_m,
+                                        velocity_ned, wind_ned, roll)
 
     def vector(self):
         """State vector in STATE_NAMES order."""
@@ -133,13 +150,13 @@ class _ScheduledLiftDrag:
     needs no clipping (the database clamps Mach the same way).
     """
 
-    def __init__(self, aero, schedule):
+    def __init__(self, aero, schedule, polar):
         mach = aero.mach if aero.mach.size > 1 else np.array([0.0, 1.0])
         if mach[-1] >= 0.5 * _KEY_OFFSET:
             raise ValueError(f"aero database Mach breakpoints must stay below {0.5 * _KEY_OFFSET}")
         keys, values = [], []
         for band, alpha in enumerate((schedule.low_alpha_rad, schedule.high_alpha_rad)):
-            cl, cd = aero.trimmed_lift_drag(np.full(mach.size, alpha), mach)
+            cl, cd = polar(np.full(mach.size, alpha), mach)
             padded_mach = np.concatenate([[mach[0] - 1.0], mach, [0.5 * _KEY_OFFSET]])
             keys.append(padded_mach + band * _KEY_OFFSET)
             table = cl + 1j * cd
@@ -155,16 +172,16 @@ class _ScheduledLiftDrag:
 
 
 class _CommandedLiftDrag:
-    """CL, CD of the database at alpha = alpha_of(time, altitude)."""
+    """CL, CD of the model's polar at alpha = alpha_of(time, altitude)."""
 
     switch_altitude_m = None
 
-    def __init__(self, aero, alpha_of):
-        self.aero, self.alpha_of = aero, alpha_of
+    def __init__(self, polar, alpha_of):
+        self.polar, self.alpha_of = polar, alpha_of
 
     def __call__(self, time_s, altitude_m, mach, band=None):
         """CL + i CD."""
-        cl, cd = self.aero.trimmed_lift_drag(self.alpha_of(time_s, altitude_m), mach)
+        cl, cd = self.polar(self.alpha_of(time_s, altitude_m), mach)
         return cl + 1j * cd
 
 
@@ -172,7 +189,8 @@ class PointMassModel:
     """Tables and integrator of the point-mass glide (C-1, corrected) for one vehicle and wind.
 
     wind_ned: callable altitude [m] -> (north, east, down) steady wind [m/s] (down is ignored:
-    the steady wind is horizontal), or None for calm air. Tables span
+    the steady wind is horizontal), or None for calm air; `with_wind_bias` adds a constant wind
+    (NED, vertical included) to a copy sharing the tables. Tables span
     [min_altitude_m, max_altitude_m]; outside they are held constant. The sampled wind is
     averaged over wind_smoothing_m of altitude (a piecewise-linear profile's kinks and its
     gradient's jumps would reduce the fixed-step RK4 to low order; the average moves the wind by
@@ -224,16 +242,70 @@ class PointMassModel:
             columns[:, kernels.SHEAR_N] = self._shear_table.real
             columns[:, kernels.SHEAR_E] = self._shear_table.imag
         self._altitude_rows = columns
+        self.wind_bias_ned = None
+        self.polar_scale = None      # (lift, drag) multipliers of the trimmed polar; None: 1, 1
+
+    def with_wind_bias(self, bias_ned):
+        """A copy of the model (tables shared) whose wind is the profile plus the constant wind
+        `bias_ned` (north, east, down) [m/s]; None or zeros: the profile alone."""
+        model = copy.copy(self)
+        model.wind_bias_ned = None
+        if bias_ned is not None:
+            bias = np.array(bias_ned, dtype=float).reshape(3)
+            if not np.all(np.isfinite(bias)):
+                raise ValueError("wind bias must be finite")
+            if np.any(bias != 0.0):
+                model.wind_bias_ned = bias
+        return model
+
+    def with_polar_scale(self, polar_scale):
+        """A copy of the model whose trimmed CL and CD are multiplied by polar_scale = (lift,
+        drag) (its own CL/CD tables; atmosphere and wind tables shared); None or (1, 1): this
+        model's polar."""
+        if polar_scale is None:
+            return self
+        lift, drag = (_finite("polar scale", v) for v in polar_scale)
+        if not (lift > 0.0 and drag > 0.0):
+            raise ValueError(f"polar scale must be > 0, got {polar_scale}")
+        if (lift, drag) == (1.0, 1.0):
+            return self
+        model = copy.copy(self)
+        model.polar_scale = (lift, drag)
+        model._schedules, model._kernel_tables = {}, {}
+        return model
+
+    def trimmed_lift_drag(self, alpha_rad, mach):
+        """(CL, CD) the prediction flies: the database's trimmed polar, times the polar scale."""
+        cl, cd = self.aero.trimmed_lift_drag(alpha_rad, mach)
+        if self.polar_scale is None:
+            return cl, cd
+        return cl * self.polar_scale[0], cd * self.polar_scale[1]
+
+    def lift_drag_per_mass(self, airspeed_mps, alpha_rad, altitude_m):
+        """(L/m, D/m) [m/s^2] of the prediction at one flight condition (trimmed polar at alpha,
+        Mach from the model's atmosphere): what a measured specific force is compared with."""
+        air = np.interp(float(altitude_m), self.altitude_grid, self._air_table)
+        cl, cd = self.trimmed_lift_drag(float(alpha_rad), airspeed_mps * air.imag)
+        dynamic = air.real * airspeed_mps * airspeed_mps       # q S / m
+        return cl * dynamic, cd * dynamic
+
+    def steady_wind_ned(self, altitude_m):
+        """The prediction's profile wind (north, east, 0) [m/s] at altitude_m (smoothed table),
+        without the bias: what a measured wind is compared with."""
+        if not self.has_wind:
+            return np.zeros(3)
+        wind = np.interp(float(altitude_m), self.altitude_grid, self._wind_table)
+        return np.array([wind.real, wind.imag, 0.0])
 
     def lift_drag_source(self, alpha):
         """CL + i CD provider for `derivative`: an AlphaSchedule (tabulated once) or a callable
         alpha_of(time_s, altitude_m) -> alpha [rad] (database called at every evaluation)."""
         if isinstance(alpha, AlphaSchedule):
             if alpha not in self._schedules:
-                self._schedules[alpha] = _ScheduledLiftDrag(self.aero, alpha)
+                self._schedules[alpha] = _ScheduledLiftDrag(self.aero, alpha, self.trimmed_lift_drag)
             return self._schedules[alpha]
         if callable(alpha):
-            return _CommandedLiftDrag(self.aero, alpha)
+            return _CommandedLiftDrag(self.trimmed_lift_drag, alpha)
         raise ValueError("alpha must be an AlphaSchedule or a callable (time_s, altitude_m) -> rad")
 
     def derivative(self, time_s, y, cos_bank, sin_bank, lift_drag, band=None):
@@ -261,6 +333,10 @@ class PointMassModel:
         np.multiply(speed, sin_g, out=out[H])                            # (C-1-d)
         np.multiply(horizontal, cos_c, out=out[NORTH])                   # (C-1-e) + wind
         np.multiply(horizontal, sin_c, out=out[EAST])                    # (C-1-f) + wind
+        if self.wind_bias_ned is not None:                               # constant wind bias
+            out[H] -= self.wind_bias_ned[2]
+            out[NORTH] += self.wind_bias_ned[0]
+            out[EAST] += self.wind_bias_ned[1]
         if self.has_wind:
             wind = np.interp(altitude, self.altitude_grid, self._wind_table)
             out[NORTH] += wind.real
@@ -362,16 +438,20 @@ class PointMassModel:
             mach = np.array(self.aero.mach if self.aero.mach.size > 1 else [0.0, 1.0], dtype=float)
             lift, drag = np.empty((2, mach.size)), np.empty((2, mach.size))
             for band, alpha in enumerate((schedule.low_alpha_rad, schedule.high_alpha_rad)):
-                lift[band], drag[band] = self.aero.trimmed_lift_drag(np.full(mach.size, alpha), mach)
+                lift[band], drag[band] = self.trimmed_lift_drag(np.full(mach.size, alpha), mach)
             cell = 0.5 * np.diff(mach).min()
             starts = mach[0] + cell * np.arange(int(math.ceil((mach[-1] - mach[0]) / cell)) + 1)
             index = np.clip(np.searchsorted(mach, starts, side="right") - 1, 0, mach.size - 2)
             grid = self.altitude_grid
+            blob, offsets = kernels.table_blob(self._altitude_rows, mach, index, lift, drag)
             self._kernel_tables[schedule] = (
-                self.gravity, float(grid[0]), float((grid.size - 1) / (grid[-1] - grid[0])),
-                self._altitude_rows, mach, float(mach[0]), 1.0 / cell, index.astype(np.int64),
-                lift, drag, self.has_wind, self.wind_shear)
-        return self._kernel_tables[schedule]
+                (self.gravity, float(grid[0]), float((grid.size - 1) / (grid[-1] - grid[0])),
+                 grid.size, mach.size, float(mach[0]), 1.0 / cell, index.size, self.has_wind,
+                 self.wind_shear), offsets + (blob,))
+        head, tail = self._kernel_tables[schedule]
+        # the wind bias sits between (zeros: no bias; x - 0.0 and x + 0.0 are x)
+        bias = (0.0, 0.0, 0.0) if self.wind_bias_ned is None else tuple(map(float, self.wind_bias_ned))
+        return head + bias + tail
 
     def predict_series(self, initial, genes, series, schedule, step_s, terminal_altitude_m=0.0,
                        max_time_s=3000.0, bank_lag_s=0.0, record=False):
@@ -382,26 +462,39 @@ class PointMassModel:
         genes = np.ascontiguousarray(np.atleast_2d(genes), dtype=float)
         if genes.ndim != 2 or genes.shape[1] != series.n_genes or not np.all(np.isfinite(genes)):
             raise ValueError(f"genes must be finite with shape (N, {series.n_genes})")
+        return self.series_predictor(initial, series, schedule, step_s, terminal_altitude_m,
+                                     max_time_s, bank_lag_s, genes.shape[0])(genes, record)
+
+    def series_predictor(self, initial, series, schedule, step_s, terminal_altitude_m=0.0,
+                         max_time_s=3000.0, bank_lag_s=0.0, population=1):
+        """predict_series with everything but the genes checked and prepared once: a callable
+        (genes (N, n_genes) float C-contiguous, record=False) -> Prediction, for the GA's many
+        populations from one state."""
         if not isinstance(schedule, AlphaSchedule):
             raise ValueError("schedule must be an AlphaSchedule")
         step, max_time, terminal, lag = self._check_run(initial, step_s, max_time_s,
-                                                        terminal_altitude_m, bank_lag_s, genes.shape[0])
+                                                        terminal_altitude_m, bank_lag_s, population)
         n_steps = int(math.ceil(max_time / step))
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        fixed = (initial.vector(), initial.bank_rad)
+        rest = (float(series.bank_limit_rad), lag, _transient_bounds(lag, step), step, n_steps,
+                terminal, float(schedule.switch_altitude_m), self._tables(schedule))
+
+        def run(genes, record=False):
+            if genes.shape[1:] != (series.n_genes,):
+                raise ValueError(f"genes must have shape (N, {series.n_genes})")
             time_, state, path, landed, valid, states, rows = kernels.integrate_population(
-                initial.vector(), initial.bank_rad, genes, float(series.bank_limit_rad), lag,
-                _transient_bounds(lag, step), step, n_steps, terminal,
-                float(schedule.switch_altitude_m), self._tables(schedule), bool(record))
-        times = None
-        if record:
-            count = int(rows.max())
-            states = states[:count]
-            for i, last in enumerate(rows):   # a landed individual stays at its landing state
-                states[last:, :, i] = states[last - 1, :, i]
-            times = step * np.arange(count)
-            if landed.all():
-                times[-1] = time_.max()
-        return Prediction(time_, state, path, landed, valid, times, states if record else None)
+                *fixed, genes, *rest, bool(record))
+            times = None
+            if record:
+                count = int(rows.max())
+                states = states[:count]
+                for i, last in enumerate(rows):   # a landed individual stays at its landing state
+                    states[last:, :, i] = states[last - 1, :, i]
+                times = step * np.arange(count)
+                if landed.all():
+                    times[-1] = time_.max()
+            return Prediction(time_, state, path, landed, valid, times, states if record else None)
+        return run
 
     def warm_up(self, schedule=None):
         """Compile (or load from the on-disk cache) the kernels with a two-step glide; returns the

@@ -200,7 +200,7 @@ SCHEMA = {
         },
     },
     "control": {
-        "law": Choice(("hdi", "sas", "hdi_longitudinal")),
+        "law": Choice(("hdi", "sas", "hdi_longitudinal", "indi")),
         "pseudo_input": Choice(("pd", "pid")),
         "omega_hz": _positive("Hz", 50.0),
         "zeta": _ZETA,
@@ -218,6 +218,8 @@ SCHEMA = {
             "gain_kq": Number("rad/(rad/s)", -100.0, 100.0),
             "lead_tq_s": Number("s", 0.0, 100.0),
         },
+        "feedback_omega_hz": _positive("Hz", 50.0, nullable=True),
+        "feedback_zeta": _ZETA,
     },
     "actuators": {
         "model": Choice(("second_order", "first_order")),
@@ -280,6 +282,20 @@ SCHEMA = {
             "direction_from_deg": _deg(0.0, 360.0, nullable=True),
             "scale": Number("-", 0.0, 10.0, nullable=True),
         },
+        "wind_estimate": {
+            "enabled": Flag(),
+            "time_constant_s": _positive("s", 1000.0),
+            "replan_change_mps": Number("m/s", 0.0, 100.0),
+        },
+        "polar_estimate": {
+            "enabled": Flag(),
+            "time_constant_s": _positive("s", 1000.0),
+            "min_dynamic_pressure_pa": Number("Pa", 0.0, 1e6),
+        },
+        "energy_reserve_m": Number("m", 0.0, 10_000.0),
+        "reserve_release_altitude_m": Number("m", -1000.0, 86_000.0),
+        "reserve_spent_altitude_m": Number("m", -1000.0, 86_000.0),
+        "best_reach": Flag(),
     },
     "truth": {
         "aero": {name: {"scale": Number("-", -10.0, 10.0), "offset": Number("per rad", -10.0, 10.0)}
