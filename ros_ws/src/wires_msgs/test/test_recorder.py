@@ -300,6 +300,40 @@ def test_chunks_close_on_size(tmp_path):
     assert len(chunks) == 10                            # 9 chunks of 10 messages + 5
 
 
+def test_a_batch_writes_the_bag_of_one_message_at_a_time(tmp_path):
+    """write_many (the recorder's batches) against write per message: the same MCAP file byte
+    for byte across chunk boundaries of both kinds (duration and size), and a batch holding a
+    message that cannot be written refused before any of it is written."""
+    topics = [TopicSpec("/clock", "rosgraph_msgs/msg/Clock"),
+              TopicSpec("/wires/guidance/attitude_command", "sensor_msgs/msg/JointState")]
+    messages = []
+    for k in range(260):                                 # 2.6 s at 100 Hz, two topics
+        stamp = k * KILL_STEP_NS
+        messages.append(("/clock", c.encode_clock(stamp), stamp))
+        messages.append((topics[1].name, c.encode_named_values(
+            "attitude_command", stamp, (0.1, 0.0, 0.001 * k)), stamp))
+    for chunk_bytes, chunks in ((5_000, 6), (1 << 20, 2)):     # closed on size, on duration
+        files = []
+        for name, batches in (("single", [[m] for m in messages]),
+                              ("batches", [messages[i:i + 97]
+                                           for i in range(0, len(messages), 97)])):
+            with BagWriter(tmp_path / f"{name}_{chunk_bytes}" / "bag", topics, version="test",
+                           chunk_bytes=chunk_bytes) as writer:
+                for batch in batches:
+                    writer.write_many(batch)
+                assert writer.chunk_count >= chunks
+            files.append(writer.mcap_path.read_bytes())
+        assert files[0] == files[1]
+    with BagWriter(tmp_path / "refused", topics, version="test") as writer:
+        with pytest.raises(ValueError, match="not registered"):
+            writer.write_many(messages[:5] + [("/other", messages[0][1], 0)])
+        with pytest.raises(ValueError, match=">= 0"):
+            writer.write_many([("/clock", messages[0][1], -1)] + messages[:5])
+        assert writer.message_count == 0
+        assert [stamp_from_cdr(m) for _, m, _ in messages[:4]] == [0, 0, KILL_STEP_NS,
+                                                                   KILL_STEP_NS]
+
+
 def test_open_file_yields_every_flushed_message_and_recovers(tmp_path):
     writer = BagWriter(tmp_path / "bag", [TopicSpec("/clock", "rosgraph_msgs/msg/Clock")],
                        scenario_text=SCENARIO_TEXT)
