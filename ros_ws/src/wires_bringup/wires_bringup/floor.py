@@ -15,13 +15,15 @@ import sys
 import time
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from wires_msgs.cdr import stamp_from_cdr
 from wires_msgs.contract import (TOPICS, AccelData, NamedValues, NavSatData, OdometryData,
                                  PlanData, encode, encode_plan)
 from wires_msgs.node_base import WiresNode, run_standalone
-from wires_msgs.recorder_node import RecorderNode, recorder_qos, run_batches
+from wires_msgs.recorder_node import (DIAGNOSTICS_PERIOD_S, RecorderNode, recorder_qos,
+                                      run_batches, take_all)
 from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import NS_PER_S, seconds_to_ns
 from wires_plant.plant_loop import OUTPUT_KEYS
@@ -153,21 +155,26 @@ class FloorPlant(FloorNode):
 class FloorGuidance(FloorNode):
     NODE_NAME = "guidance"
     DIAGNOSTICS_KEY = "diagnostics_guidance"
-    INPUTS = ("odometry", "navsat", "air_data", "wind")
 
     def __init__(self, scenario=None, context=None, **kwargs):
         super().__init__(scenario, context, **kwargs)
+        from wires_bringup.graph import wiring
+        needs = wiring(self.scenario, in_process=False)["guidance"][1]
         self.sample_ns = {key: every * self.step_ns
                           for key, every in sample_steps(self.scenario).items()}
+        self.every_step = tuple(key for key in needs if key not in self.sample_ns)
         self.replan_ns = seconds_to_ns(self.scenario.guidance.replan_period_s)
         self.publisher("attitude_command")
         self.publisher("plan")
-        self.listen(self.INPUTS, self._on_input)
+        self.listen(needs, self._on_input)
 
     def _on_input(self):
         held, stamp = self.held, self.held.get("odometry")
-        if stamp is None or stamp <= self.answered or held.get("air_data") != stamp:
+        if stamp is None or stamp <= self.answered:
             return
+        for key in self.every_step:
+            if held.get(key) != stamp:
+                return
         for key, period in self.sample_ns.items():
             if held.get(key, -1) < stamp // period * period:
                 return
@@ -211,24 +218,30 @@ class FloorActuators(FloorNode):
 
 class FloorRecorder(Node):
     """Every contract topic, raw, at the recorder's depth (or, in one process, from the others'
-    taps, as the recorder); each message only counted."""
+    taps into a list, taken in a batch at each diagnostics period, as the recorder); each
+    message only counted."""
 
     def __init__(self, context=None, subscribe=True, **_ignored):
         super().__init__("recorder", context=context)
         self.count = 0
+        self._tapped = []
+        self.tap = self._tapped.append
         if subscribe:
             for topic in TOPICS.values():
                 self.create_subscription(topic.msg_type, topic.name, self._take,
                                          recorder_qos(), raw=True)
+        else:
+            self.create_timer(DIAGNOSTICS_PERIOD_S, self.write_tapped,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _take(self, _data):
         self.count += 1
 
-    def record(self, _name, _data):
-        self.count += 1
+    def write_tapped(self):
+        self.count += len(take_all(self._tapped))
 
     def handled(self) -> int:
-        return self.count
+        return self.count + len(self._tapped)
 
     drain = RecorderNode.drain               # the recorder's batch: until two idle rounds
 

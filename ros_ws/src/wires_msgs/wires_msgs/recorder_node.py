@@ -9,7 +9,13 @@ overrides (the resolved scenario is stored in the bag), diagnostics_period_s, ch
 (sim time per chunk), and use_sim_time (accepted; the recording's times come from the messages
 either way).
 The bag is closed (summary + metadata.yaml) by close(), destroy_node(), the context's shutdown,
-SIGINT or SIGTERM.
+SIGINT or SIGTERM. Messages are taken as they come and written in batches, in the order taken
+(the same bag: each message at its own stamp, the same chunks), so that the writer's code runs
+once per batch instead of between every two steps of the loop: as a process, each subscription
+callback appends its message and every `drain` (run_batches: every BATCH_S) writes them; in one
+process (`subscribe=False`) the other nodes hand it each message they publish
+(`tap((topic, data))`, a list append, no Python call per message), written at each of its
+diagnostics. Reading its counts or closing it writes what is waiting first.
 """
 from datetime import datetime, timezone
 import functools
@@ -27,7 +33,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from wires_msgs.cdr import stamp_from_cdr
+from wires_msgs.cdr import stamp_from_cdr, stamps_from_cdr
 from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
 from wires_msgs.recorder import contract_bag
 from wires_msgs.scenario import Scenario, load_scenario, scenario_text as resolved_scenario_text
@@ -36,6 +42,8 @@ from wires_msgs.timebase import seconds_to_ns
 NODE_NAME = "recorder"
 # Reader-side history: deep, so a momentarily slow recorder queues instead of dropping.
 RECORDER_DEPTH = 1000
+DIAGNOSTICS_PERIOD_S = 1.0  # [s] default steady period of the diagnostics (and, in one process,
+                           # of the tapped batches)
 BATCH_S = 0.01             # [s] wall period of the batches (one wake-up per batch, not per message)
 # First field of each contract type that carries the stamp (checked at start-up).
 _STAMP_FIELDS = {("header", "std_msgs/Header"), ("clock", "builtin_interfaces/Time")}
@@ -72,7 +80,7 @@ class RecorderNode(Node):
         self.declare_parameter("output_dir", "")
         self.declare_parameter("scenario_file", "")
         self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY)
-        self.declare_parameter("diagnostics_period_s", 1.0)
+        self.declare_parameter("diagnostics_period_s", DIAGNOSTICS_PERIOD_S)
         self.declare_parameter("chunk_duration_s", 1.0)
         bag_dir = self.get_parameter("output_dir").value or (
             "recording_" + datetime.now(timezone.utc).strftime("%Y_%m_%d-%H_%M_%S"))
@@ -101,6 +109,9 @@ class RecorderNode(Node):
                 raise ValueError(f"topic {topic.name}: {topic.type_name} does not start with a "
                                  "header or a Time, the recorder cannot read its stamp")
         self._lock = threading.RLock()
+        self._tapped = []                 # (topic, data) taken, not yet written
+        self._handled = 0                 # messages taken and written (or refused)
+        self.tap = self._tapped.append
         self.dropped_after_close = 0
         self.rejected = 0                 # messages too short to hold a stamp
         self.writer = contract_bag(
@@ -121,41 +132,61 @@ class RecorderNode(Node):
             period_s, self.publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording {len(TOPICS)} topics into {self.writer.bag_dir}")
 
-    def record(self, name: str, data: bytes):
-        """Record one message of topic `name` (its subscription's callback, or the tap of a
-        node in the same process) at its own stamp."""
+    def write_tapped(self):
+        """Write the messages taken by `tap` so far (one batch; a batch holding a message that
+        cannot be written is written one by one, each refusal counted with its reason)."""
         with self._lock:
-            writer = self.writer
-            if writer.closed:
+            batch = take_all(self._tapped)
+            if not batch:
+                return
+            self._handled += len(batch)
+            names, messages = zip(*batch)
+            try:
+                self.writer.write_many(tuple(zip(names, messages, stamps_from_cdr(messages))))
+            except ValueError:
+                for name, data in batch:
+                    self._write(name, data)
+
+    def record(self, name: str, data: bytes):
+        """Take one message of topic `name` (its subscription's callback), written with the
+        next batch (`drain`) at its own stamp."""
+        self._tapped.append((name, data))
+
+    def _write(self, name: str, data: bytes):
+        try:
+            self.writer.write(name, data, stamp_from_cdr(data))
+        except ValueError as error:
+            if self.writer.closed:
                 self.dropped_after_close += 1
                 return
-            try:
-                writer.write(name, data, stamp_from_cdr(data))
-            except ValueError as error:
-                self.rejected += 1
-                self.get_logger().warning(f"{name}: not recorded ({error})",
-                                          throttle_duration_sec=5.0)
+            self.rejected += 1
+            self.get_logger().warning(f"{name}: not recorded ({error})",
+                                      throttle_duration_sec=5.0)
 
     @property
     def message_counts(self) -> dict:
         """{topic: messages recorded}."""
+        self.write_tapped()
         return dict(self.writer.message_counts)
 
     def handled(self) -> int:
-        """Messages taken so far (recorded, rejected or dropped)."""
-        return self.writer.message_count + self.rejected + self.dropped_after_close
+        """Messages taken so far (recorded, rejected, dropped or waiting for their batch)."""
+        return self._handled + len(self._tapped)
 
     def drain(self, executor):
-        """Run the executor's queued events until two calls in a row handle no message."""
+        """Run the executor's queued events until two calls in a row take no message, then
+        write what they took (one batch)."""
         idle = 0
         while idle < 2:
             before = self.handled()
             executor.spin_once(timeout_sec=0.0)
             idle = idle + 1 if self.handled() == before else 0
+        self.write_tapped()
 
     def publish_diagnostics(self):
         """Publish the message counts (total, flushed to disk, per topic)."""
         with self._lock:
+            self.write_tapped()
             values = {"messages": self.writer.message_count,
                       "flushed_messages": self.writer.flushed_count,
                       "chunks": self.writer.chunk_count,
@@ -169,13 +200,14 @@ class RecorderNode(Node):
                                      "closed" if level == "warn" else "recording", values)
         self._diagnostics.publish(message)
         if not self.subscribed:
-            self.record(TOPICS["diagnostics_recorder"].name, message)
+            self.tap((TOPICS["diagnostics_recorder"].name, message))
 
     def close(self):
         """Close the bag (idempotent): summary, metadata record and metadata.yaml written."""
         with self._lock:
             if self.writer.closed:
                 return
+            self.write_tapped()
             self.writer.close()
         if self.context.ok():        # after shutdown the rosout log publisher is gone
             self.get_logger().info(
@@ -184,6 +216,15 @@ class RecorderNode(Node):
     def destroy_node(self):
         self.close()
         return super().destroy_node()
+
+
+def take_all(items: list) -> list:
+    """The items of a list that others append to, removed from it (an append from another
+    thread meanwhile stays for the next take)."""
+    count = len(items)
+    taken = items[:count]
+    del items[:count]
+    return taken
 
 
 def _text(path):
