@@ -74,7 +74,7 @@ RATE_DERIVATIVES = {"lateral": ("Cy_p", "Cy_r", "Cl_p", "Cl_r", "Cn_p", "Cn_r"),
 CLAMP_KEYS = ("alpha_low", "alpha_high", "mach_low", "mach_high")   # order of the kernels' counts
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _cell(grid, x, clamps, low):
     """(cell index, fraction, 1 if clamped else 0) of x on the breakpoints `grid`; clamps[low]
     (below) or clamps[low + 1] (above) counts a clamp."""
@@ -93,7 +93,7 @@ def _cell(grid, x, clamps, low):
     return i, (x - grid[i]) / (grid[i + 1] - grid[i]), 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def interpolate_coefficients(alpha_grid, mach_grid, by_cell, alpha, mach, out, clamps):
     """All coefficients at (alpha [rad], Mach) into out (COEFFICIENT_NAMES order): linear in
     alpha and Mach, clamped at the edges; clamps[4] (CLAMP_KEYS order) counts the clamps, the

@@ -45,7 +45,7 @@ def model_flags(neglect=frozenset()):
     return "CL_de" not in neglect, "CD_de" not in neglect, "CL_q" not in neglect
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def force_coefficients_kernel(c, beta, airspeed, p, q, r, da, de, dr, geometry,
                               use_cl_de, use_cd_de, use_cl_q):
     """(CL, CD, Cy) of (A-47-a..c); c: coefficient array, geometry: VehicleParameters.kernel_geometry."""
@@ -61,7 +61,7 @@ def force_coefficients_kernel(c, beta, airspeed, p, q, r, da, de, dr, geometry,
     return cl, cd, cy
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def body_force_kernel(cl, cd, cy, alpha, dynamic_pressure, geometry):
     """(X, Y, Z) aerodynamic force [N] in body axes (A-43-a, A-45)."""
     qs = dynamic_pressure * geometry[AREA]
@@ -69,7 +69,7 @@ def body_force_kernel(cl, cd, cy, alpha, dynamic_pressure, geometry):
     return (qs * (-cd * ca + cl * sa), qs * cy, qs * (-cd * sa - cl * ca))
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def body_force_axes_kernel(cl, cd, cy, alpha, beta, dynamic_pressure, geometry, wind_axes):
     """(X, Y, Z) [N] in body axes of (CL, CD, Cy): A-45 (body_force_kernel) or, with wind_axes,
     F_body = (W_B R)^T qS (-CD, Cy, -CL) with W_B R = R_z(beta) R_y(-alpha) (A-13)."""
@@ -82,7 +82,7 @@ def body_force_axes_kernel(cl, cd, cy, alpha, beta, dynamic_pressure, geometry, 
             sa * x_stability - ca * qs * cl)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def body_moment_kernel(c, beta, airspeed, p, q, r, da, de, dr, alpha_dot, x, y, z,
                        dynamic_pressure, geometry):
     """(l, M, N) aerodynamic moment [N m] about the flight CG (A-43-b, A-47-d..f, A-49) of the

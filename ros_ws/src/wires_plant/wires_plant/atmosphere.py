@@ -50,7 +50,7 @@ def clamp_altitude(altitude_m):
     return clipped, flag
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def us1976_kernel(z):
     """(temperature, pressure, density, speed of sound) at geometric altitude z [m] inside the
     valid range: the compiled single source of the scalar path (plant integrators)."""
@@ -68,7 +68,7 @@ def us1976_kernel(z):
             math.sqrt(GAMMA * GAS_CONSTANT * temperature / MOLAR_MASS))
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def clamp_altitude_kernel(z):
     """(z clipped to the valid range, 1 if clipped else 0), the compiled clamp_altitude."""
     clipped = min(max(z, MIN_ALTITUDE_M), MAX_ALTITUDE_M)

@@ -102,7 +102,7 @@ def ecef_of_geodetic(latitude, longitude, height, earth):
             (n * (1.0 - e2) + height) * sl)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def geodetic_of_ecef(x, y, z, earth):
     """(latitude, longitude, height) of an ECEF position: Bowring's formula (thesis A-2, A-3)
     refined by one fixed-point step on the latitude (error below 1e-12 rad up to 100 km);
@@ -124,7 +124,7 @@ def geodetic_of_ecef(x, y, z, earth):
     return latitude, math.atan2(y, x), height                                # (A-2-b)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def ned_rows(latitude, longitude):
     """Rows of H_G R (A-4-b): v_ned = H_G R v_ecef, as a tuple of row tuples."""
     sl, cl = math.sin(latitude), math.cos(latitude)
@@ -132,7 +132,7 @@ def ned_rows(latitude, longitude):
     return ((-sl * co, -sl * so, cl), (-so, co, 0.0), (-cl * co, -cl * so, -sl))
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def gravitation(x, y, z, earth):
     """Gravitational acceleration in ECEF axes with the J2 zonal term (NASA/TM-2015-218675,
     the NESC check cases' model): g = -GM r / |r|^3 [1 + 1.5 J2 (a/|r|)^2 (1 - 5 z^2/|r|^2)]

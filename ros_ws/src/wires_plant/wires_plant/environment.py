@@ -13,10 +13,19 @@ import numpy as np
 from numba import njit
 
 from wires_plant.gusts import OneMinusCosineGust, gust_profile_kernel, gust_slope_kernel
-from wires_plant.turbulence import HIGH_ALTITUDE_SCALE_M, DrydenTurbulence
+from wires_plant.turbulence import (HIGH_ALTITUDE_SCALE_M, DrydenTurbulence, dryden_noise_rows,
+                                    dryden_step_kernel, dryden_velocity_kernel)
 from wires_plant.wind import WindProfile, profile_wind_kernel
 
 GUST_AXES_NED = {"north": (1.0, 0.0, 0.0), "east": (0.0, 1.0, 0.0), "down": (0.0, 0.0, 1.0)}
+
+
+# environment_kernel status bits (0: the wind is valid)
+BEFORE_BUFFER = 8          # queried before the turbulence sample grid's interval
+NOISE_EXHAUSTED = 16       # the turbulence filter needs more noise rows (turbulence_state)
+# Environment.turbulence_grid: [started, k, v(k ts) (3), v((k + 1) ts) (3)] of the turbulence sample grid
+_STARTED, _K, _PREVIOUS, _NEXT = 0, 1, 2, 5
+_NO_TURBULENCE = np.zeros(0)
 
 
 class Environment:
@@ -33,8 +42,10 @@ class Environment:
         empty = np.zeros(0)
         self._profile = wind.kernel_tables if wind is not None else (empty, empty, empty)
         self._gust_table = np.array([g.kernel_row for g in self.gusts]).reshape(-1, 6)
+        self._turbulence_parameters = (turbulence.kernel_parameters if turbulence is not None
+                                       else _NO_TURBULENCE)
         self.set_air_path(airspeed_mps, heading_rad)
-        self._grid = None        # [k, v(k ts), v((k+1) ts)] of the turbulence sample grid
+        self.turbulence_grid = np.zeros(8)
 
     @classmethod
     def from_scenario(cls, environment, airspeed_mps, heading_rad=0.0, sample_time_s=0.01):
@@ -62,76 +73,65 @@ class Environment:
         if not math.isfinite(heading_rad):
             raise ValueError("heading_rad must be finite")
         self.airspeed_mps = float(airspeed_mps)
-        self._cos, self._sin = math.cos(heading_rad), math.sin(heading_rad)
-
-    def _altitude(self, position_ned):
-        down = float(position_ned[2])
-        if not math.isfinite(down):
-            raise ValueError("position_ned must be finite")
-        return self.origin_height_m - down
-
-    def _turbulence_samples(self, t, altitude, airspeed):
-        """(v_prev, v_next, fraction) of the grid interval k ts <= t <= (k+1) ts holding t,
-        advancing the filter (grid from t = 0)."""
-        ts = self.sample_time_s
-        if self._grid is None:
-            self._grid = [0, self.turbulence.velocity(altitude), self.turbulence.step(ts, airspeed, altitude)]
-        if t < self._grid[0] * ts - 1e-9 * ts:
-            raise ValueError(f"wind queried at t = {t} s before the turbulence buffer ({self._grid[0] * ts} s)")
-        while t > (self._grid[0] + 1) * ts + 1e-9 * ts:
-            self._grid = [self._grid[0] + 1, self._grid[2], self.turbulence.step(ts, airspeed, altitude)]
-        fraction = min(max(t / ts - self._grid[0], 0.0), 1.0)
-        return self._grid[1], self._grid[2], fraction
-
-    def _to_ned(self, v):
-        return np.array([self._cos * v[0] - self._sin * v[1], self._sin * v[0] + self._cos * v[1], v[2]])
+        self.cos_heading, self.sin_heading = math.cos(heading_rad), math.sin(heading_rad)
 
     @property
     def kernel_parameters(self):
         """(origin height, profile tables (3, empty without a profile), gust table [n, 6] of
-        OneMinusCosineGust.kernel_row, penetration airspeed) of environment_kernel: the steady
-        wind and the gusts (the turbulence is not part of it)."""
-        return (self.origin_height_m, *self._profile, self._gust_table, self.airspeed_mps)
+        OneMinusCosineGust.kernel_row, turbulence sample time, DrydenTurbulence.kernel_parameters
+        (empty without turbulence)): environment_kernel's constant arguments."""
+        return (self.origin_height_m, *self._profile, self._gust_table, self.sample_time_s,
+                self._turbulence_parameters)
 
-    def _checked_airspeed(self, airspeed):
+    def turbulence_state(self, duration_s):
+        """DrydenTurbulence.state (empty without turbulence), environment_kernel's argument,
+        with noise for the queries of the next duration_s [s] (a compiled plant step cannot
+        stop to draw)."""
+        if self.turbulence is None:
+            return _NO_TURBULENCE
+        self.turbulence.reserve_noise(int(duration_s / self.sample_time_s) + 2)
+        return self.turbulence.state
+
+    def _wind(self, t, position_ned, airspeed, with_rate):
+        if not math.isfinite(t):
+            raise ValueError("t must be finite")
         airspeed = self.airspeed_mps if airspeed is None else airspeed
-        if self.gusts and not (math.isfinite(airspeed) and airspeed > 0.0):
+        if (self.gusts or self.turbulence is not None) and not (math.isfinite(airspeed)
+                                                                and airspeed > 0.0):
             raise ValueError("airspeed must be finite and > 0 m/s")
-        return airspeed
+        down = float(position_ned[2])
+        if self.turbulence is not None and not math.isfinite(down):
+            raise ValueError("position_ned must be finite")
+        while True:
+            *wind, status = environment_kernel(t, down, *self.kernel_parameters, airspeed,
+                                               with_rate, self.cos_heading, self.sin_heading,
+                                               self.turbulence_grid, self.turbulence_state(0.0))
+            if status != NOISE_EXHAUSTED:     # a long way ahead of the grid: more noise, go on
+                break
+        if status:
+            raise ValueError(f"wind queried at t = {t} s before the turbulence buffer "
+                             f"({self.turbulence_grid[_K] * self.sample_time_s} s)")
+        return wind
 
     def wind_ned(self, t, position_ned, airspeed=None):
         """Total wind velocity NED [m/s] at time t [s] and map_ned position [m]."""
-        if not math.isfinite(t):
-            raise ValueError("t must be finite")
-        airspeed = self._checked_airspeed(airspeed)
-        altitude = self._altitude(position_ned)
-        origin, heights, speeds, directions, gusts, _ = self.kernel_parameters
-        total = np.array(environment_kernel(t, float(position_ned[2]), origin, heights, speeds,
-                                            directions, gusts, airspeed, False)[:3])
-        if self.turbulence is not None:
-            v0, v1, f = self._turbulence_samples(t, altitude, airspeed)
-            total += self._to_ned((1.0 - f) * v0 + f * v1)
-        return total
+        return np.array(self._wind(t, position_ned, airspeed, False)[:3])
 
     def wind_rate_ned(self, t, position_ned, airspeed=None):
         """d/dt of the gust and turbulence wind [m/s^2] (steady profile's altitude change excluded)."""
-        airspeed = self._checked_airspeed(airspeed)
-        origin, heights, speeds, directions, gusts, _ = self.kernel_parameters
-        rate = np.array(environment_kernel(t, float(position_ned[2]), origin, heights, speeds,
-                                           directions, gusts, airspeed, True)[3:])
-        if self.turbulence is not None:
-            v0, v1, _ = self._turbulence_samples(t, self._altitude(position_ned), airspeed)
-            rate += self._to_ned((v1 - v0) / self.sample_time_s)
-        return rate
+        return np.array(self._wind(t, position_ned, airspeed, True)[3:])
 
 
-@njit(cache=True)
-def environment_kernel(t, down, origin_height, heights, speeds, directions, gusts, airspeed,
-                       with_rate):
-    """(wind north, east, down [m/s], and with_rate its gust rate [m/s^2], else zeros) of the
-    steady profile at altitude origin_height - down and the 1-cosine gusts at time t (penetration
-    speed `airspeed`): the compiled single source of Environment.wind_ned / wind_rate_ned
-    without turbulence. heights.size == 0: no steady profile."""
+@njit(cache=True, inline='always')
+def environment_kernel(t, down, origin_height, heights, speeds, directions, gusts, sample_time,
+                       turbulence_parameters, airspeed, with_rate, cos_heading, sin_heading, grid,
+                       turbulence):
+    """(wind north, east, down [m/s], and with_rate its gust and turbulence rate [m/s^2], else
+    zeros, status) at time t, altitude origin_height - down: the steady profile, the 1-cosine
+    gusts (penetration speed `airspeed`) and the turbulence sample grid (turbulence_samples_kernel,
+    axes x along the heading); the compiled single source of Environment.wind_ned /
+    wind_rate_ned and the plant's compiled step. heights.size == 0: no steady profile;
+    turbulence.size == 0: no turbulence. status BEFORE_BUFFER / NOISE_EXHAUSTED: no wind."""
     if heights.shape[0]:
         n, e, d = profile_wind_kernel(origin_height - down, heights, speeds, directions)
     else:
@@ -145,4 +145,53 @@ def environment_kernel(t, down, origin_height, heights, speeds, directions, gust
         if with_rate:
             rate = airspeed * gust_slope_kernel(distance, amplitude, length)   # TM-600 (2.8)
             rn, re, rd = rn + rate * gusts[i, 3], re + rate * gusts[i, 4], rd + rate * gusts[i, 5]
-    return n, e, d, rn, re, rd
+    if turbulence.shape[0] == 0:
+        return n, e, d, rn, re, rd, 0
+    f, status = turbulence_samples_kernel(t, origin_height - down, airspeed, sample_time, grid,
+                                          turbulence, turbulence_parameters)
+    if status:
+        return n, e, d, rn, re, rd, status
+    v0, v1 = grid[_PREVIOUS:_NEXT], grid[_NEXT:]
+    x, y, z = ((1.0 - f) * v0[0] + f * v1[0], (1.0 - f) * v0[1] + f * v1[1],
+               (1.0 - f) * v0[2] + f * v1[2])
+    n, e, d = (n + (cos_heading * x - sin_heading * y), e + (sin_heading * x + cos_heading * y),
+               d + z)
+    if with_rate:
+        x, y, z = ((v1[0] - v0[0]) / sample_time, (v1[1] - v0[1]) / sample_time,
+                   (v1[2] - v0[2]) / sample_time)
+        rn, re, rd = (rn + (cos_heading * x - sin_heading * y),
+                      re + (sin_heading * x + cos_heading * y), rd + z)
+    return n, e, d, rn, re, rd, 0
+
+
+@njit(cache=True)
+def turbulence_samples_kernel(t, altitude, airspeed, sample_time, grid, turbulence, parameters):
+    """(fraction, status) of the grid interval k ts <= t <= (k + 1) ts holding t: the filter
+    (dryden_step_kernel) advanced sample by sample to it, at this query's altitude and airspeed
+    (grid from t = 0, started by the first query); grid[2:8] the velocities at both ends.
+    Queries may go back at most one interval (else BEFORE_BUFFER)."""
+    ts = sample_time
+    if grid[_STARTED] == 0.0:
+        if dryden_noise_rows(turbulence) < 1:
+            return 0.0, NOISE_EXHAUSTED
+        _store_velocity(grid, _PREVIOUS, dryden_velocity_kernel(turbulence, parameters, altitude))
+        _store_velocity(grid, _NEXT, dryden_step_kernel(turbulence, parameters, ts, airspeed,
+                                                        altitude))
+        grid[_STARTED], grid[_K] = 1.0, 0.0
+    k = grid[_K]
+    if t < k * ts - 1e-9 * ts:
+        return 0.0, BEFORE_BUFFER
+    while t > (k + 1.0) * ts + 1e-9 * ts:
+        if dryden_noise_rows(turbulence) < 1:
+            return 0.0, NOISE_EXHAUSTED
+        _store_velocity(grid, _PREVIOUS, (grid[_NEXT], grid[_NEXT + 1], grid[_NEXT + 2]))
+        _store_velocity(grid, _NEXT, dryden_step_kernel(turbulence, parameters, ts, airspeed,
+                                                        altitude))
+        k += 1.0
+        grid[_K] = k
+    return min(max(t / ts - k, 0.0), 1.0), 0
+
+
+@njit(cache=True)
+def _store_velocity(grid, at, velocity):
+    grid[at], grid[at + 1], grid[at + 2] = velocity

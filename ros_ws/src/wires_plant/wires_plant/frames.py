@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from wires_plant.earth import WGS84_A, WGS84_E2, EarthModel, ned_rows   # data/earth.yaml
+from wires_plant.exact_math import hypot
 
 _WGS84 = EarthModel.load("wgs84")
 
@@ -164,7 +165,7 @@ def flight_path_and_course(velocity_ned):
     (A-7-b) as printed lacks the minus sign of the NED down component; (A-7-a)'s arccos loses the
     sign of the course: atan2 is used."""
     vn, ve, vd = velocity_ned
-    return math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn)
+    return math.atan2(-vd, hypot(vn, ve)), math.atan2(ve, vn)
 
 
 def local_north_east(latitude, longitude, origin_latitude, origin_longitude):

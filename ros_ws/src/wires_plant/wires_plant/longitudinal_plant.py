@@ -94,7 +94,7 @@ class LongitudinalPlant:
         velocity_body = np.array([airspeed * ca, 0.0, airspeed * sa])
         north, east = along * math.cos(self.heading), along * math.sin(self.heading)
         specific_force = force / self._mass
-        return PlantOutputs(
+        return PlantOutputs.of(
             time=self.time, position_ned=np.array([north, east, -height]),
             latitude_rad=self.origin[0] + north * self._per_metre[0],
             longitude_rad=self.origin[1] + east * self._per_metre[1], height_m=height,
@@ -103,7 +103,7 @@ class LongitudinalPlant:
             specific_force_body=specific_force, angular_accel_body=np.array([0.0, q_dot, 0.0]),
             euler=np.array(quat_to_euler(quaternion)), airspeed=airspeed, alpha=alpha, beta=0.0,
             mach=float(self.model.mach(airspeed)), dynamic_pressure=pressure, density=self.density,
-            altitude=height, flight_path_angle=pitch - alpha, course=self.heading,
+            flight_path_angle=pitch - alpha, course=self.heading,
             wind_ned=np.zeros(3), aero_force_body=force,
             aero_moment_body=np.array([0.0, self._iyy * q_dot, 0.0]),
             load_factor_body=specific_force / G0, surfaces=self._surfaces.copy(),

@@ -199,14 +199,14 @@ class ShortPeriodPlant:
         specific_force = np.array([0.0, 0.0, normal])
         wind = (np.zeros(3) if self.wind_ned is None
                 else np.asarray(self.wind_ned(self.time, self._position(self.time)), dtype=float))
-        return PlantOutputs(
+        return PlantOutputs.of(
             time=self.time, position_ned=self._position(self.time), latitude_rad=0.0, longitude_rad=0.0,
             height_m=self.altitude_m, quaternion_wxyz=quaternion, velocity_body=velocity_body,
             velocity_ned=velocity_ned, rates_body=np.array([0.0, q, 0.0]), specific_force_body=specific_force,
             angular_accel_body=np.array([0.0, q_dot, 0.0]), euler=np.array(quat_to_euler(quaternion)),
             airspeed=d.airspeed, alpha=(w - gust) / d.airspeed, beta=0.0,
             mach=d.airspeed / atm.speed_of_sound_mps, dynamic_pressure=0.5 * atm.density_kgm3 * d.airspeed ** 2,
-            density=atm.density_kgm3, altitude=self.altitude_m,
+            density=atm.density_kgm3,
             flight_path_angle=math.atan2(-velocity_ned[2], velocity_ned[0]), course=0.0, wind_ned=wind,
             aero_force_body=np.zeros(3), aero_moment_body=np.zeros(3), load_factor_body=specific_force / G0,
             surfaces=np.array(self._surfaces), atmosphere_clamped=bool(clamped))

@@ -27,6 +27,7 @@ atmosphere inside); otherwise wind and atmosphere are Python callables evaluated
 """
 import dataclasses
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -36,7 +37,7 @@ from wires_plant.aerodynamics import body_force_axes_kernel, body_moment_kernel,
 from wires_plant.atmosphere import (G0, clamp_altitude, clamp_altitude_kernel, us1976,
                                     us1976_kernel)
 from wires_plant.earth import OMEGA, geodetic_of_ecef, gravitation, ned_rows
-from wires_plant.environment import environment_kernel
+from wires_plant.environment import BEFORE_BUFFER, NOISE_EXHAUSTED, environment_kernel
 from wires_plant.frames import (dcm_ecef_to_ned, flight_path_and_course, geodetic_rates,
                                 quat_from_dcm, quat_from_dcm_rows, quat_from_euler, quat_rate,
                                 quat_to_dcm, quat_to_dcm_rows, quat_to_euler,
@@ -114,45 +115,83 @@ class InitialState:
         object.__setattr__(self, "rates_inertial", bool(self.rates_inertial))
 
 
-@dataclasses.dataclass(frozen=True)
-class PlantOutputs:
-    """Plant outputs at `time` (SI, rad). Air-data names follow wires_msgs.contract.AIR_DATA_NAMES."""
-    time: float
-    position_ned: np.ndarray           # map_ned
-    latitude_rad: float
-    longitude_rad: float
-    height_m: float
-    quaternion_wxyz: np.ndarray        # body -> map_ned
-    velocity_body: np.ndarray          # ground velocity (relative to the Earth), body axes
-    velocity_ned: np.ndarray           # local NED at the vehicle
-    rates_body: np.ndarray             # relative to the Earth (map_ned)
-    specific_force_body: np.ndarray    # aerodynamic force / mass (what an accelerometer measures)
-    angular_accel_body: np.ndarray     # d/dt rates_body
-    euler: np.ndarray                  # [roll, pitch, yaw] ZYX in local NED
-    airspeed: float
-    alpha: float
-    beta: float
-    mach: float
-    dynamic_pressure: float
-    density: float
-    altitude: float
-    flight_path_angle: float           # of the ground velocity, climb positive
-    course: float
-    wind_ned: np.ndarray
-    aero_force_body: np.ndarray
-    aero_moment_body: np.ndarray
-    load_factor_body: np.ndarray       # specific force / g: axial = [0], normal = -[2]
-    surfaces: np.ndarray               # [elevon_left, elevon_right, rudder] applied at `time`
-    atmosphere_clamped: bool           # altitude outside 1976 US Standard Atmosphere range
-    rates_inertial_body: np.ndarray = None   # relative to inertial space (None: = rates_body)
+# PlantOutputs.values: the vectors (start index: name) then the scalars (_SCALAR_NAMES)
+(_POSITION, _QUATERNION, _VELOCITY_BODY, _RATES, _SPECIFIC_FORCE, _ANGULAR_ACCEL, _VELOCITY_NED,
+ _EULER, _WIND, _FORCE, _MOMENT, _LOAD_FACTOR, _SURFACES, _RATES_INERTIAL, _SCALARS) = (
+    0, 3, 7, 10, 13, 16, 19, 22, 25, 28, 31, 34, 37, 40, 43)
+VECTOR_FIELDS = {       # name: (span in PlantOutputs.values, meaning)
+    "position_ned": (slice(_POSITION, _POSITION + 3), "map_ned"),
+    "quaternion_wxyz": (slice(_QUATERNION, _QUATERNION + 4), "body -> map_ned"),
+    "velocity_body": (slice(_VELOCITY_BODY, _VELOCITY_BODY + 3),
+                      "ground velocity (relative to the Earth), body axes"),
+    "rates_body": (slice(_RATES, _RATES + 3), "relative to the Earth (map_ned)"),
+    "specific_force_body": (slice(_SPECIFIC_FORCE, _SPECIFIC_FORCE + 3),
+                            "aerodynamic force / mass (what an accelerometer measures)"),
+    "angular_accel_body": (slice(_ANGULAR_ACCEL, _ANGULAR_ACCEL + 3), "d/dt rates_body"),
+    "velocity_ned": (slice(_VELOCITY_NED, _VELOCITY_NED + 3), "local NED at the vehicle"),
+    "euler": (slice(_EULER, _EULER + 3), "[roll, pitch, yaw] ZYX in local NED"),
+    "wind_ned": (slice(_WIND, _WIND + 3), "wind NED at the vehicle"),
+    "aero_force_body": (slice(_FORCE, _FORCE + 3), "aerodynamic force, body axes"),
+    "aero_moment_body": (slice(_MOMENT, _MOMENT + 3), "aerodynamic moment, body axes"),
+    "load_factor_body": (slice(_LOAD_FACTOR, _LOAD_FACTOR + 3),
+                         "specific force / g: axial = [0], normal = -[2]"),
+    "surfaces": (slice(_SURFACES, _SURFACES + 3),
+                 "[elevon_left, elevon_right, rudder] applied at `time`"),
+    "rates_inertial_body": (slice(_RATES_INERTIAL, _RATES_INERTIAL + 3),
+                            "relative to inertial space (= rates_body on the flat Earth)"),
+}
+# the scalars after the vectors, in this order (atmosphere_clamped last: 1.0 or 0.0 there)
+SCALAR_FIELDS = ("height_m", "airspeed", "alpha", "beta", "mach", "dynamic_pressure", "density",
+                 "latitude_rad", "longitude_rad", "flight_path_angle", "course",
+                 "atmosphere_clamped")
+_OUTPUTS = _SCALARS + len(SCALAR_FIELDS)
+# the vectors a plant node sends at every step: tuple fields; the others are views made per read
+_STEP_VECTORS = ("position_ned", "quaternion_wxyz", "velocity_body", "rates_body",
+                 "specific_force_body", "angular_accel_body")
+_Fields = namedtuple("PlantOutputs", ("time", "values", *_STEP_VECTORS, *SCALAR_FIELDS))
+
+
+class PlantOutputs(_Fields):
+    """Plant outputs at `time` (SI, rad) over `values`, one float array (VECTOR_FIELDS, then
+    SCALAR_FIELDS): the vectors are views of it. A named tuple, immutable and made in one call
+    (the 6-DOF plant makes one per step): the vectors of _STEP_VECTORS are fields, the others
+    views made at each read. Air-data names follow wires_msgs.contract.AIR_DATA_NAMES; `altitude`
+    is `height_m` (geometric, the atmosphere's; geodetic on a round Earth); flight-path angle
+    and course of the ground velocity (climb positive). `values` belongs to these outputs:
+    nothing else writes it."""
+    __slots__ = ()
+    altitude = _Fields.height_m
 
     @classmethod
-    def _assemble(cls, **fields):
-        """The plant's own constructor: every field given, set without the frozen __init__'s
-        object.__setattr__ per field (about 10 us of the plant's per-step work)."""
-        outputs = object.__new__(cls)
-        outputs.__dict__.update(fields)
-        return outputs
+    def _over(cls, time, o):
+        """The outputs at `time` over the array o (VECTOR_FIELDS, SCALAR_FIELDS layout)."""
+        v = o[_SCALARS:].tolist()
+        return tuple.__new__(cls, (time, o, o[0:3], o[3:7], o[7:10], o[10:13], o[13:16], o[16:19],
+                                   *v[:-1], v[-1] != 0.0))
+
+    @classmethod
+    def of(cls, time, **fields):
+        """The outputs of every vector and scalar field by name (rates_inertial_body may be left
+        out: = rates_body); for plants that do not fill the array themselves."""
+        fields.setdefault("rates_inertial_body", fields.get("rates_body"))
+        expected = set(VECTOR_FIELDS) | set(SCALAR_FIELDS)
+        if set(fields) != expected:
+            raise TypeError(f"PlantOutputs.of: fields {sorted(set(fields) ^ expected)} missing "
+                            "or unknown")
+        o = np.empty(_OUTPUTS)
+        for name, (span, _) in VECTOR_FIELDS.items():
+            o[span] = fields[name]
+        o[_SCALARS:] = [float(fields[name]) for name in SCALAR_FIELDS]
+        return cls._over(float(time), o)
+
+
+def _view(name):
+    span, meaning = VECTOR_FIELDS[name]
+    return property(lambda outputs: outputs.values[span], doc=f"{name}: {meaning} (a view)")
+
+
+for _name in VECTOR_FIELDS.keys() - set(_STEP_VECTORS):
+    setattr(PlantOutputs, _name, _view(_name))
 
 
 def _zero_wind(t, position_ned):
@@ -185,8 +224,7 @@ class SixDofPlant:
         self.wind_ned = wind_ned or _zero_wind
         self.wind_rate_ned = wind_rate_ned
         self.atmosphere = atmosphere
-        self._compiled = (environment is not None and environment.turbulence is None
-                          and atmosphere is us1976)
+        self._compiled = environment is not None and atmosphere is us1976
         self._earth_parameters = (earth.kernel_parameters if earth is not None
                                   else np.zeros(5))
         if surface_limits_rad is None:
@@ -199,11 +237,12 @@ class SixDofPlant:
             self._limits = (low.tolist(), high.tolist())
             self._limit_array = np.concatenate([low, high])
         self.time = 0.0
-        self._surface_state = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         self._t_k = 0.0
-        self._derivative_buffer = np.empty(15)
-        self._pack = None                      # the compiled path's constant arguments
-        self._extra = np.empty(_OUTPUT_SIZE)
+        # compiled and per-stage paths: RK4 stages, extra (_OUTPUT_SIZE), the surface state
+        # (positions [3], rates [3]) valid at _t_k
+        self._work = np.zeros((_WORK_ROWS, _OUTPUT_SIZE))
+        self._extra = self._work[_EXTRA_ROW]
+        self._pack = None                      # the compiled entries' last arguments
         self.reset(initial)
 
     @property
@@ -217,6 +256,7 @@ class SixDofPlant:
             raise ValueError("initial must be an InitialCondition or an InitialState")
         self.time = float(time)
         self._t_k = self.time
+        self._pack = None                      # the origin (round Earth) is part of it
         q = quat_from_euler(initial.roll_rad, initial.pitch_rad, initial.yaw_rad)
         position = np.array([0.0, 0.0, -initial.height_m])
         rotation = quat_to_dcm_rows(q.tolist())
@@ -249,73 +289,102 @@ class SixDofPlant:
     # ------------------------------------------------------------------ integration
     def step(self, dt, surface_state):
         """Advance by dt [s]; surface_state = (positions[3], rates[3]) [rad, rad/s] in wire order
-        elevon_left, elevon_right, rudder, valid at the current time."""
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise ValueError("dt must be finite and > 0 s")
-        try:
-            positions, rates = surface_state
-            p0, p1, p2 = positions
-            r0, r1, r2 = rates
-            p0, p1, p2, r0, r1, r2 = float(p0), float(p1), float(p2), float(r0), float(r1), float(r2)
-        except (TypeError, ValueError):
-            raise ValueError("surface_state must be (positions[3], rates[3]), finite") from None
-        if not math.isfinite(p0 + p1 + p2 + r0 + r1 + r2):        # a NaN or inf anywhere
-            raise ValueError("surface_state must be (positions[3], rates[3]), finite")
-        self._surface_state, self._t_k = ((p0, p1, p2), (r0, r1, r2)), self.time
+        elevon_left, elevon_right, rudder, valid at the current time. The state afterwards is a
+        new array (one held from before keeps its values)."""
+        positions, rates = _surface_arrays(dt, surface_state)
         if self._compiled:
-            if self._pack is None:
-                self._pack = self._packed_arguments()
-            self.state, clamped, finite = _step_packed(
-                self.round_earth, self.state, self.time, dt, self.substeps, self._t_k,
-                p0, p1, p2, r0, r1, r2, self.environment.airspeed_mps, *self._pack)
-            if clamped:
-                self.db.add_clamps(self.db._clamps)
+            new, environment = np.empty(self.state.shape[0]), self.environment
+            status = _step_entry(self.state, new, positions, rates, self.time, dt,
+                                 environment.airspeed_mps, environment.cos_heading,
+                                 environment.sin_heading, environment.turbulence_state(dt),
+                                 *(self._pack or self._packed_arguments()))
+            if status:
+                self._check_status(status, new, dt)
+            self.state, self._t_k = new, self.time
             self.time = self._t_k + dt
-            if not finite:
-                self._check_state()
             return
+        if not math.isfinite(positions.sum() + rates.sum()):          # a NaN or inf anywhere
+            raise ValueError("surface_state must be (positions[3], rates[3]), finite")
+        self._work[_SURFACES_ROW, :6] = (*positions, *rates)
+        self._t_k = self.time
         h = dt / self.substeps
         s, t = self.state, self.time
-        quaternion_at = _QUATERNION_AT[self.round_earth]
+        n, quaternion_at = s.shape[0], _QUATERNION_AT[self.round_earth]
         for _ in range(self.substeps):
             k1 = self._derivative(t, s)
-            k2 = self._derivative(t + 0.5 * h, _shifted(s, 0.5 * h, k1))
-            k3 = self._derivative(t + 0.5 * h, _shifted(s, 0.5 * h, k2))
-            k4 = self._derivative(t + h, _shifted(s, h, k3))
-            s = _rk4_update(s, h, k1, k2, k3, k4, quaternion_at)
+            k2 = self._derivative(t + 0.5 * h, _shifted(np.empty(n), s, 0.5 * h, k1))
+            k3 = self._derivative(t + 0.5 * h, _shifted(np.empty(n), s, 0.5 * h, k2))
+            k4 = self._derivative(t + h, _shifted(np.empty(n), s, h, k3))
+            s = _rk4_update(np.empty(n), s, h, k1, k2, k3, k4, quaternion_at)
             t += h
         self.state, self.time = s, self._t_k + dt
         self._check_state()
 
+    def advance(self, dt, surface_state):
+        """step(dt, surface_state), then outputs() (their results bit for bit): one compiled
+        call on the compiled path."""
+        if not self._compiled:
+            self.step(dt, surface_state)
+            return self.outputs()
+        positions, rates = _surface_arrays(dt, surface_state)
+        new, o, environment = np.empty(self.state.shape[0]), np.empty(_OUTPUTS), self.environment
+        status = _advance_entry(self.state, new, positions, rates, self.time, dt,
+                                environment.airspeed_mps, environment.cos_heading,
+                                environment.sin_heading, environment.turbulence_state(dt), o,
+                                *(self._pack or self._packed_arguments()))
+        if status:
+            self._check_status(status, new, dt)
+        self.state, self._t_k = new, self.time
+        self.time = self._t_k + dt
+        return PlantOutputs._over(self.time, o)
+
     def _packed_arguments(self):
-        """(pack, layout, clamp counters): the compiled path's constant arguments (surface
-        limits, environment without the airspeed, gravity, Earth, vehicle, database) in one
-        float array and its layout (_unpack), so that a step crosses into compiled code with
-        few arguments."""
+        """(pack, layout, turbulence grid, work): the compiled entries' last arguments, the same
+        objects at every call. pack: the constants (surface limits, environment, gravity,
+        Earth, vehicle, database, map_ned origin) in one float array; layout: its layout
+        (_unpack), then the table clamp counts (CLAMP_KEYS order, moved to the database after
+        each call)."""
         environment, vehicle, db = self.environment.kernel_parameters, self.vehicle, self.db
-        origin_height, heights, speeds, directions, gusts, _ = environment
+        origin_height, heights, speeds, directions, gusts, sample_time, turbulence = environment
         alpha_grid, mach_grid, by_cell = db.kernel_tables
+        origin_rows, origin_ecef = ((self._origin_rows, self._origin_ecef) if self.round_earth
+                                    else (np.eye(3), np.zeros(3)))
         pack = np.concatenate([
             [origin_height, self.gravity, self._limits is not None,
-             self.wind_rate_ned is not None, db.wind_axes], self._limit_array,
+             self.wind_rate_ned is not None, db.wind_axes, sample_time], self._limit_array,
             self._earth_parameters, vehicle.kernel_geometry, vehicle.inertia_kgm2.ravel(),
-            vehicle.inertia_inverse.ravel(), heights, speeds, directions, gusts.ravel(),
-            alpha_grid, mach_grid, by_cell.ravel()]).astype(float)
-        layout = np.array([heights.size, gusts.shape[0], *by_cell.shape], dtype=np.int64)
-        return pack, layout, db._clamps
+            vehicle.inertia_inverse.ravel(), origin_rows.ravel(), origin_ecef, heights, speeds,
+            directions, gusts.ravel(), turbulence, alpha_grid, mach_grid,
+            by_cell.ravel()]).astype(float)
+        layout = np.array([self.round_earth, self.substeps, heights.size, gusts.shape[0],
+                           *by_cell.shape, turbulence.size, 0, 0, 0, 0], dtype=np.int64)
+        self._pack = pack, layout, self.environment.turbulence_grid, self._work
+        return self._pack
 
-    def _surface_arguments(self):
-        return (self._t_k, *self._surface_state[0], *self._surface_state[1],
-                self.environment.airspeed_mps)
+    def _check_status(self, status, new=None, dt=0.0):
+        """Count a compiled call's table clamps; raise for its errors (STATUS bits; a step that
+        left the state non-finite: that state and its time, then the error)."""
+        if status & CLAMPED:
+            self.db.add_clamps(self._pack[1][_CLAMPS:])
+        if status & BAD_SURFACES:
+            raise ValueError("surface_state must be (positions[3], rates[3]), finite")
+        if status & BEFORE_BUFFER:
+            raise ValueError(f"wind queried at t = {self.time} s before the turbulence buffer")
+        if status & NOISE_EXHAUSTED:
+            raise ValueError("turbulence noise not reserved for the step")
+        if status & NOT_FINITE:
+            self.state, self._t_k = new, self.time
+            self.time = self._t_k + dt
+            self._check_state()
 
     def _check_state(self):
         if not np.all(np.isfinite(self.state)):
             raise ValueError(f"plant state became non-finite at t = {self.time} s")
 
     def _surfaces(self, t):
-        positions, rates = self._surface_state
+        values = self._work[_SURFACES_ROW, :6].tolist()
         tau = t - self._t_k
-        values = [p + r * tau for p, r in zip(positions, rates)]
+        values = [p + r * tau for p, r in zip(values[:3], values[3:])]
         if self._limits is not None:
             values = [min(max(v, lo), hi) for v, lo, hi in zip(values, *self._limits)]
         return values
@@ -362,90 +431,118 @@ class SixDofPlant:
         if status:
             db.add_clamps(clamps)
         if details:
-            extra[_EXTRA_SIZE:] = (*wind, atm.density_kgm3, -down, clamped, *surfaces)
+            geodetic = (latitude, longitude) if self.round_earth else (0.0, 0.0)
+            extra[_EXTRA_SIZE:] = (*wind, atm.density_kgm3, -down, clamped, *surfaces, *geodetic)
         return derivative
-
-    def _evaluate(self):
-        """(derivative, extra) at the current state."""
-        if not self._compiled:
-            return self._derivative(self.time, self.state, details=True), self._extra
-        if self._pack is None:
-            self._pack = self._packed_arguments()
-        derivative = self._derivative_buffer[:len(self.state)]
-        if _evaluate_packed(self.round_earth, self.state, self.time, *self._surface_arguments(),
-                            *self._pack, derivative, self._extra):
-            self.db.add_clamps(self.db._clamps)
-        return derivative, self._extra
 
     # ------------------------------------------------------------------ outputs
     def outputs(self):
-        """PlantOutputs at the current time (surfaces extrapolated from the last surface state)."""
-        s, o = self.state, np.empty(_OUTPUTS)
-        origin_rows, origin_ecef = ((self._origin_rows, self._origin_ecef) if self.round_earth
-                                    else (_NO_ORIGIN_ROWS, _NO_ORIGIN))
+        """PlantOutputs at the current time (surfaces extrapolated from the last surface state):
+        a new object over a new array each call (outputs held from before keep their values)."""
+        o = np.empty(_OUTPUTS)
         if self._compiled:
-            if self._pack is None:
-                self._pack = self._packed_arguments()
-            clamped = _outputs_packed(self.round_earth, s, self.time, *self._surface_arguments(),
-                                      *self._pack, self._derivative_buffer[:len(s)], self._extra,
-                                      origin_rows, origin_ecef, self.vehicle.mass_kg, o)
-            if clamped:
-                self.db.add_clamps(self.db._clamps)
+            environment = self.environment
+            status = _outputs_entry(self.state, self.time, self._t_k, environment.airspeed_mps,
+                                    environment.cos_heading, environment.sin_heading,
+                                    environment.turbulence_state(0.0), o,
+                                    *(self._pack or self._packed_arguments()))
+            if status:
+                self._check_status(status)
         else:
-            derivative = self._derivative(self.time, s, details=True)
-            _fill_outputs(self.round_earth, s, derivative, self._extra, self._earth_parameters,
-                          origin_rows, origin_ecef, self.vehicle.mass_kg, self.gravity, o)
-        (height, airspeed, alpha, beta, mach, dynamic_pressure, density, clamped, latitude,
-         longitude) = o[_SCALARS:].tolist()
-        # in Python: CPython's math.hypot and numba's differ in the last bit now and then
-        flight_path, course = flight_path_and_course(self._extra[:3].tolist())
-        return PlantOutputs._assemble(
-            time=self.time, position_ned=o[0:3], latitude_rad=latitude, longitude_rad=longitude,
-            height_m=height, quaternion_wxyz=o[3:7], velocity_body=o[7:10],
-            velocity_ned=o[10:13], rates_body=o[21:24], specific_force_body=o[13:16],
-            angular_accel_body=o[24:27], euler=o[18:21], airspeed=airspeed, alpha=alpha,
-            beta=beta, mach=mach, dynamic_pressure=dynamic_pressure, density=density,
-            altitude=height, flight_path_angle=flight_path, course=course, wind_ned=o[29:32],
-            aero_force_body=o[32:35], aero_moment_body=o[35:38], load_factor_body=o[38:41],
-            surfaces=o[41:44], atmosphere_clamped=clamped != 0.0, rates_inertial_body=o[44:47])
+            origin_rows, origin_ecef = ((self._origin_rows, self._origin_ecef) if self.round_earth
+                                        else (_NO_ORIGIN_ROWS, _NO_ORIGIN))
+            derivative = self._derivative(self.time, self.state, details=True)
+            _fill_outputs(self.round_earth, self.state, derivative, self._extra,
+                          self._earth_parameters, origin_rows, origin_ecef, self.vehicle.mass_kg,
+                          self.gravity, o)
+        return PlantOutputs._over(self.time, o)
 
     def state_derivative(self, surfaces=None):
         """d/dt of the state vector at the current state (for tests and linearisation);
         surfaces [eL, eR, rudder] held constant (default: the last surface state's positions)."""
         if surfaces is not None:
-            self._surface_state, self._t_k = (tuple(map(float, surfaces)), (0.0, 0.0, 0.0)), self.time
-        return self._evaluate()[0].copy()
+            self._work[_SURFACES_ROW, :6] = (*map(float, surfaces), 0.0, 0.0, 0.0)
+            self._t_k = self.time
+        if not self._compiled:
+            return self._derivative(self.time, self.state)
+        derivative = np.empty(self.state.shape[0])
+        environment = self.environment
+        status = _evaluate_entry(self.state, self.time, self._t_k, environment.airspeed_mps,
+                                 environment.cos_heading, environment.sin_heading,
+                                 environment.turbulence_state(0.0), derivative,
+                                 *(self._pack or self._packed_arguments()))
+        if status:
+            self._check_status(status)
+        return derivative
+
+
+def _surface_arrays(dt, surface_state):
+    """(positions, rates) of a step's arguments as contiguous float arrays (the compiled step
+    checks their size and values)."""
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError("dt must be finite and > 0 s")
+    try:
+        positions, rates = surface_state
+        positions = np.ascontiguousarray(positions, _FLOAT)
+        rates = np.ascontiguousarray(rates, _FLOAT)
+    except (TypeError, ValueError):
+        raise ValueError("surface_state must be (positions[3], rates[3]), finite") from None
+    if positions.shape != (3,) or rates.shape != (3,):
+        raise ValueError("surface_state must be (positions[3], rates[3]), finite")
+    return positions, rates
 
 
 _quat_to_dcm_rows = njit(cache=True)(quat_to_dcm_rows)     # compiled from the one Python source
 _quat_rate = njit(cache=True)(quat_rate)
 _geodetic_rates = njit(cache=True)(geodetic_rates)
+_flight_path_and_course = njit(cache=True)(flight_path_and_course)
 _EXTRA_SIZE = 14   # v_ned[3], airspeed, alpha, beta, mach, dynamic pressure, force[3], moment[3]
-_OUTPUT_SIZE = _EXTRA_SIZE + 9   # + wind NED[3], density, height, clamped, surfaces[3]
-_QUATERNION_AT = {False: 8, True: 6}   # index of the quaternion in the flat / round state
+_OUTPUT_SIZE = _EXTRA_SIZE + 11  # + wind NED[3], density, height, clamped, surfaces[3], latitude
+#                                  and longitude (round Earth; flat: 0)
+_WORK_ROWS, _EXTRA_ROW, _SURFACES_ROW = 7, 5, 6   # SixDofPlant._work: k1..k4, stage, extra, surfaces
+_QUATERNION_AT_FLAT, _QUATERNION_AT_ROUND = 8, 6   # index of the quaternion in the state
+_QUATERNION_AT = {False: _QUATERNION_AT_FLAT, True: _QUATERNION_AT_ROUND}
 _HEIGHT = _EXTRA_SIZE + 4                # index of the height in extra (density before it)
-_SCALARS = 47                            # _fill_outputs layout: arrays [0:47], then scalars
-_OUTPUTS = _SCALARS + 10
+# STATUS bits of the compiled entries (0: done); BEFORE_BUFFER, NOISE_EXHAUSTED: turbulence
+CLAMPED, NOT_FINITE, BAD_SURFACES = 1, 2, 4      # table clamps counted; state; surface input
+_TURBULENCE_ERRORS = BEFORE_BUFFER | NOISE_EXHAUSTED
+# pack layout of SixDofPlant._packed_arguments: header [origin height, gravity, has limits,
+# with wind rate, wind axes, turbulence sample time], limits [6], Earth [5], geometry [6],
+# inertia and its inverse [9 + 9], map_ned origin rows [9] and ECEF [3], then the tables
+_LIMITS = 6
+_CLAMPS = 8                                       # layout: the clamp counts after the layout
+_EARTH = _LIMITS + 6
+_GEOMETRY = _EARTH + 5
+_INERTIA = _GEOMETRY + 6
+_ORIGIN = _INERTIA + 18
+_HEADER = _ORIGIN + 12
 _NO_ORIGIN_ROWS, _NO_ORIGIN = np.eye(3), np.zeros(3)
+_FLOAT = np.dtype(float)
 _quat_from_dcm_rows = njit(cache=True)(quat_from_dcm_rows)
 _quat_to_euler = njit(cache=True)(quat_to_euler)
 ZERO_AIRSPEED_MPS = 1e-9   # below: no air-relative motion, zero aerodynamic force and moment
 
 
 @njit(cache=True)
-def _shifted(s, factor, k):
-    """s + factor k (an RK4 stage's state)."""
-    return s + factor * k
+def _shifted(out, s, factor, k):
+    """out = s + factor k (an RK4 stage's state); returns out."""
+    for i in range(s.shape[0]):
+        out[i] = s[i] + factor * k[i]
+    return out
 
 
 @njit(cache=True)
-def _rk4_update(s, h, k1, k2, k3, k4, quaternion_at):
-    """The RK4 step s + h/6 (k1 + 2 (k2 + k3) + k4), the quaternion s[quaternion_at:+4]
-    re-normalised."""
-    new = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+def _rk4_update(out, s, h, k1, k2, k3, k4, quaternion_at):
+    """out = the RK4 step s + h/6 (k1 + 2 (k2 + k3) + k4), the quaternion out[quaternion_at:+4]
+    re-normalised (out may be s); returns out."""
+    c = h / 6.0
+    for j in range(s.shape[0]):
+        out[j] = s[j] + c * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
     i = quaternion_at
-    new[i:i + 4] /= math.sqrt(new[i] ** 2 + new[i + 1] ** 2 + new[i + 2] ** 2 + new[i + 3] ** 2)
-    return new
+    norm = math.sqrt(out[i] ** 2 + out[i + 1] ** 2 + out[i + 2] ** 2 + out[i + 3] ** 2)
+    for j in range(i, i + 4):
+        out[j] /= norm
+    return out
 
 
 @njit(cache=True)
@@ -457,7 +554,7 @@ def _store(values, derivative, details, extra):
         extra[i] = details[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _air_loads(ua, va, wa, density, speed_of_sound, left, right, rudder, p, q, r, geometry,
                alpha_grid, mach_grid, by_cell, wind_axes, c, clamps):
     """(airspeed, alpha, beta, mach, dynamic pressure, X, Y, Z, da, de, dr, clamps of this call)
@@ -479,7 +576,7 @@ def _air_loads(ua, va, wa, density, speed_of_sound, left, right, rudder, p, q, r
     return airspeed, alpha, beta, mach, dynamic_pressure, fx, fy, fz, da, de, dr, clamped
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _air_moments(c, airspeed, alpha, beta, dynamic_pressure, fx, fy, fz, da, de, dr, p, q, r,
                  ua, wa, u_dot, w_dot, wind_body, has_wind_rate, rate_body, geometry):
     """(l, M, N) [N m] of _air_loads' state, with alpha_dot (A-68) of the air-relative
@@ -498,7 +595,7 @@ def _air_moments(c, airspeed, alpha, beta, dynamic_pressure, fx, fy, fz, da, de,
                               fx, fy, fz, dynamic_pressure, geometry)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, rate_d, density,
                      speed_of_sound, gravity, left, right, rudder, geometry, inertia, inverse,
                      alpha_grid, mach_grid, by_cell, wind_axes, derivative, extra, clamps):
@@ -543,7 +640,7 @@ def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, r
     return clamped
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def round_earth_rates(s, latitude, longitude, wind_n, wind_e, wind_d, has_wind_rate, rate_n,
                       rate_e, rate_d, density, speed_of_sound, left, right, rudder, earth,
                       geometry, inertia, inverse, alpha_grid, mach_grid, by_cell, wind_axes,
@@ -612,15 +709,19 @@ def round_earth_rates(s, latitude, longitude, wind_n, wind_e, wind_d, has_wind_r
     return clamped
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _evaluate(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_rate, rudder_rate,
-              airspeed, limits, has_limits, origin_height, heights, speeds, directions, gusts,
-              with_rate, gravity, earth, geometry, inertia, inverse, alpha_grid, mach_grid,
-              by_cell, wind_axes, derivative, extra, clamps):
+              airspeed, cos_heading, sin_heading, arguments, derivative, extra, clamps, grid,
+              turbulence):
     """One derivative evaluation with the environment inside: surfaces [eL, eR, rudder]
-    extrapolated by their rates from t_k (clipped to limits [low(3), high(3)] if has_limits), steady wind and gusts
-    (environment_kernel), US76 at the clamped height, then rigid_body_rates or
-    round_earth_rates; extra as SixDofPlant._extra (_OUTPUT_SIZE)."""
+    extrapolated by their rates from t_k (clipped to limits [low(3), high(3)] if has_limits),
+    steady wind, gusts and turbulence (environment_kernel, which advances the turbulence grid
+    and filter state in place), US76 at the clamped height, then rigid_body_rates or
+    round_earth_rates; the constant arguments of _unpack; extra as SixDofPlant._extra
+    (_OUTPUT_SIZE). Returns STATUS bits."""
+    (limits, has_limits, origin_height, heights, speeds, directions, gusts, sample_time,
+     turbulence_parameters, with_rate, gravity, earth, geometry, inertia, inverse, alpha_grid,
+     mach_grid, by_cell, wind_axes, _, _) = arguments
     tau = t - t_k
     left, right, rudder = left0 + left_rate * tau, right0 + right_rate * tau, rudder0 + rudder_rate * tau
     if has_limits:
@@ -633,8 +734,11 @@ def _evaluate(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_r
         down = -height
     else:
         down = s[2]
-    wn, we, wd, rn, re, rd = environment_kernel(t, down, origin_height, heights, speeds,
-                                                directions, gusts, airspeed, with_rate)
+    wn, we, wd, rn, re, rd, environment_status = environment_kernel(
+        t, down, origin_height, heights, speeds, directions, gusts, sample_time,
+        turbulence_parameters, airspeed, with_rate, cos_heading, sin_heading, grid, turbulence)
+    if environment_status:
+        return environment_status
     height, clamped = clamp_altitude_kernel(-down)
     _, _, density, speed_of_sound = us1976_kernel(height)
     if round_earth:
@@ -647,65 +751,57 @@ def _evaluate(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_r
                                   gravity, left, right, rudder, geometry, inertia, inverse,
                                   alpha_grid, mach_grid, by_cell, wind_axes, derivative, extra,
                                   clamps)
-    details = (wn, we, wd, density, -down, float(clamped), left, right, rudder)
-    for i in range(9):
+    details = (wn, we, wd, density, -down, float(clamped), left, right, rudder, latitude, longitude)
+    for i in range(11):
         extra[_EXTRA_SIZE + i] = details[i]
-    return status
+    return CLAMPED if status else 0
 
 
 @njit(cache=True)
 def _fill_outputs(round_earth, s, derivative, extra, earth, origin_rows, origin_ecef, mass,
                   gravity, o):
-    """PlantOutputs' values into o (_OUTPUTS) from a state, its derivative and extra: arrays
-    [0:47] (_flat_outputs / _round_outputs), then height, airspeed, alpha, beta, Mach,
-    dynamic pressure, density, atmosphere clamped, latitude, longitude."""
+    """PlantOutputs.values into o from a state, its derivative and extra: the vectors
+    (_flat_outputs / _round_outputs), then the scalars (SCALAR_FIELDS)."""
     if round_earth:
         latitude, longitude = _round_outputs(s, derivative, extra, earth, origin_rows,
                                              origin_ecef, mass, gravity, o)
     else:
         _flat_outputs(s, derivative, extra, mass, gravity, o)
         latitude, longitude = s[3], s[4]
+    flight_path, course = _flight_path_and_course((extra[0], extra[1], extra[2]))
     values = (extra[_HEIGHT], extra[3], extra[4], extra[5], extra[6], extra[7],
-              extra[_HEIGHT - 1], extra[_HEIGHT + 1], latitude, longitude)
-    for i in range(10):
+              extra[_HEIGHT - 1], latitude, longitude, flight_path, course, extra[_HEIGHT + 1])
+    for i in range(12):
         o[_SCALARS + i] = values[i]
 
 
 @njit(cache=True)
-def _outputs_packed(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_rate,
-                    rudder_rate, airspeed, pack, layout, clamps, derivative, extra, origin_rows,
-                    origin_ecef, mass, o):
-    """_evaluate then _fill_outputs in one call (returns the clamp count)."""
-    clamped = _evaluate_packed(round_earth, s, t, t_k, left0, right0, rudder0, left_rate,
-                               right_rate, rudder_rate, airspeed, pack, layout, clamps,
-                               derivative, extra)
-    _fill_outputs(round_earth, s, derivative, extra, pack[11:16], origin_rows, origin_ecef, mass,
-                  pack[1], o)
-    return clamped
+def _common_outputs(extra, mass, gravity, o):
+    """The vectors both Earths take from extra: NED velocity, specific force, wind, force,
+    moment, load factor, surfaces."""
+    for i in range(3):
+        o[_VELOCITY_NED + i] = extra[i]
+        o[_SPECIFIC_FORCE + i] = extra[8 + i] / mass
+        o[_WIND + i] = extra[_EXTRA_SIZE + i]
+        o[_FORCE + i] = extra[8 + i]
+        o[_MOMENT + i] = extra[11 + i]
+        o[_LOAD_FACTOR + i] = o[_SPECIFIC_FORCE + i] / gravity
+        o[_SURFACES + i] = extra[_EXTRA_SIZE + 6 + i]
 
 
 @njit(cache=True)
 def _flat_outputs(s, derivative, extra, mass, gravity, o):
-    """The flat plant's output arrays into o[0:47]: position, quaternion, body velocity, NED
-    velocity, specific force, (unused), Euler, rates, angular acceleration, (unused: flight
-    path and course), wind, force, moment, load factor, surfaces, inertial rates (= rates)."""
+    """The flat plant's vectors into o (inertial rates = rates)."""
+    _common_outputs(extra, mass, gravity, o)
     for i in range(3):
-        o[i] = s[i]
-        o[7 + i] = s[5 + i]
-        o[10 + i] = extra[i]
-        o[13 + i] = extra[8 + i] / mass
-        o[16 + i] = 0.0
-        o[21 + i] = s[12 + i]
-        o[24 + i] = derivative[12 + i]
-        o[29 + i] = extra[_EXTRA_SIZE + i]
-        o[32 + i] = extra[8 + i]
-        o[35 + i] = extra[11 + i]
-        o[38 + i] = o[13 + i] / gravity
-        o[41 + i] = extra[_EXTRA_SIZE + 6 + i]
-        o[44 + i] = s[12 + i]
+        o[_POSITION + i] = s[i]
+        o[_VELOCITY_BODY + i] = s[5 + i]
+        o[_RATES + i] = s[12 + i]
+        o[_ANGULAR_ACCEL + i] = derivative[12 + i]
+        o[_RATES_INERTIAL + i] = s[12 + i]
     for i in range(4):
-        o[3 + i] = s[8 + i]
-    o[18], o[19], o[20] = _quat_to_euler((s[8], s[9], s[10], s[11]))
+        o[_QUATERNION + i] = s[8 + i]
+    o[_EULER], o[_EULER + 1], o[_EULER + 2] = _quat_to_euler((s[8], s[9], s[10], s[11]))
 
 
 @njit(cache=True)
@@ -724,101 +820,165 @@ def _rows_product(a, b):
 
 @njit(cache=True)
 def _round_outputs(s, derivative, extra, earth, origin_rows, origin_ecef, mass, gravity, o):
-    """The round plant's output arrays into o[0:47] (_flat_outputs' layout); returns
-    (latitude, longitude). map_ned: position origin_rows (r - r0),
-    orientation origin_rows R; Euler angles of H_G R(vehicle) R; rates relative to the Earth
-    = inertial - R^T Omega; d/dt of them = omega_bi' + omega_be x R^T Omega."""
-    latitude, longitude, _ = geodetic_of_ecef(s[0], s[1], s[2], earth)
+    """The round plant's vectors into o; returns (latitude, longitude). map_ned: position
+    origin_rows (r - r0), orientation origin_rows R; Euler angles of H_G R(vehicle) R; rates
+    relative to the Earth = inertial - R^T Omega; d/dt of them = omega_bi' + omega_be x R^T
+    Omega."""
+    _common_outputs(extra, mass, gravity, o)
+    latitude, longitude = extra[_EXTRA_SIZE + 9], extra[_EXTRA_SIZE + 10]   # _evaluate's
     c = _quat_to_dcm_rows((s[6], s[7], s[8], s[9]))                   # body -> ECEF
     local = ned_rows(latitude, longitude)
     omega = earth[OMEGA]
     earth_rate = (c[2][0] * omega, c[2][1] * omega, c[2][2] * omega)
     for i in range(3):
-        o[i] = (origin_rows[i, 0] * (s[0] - origin_ecef[0]) + origin_rows[i, 1] * (s[1] - origin_ecef[1])
-                + origin_rows[i, 2] * (s[2] - origin_ecef[2]))
-        o[7 + i] = c[0][i] * s[3] + c[1][i] * s[4] + c[2][i] * s[5]
-        o[10 + i] = extra[i]
-        o[13 + i] = extra[8 + i] / mass
-        o[16 + i] = 0.0
-        o[21 + i] = s[10 + i] - earth_rate[i]
-        o[29 + i] = extra[_EXTRA_SIZE + i]
-        o[32 + i] = extra[8 + i]
-        o[35 + i] = extra[11 + i]
-        o[38 + i] = o[13 + i] / gravity
-        o[41 + i] = extra[_EXTRA_SIZE + 6 + i]
-        o[44 + i] = s[10 + i]
-    p, q, r = o[21], o[22], o[23]
-    o[24] = derivative[10] + q * earth_rate[2] - r * earth_rate[1]
-    o[25] = derivative[11] + r * earth_rate[0] - p * earth_rate[2]
-    o[26] = derivative[12] + p * earth_rate[1] - q * earth_rate[0]
+        o[_POSITION + i] = (origin_rows[i, 0] * (s[0] - origin_ecef[0])
+                            + origin_rows[i, 1] * (s[1] - origin_ecef[1])
+                            + origin_rows[i, 2] * (s[2] - origin_ecef[2]))
+        o[_VELOCITY_BODY + i] = c[0][i] * s[3] + c[1][i] * s[4] + c[2][i] * s[5]
+        o[_RATES + i] = s[10 + i] - earth_rate[i]
+        o[_RATES_INERTIAL + i] = s[10 + i]
+    p, q, r = o[_RATES], o[_RATES + 1], o[_RATES + 2]
+    o[_ANGULAR_ACCEL] = derivative[10] + q * earth_rate[2] - r * earth_rate[1]
+    o[_ANGULAR_ACCEL + 1] = derivative[11] + r * earth_rate[0] - p * earth_rate[2]
+    o[_ANGULAR_ACCEL + 2] = derivative[12] + p * earth_rate[1] - q * earth_rate[0]
     origin = ((origin_rows[0, 0], origin_rows[0, 1], origin_rows[0, 2]),
               (origin_rows[1, 0], origin_rows[1, 1], origin_rows[1, 2]),
               (origin_rows[2, 0], origin_rows[2, 1], origin_rows[2, 2]))
-    o[3], o[4], o[5], o[6] = _quat_from_dcm_rows(_rows_product(origin, c))      # body -> map_ned
-    o[18], o[19], o[20] = _quat_to_euler(_quat_from_dcm_rows(_rows_product(local, c)))
+    (o[_QUATERNION], o[_QUATERNION + 1], o[_QUATERNION + 2],
+     o[_QUATERNION + 3]) = _quat_from_dcm_rows(_rows_product(origin, c))    # body -> map_ned
+    o[_EULER], o[_EULER + 1], o[_EULER + 2] = _quat_to_euler(
+        _quat_from_dcm_rows(_rows_product(local, c)))
     return latitude, longitude
 
 
 @njit(cache=True)
 def _unpack(pack, layout):
-    """The constant arguments of _evaluate after the airspeed, from
-    SixDofPlant._packed_arguments' (pack, layout): views, no copies."""
-    n, gust_rows, rows, columns, coefficients = layout[0], layout[1], layout[2], layout[3], layout[4]
-    o = 40 + 3 * n
-    cells = o + 6 * gust_rows + rows + columns
-    return (pack[5:11], pack[2] != 0.0, pack[0], pack[40:40 + n], pack[40 + n:40 + 2 * n],
-            pack[40 + 2 * n:o], pack[o:o + 6 * gust_rows].reshape((gust_rows, 6)),
-            pack[3] != 0.0, pack[1], pack[11:16], pack[16:22], pack[22:31].reshape((3, 3)),
-            pack[31:40].reshape((3, 3)), pack[o + 6 * gust_rows:o + 6 * gust_rows + rows],
-            pack[cells - columns:cells],
-            pack[cells:cells + rows * columns * coefficients].reshape((rows, columns, coefficients)),
-            pack[4] != 0.0)
+    """The constant arguments of _evaluate after the heading, then the origin's rows and ECEF
+    position, from SixDofPlant._packed_arguments' (pack, layout): views, no copies."""
+    n, gust_rows, rows, columns, coefficients, n_turbulence = (layout[2], layout[3], layout[4],
+                                                               layout[5], layout[6], layout[7])
+    a = _HEADER + 3 * n
+    b = a + 6 * gust_rows
+    c = b + n_turbulence
+    d = c + rows + columns
+    return (pack[_LIMITS:_LIMITS + 6], pack[2] != 0.0, pack[0], pack[_HEADER:_HEADER + n],
+            pack[_HEADER + n:_HEADER + 2 * n], pack[_HEADER + 2 * n:a],
+            pack[a:b].reshape((gust_rows, 6)), pack[5], pack[b:c], pack[3] != 0.0, pack[1],
+            pack[_EARTH:_EARTH + 5], pack[_GEOMETRY:_GEOMETRY + 6],
+            pack[_INERTIA:_INERTIA + 9].reshape((3, 3)),
+            pack[_INERTIA + 9:_INERTIA + 18].reshape((3, 3)), pack[c:c + rows],
+            pack[c + rows:d], pack[d:d + rows * columns * coefficients].reshape(
+                (rows, columns, coefficients)), pack[4] != 0.0,
+            pack[_ORIGIN:_ORIGIN + 9].reshape((3, 3)), pack[_ORIGIN + 9:_ORIGIN + 12])
 
 
 @njit(cache=True)
-def _evaluate_packed(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_rate,
-                     rudder_rate, airspeed, pack, layout, clamps, derivative, extra):
-    """_evaluate with the packed constant arguments (returns its clamp count)."""
-    return _evaluate(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_rate,
-                     rudder_rate, airspeed, *_unpack(pack, layout), derivative, extra, clamps)
+def _evaluate_entry(s, t, t_k, airspeed, cos_heading, sin_heading, turbulence, derivative, pack,
+                    layout, grid, work):
+    """_evaluate with the packed constant arguments and the surface state of work
+    (SixDofPlant.state_derivative); returns STATUS bits."""
+    left0, right0, rudder0, left_rate, right_rate, rudder_rate = _surface_state(work)
+    return _evaluate(layout[0] != 0, s, t, t_k, left0, right0, rudder0, left_rate, right_rate,
+                     rudder_rate, airspeed, cos_heading, sin_heading, _unpack(pack, layout),
+                     derivative, work[_EXTRA_ROW], layout[_CLAMPS:], grid, turbulence)
+
+
+@njit(cache=True, inline='always')
+def _surface_state(work):
+    """(positions [3], rates [3]) of the surface state valid at t_k, from SixDofPlant._work."""
+    v = work[_SURFACES_ROW]
+    return v[0], v[1], v[2], v[3], v[4], v[5]
 
 
 @njit(cache=True)
-def _step_packed(round_earth, s, t, dt, substeps, t_k, left0, right0, rudder0, left_rate,
-                 right_rate, rudder_rate, airspeed, pack, layout, clamps):
-    """_step_kernel with the packed constant arguments."""
-    return _step_kernel(round_earth, s, t, dt, substeps, t_k, left0, right0, rudder0, left_rate,
-                        right_rate, rudder_rate, airspeed, *_unpack(pack, layout), clamps)
+def _outputs_entry(s, t, t_k, airspeed, cos_heading, sin_heading, turbulence, o, pack, layout,
+                   grid, work):
+    """The compiled SixDofPlant.outputs (_outputs)."""
+    return _outputs(s, t, t_k, airspeed, cos_heading, sin_heading, _unpack(pack, layout),
+                    layout, grid, turbulence, work, o)
 
 
 @njit(cache=True)
-def _step_kernel(round_earth, s, t, dt, substeps, t_k, left0, right0, rudder0, left_rate,
-                 right_rate, rudder_rate, airspeed, limits, has_limits, origin_height, heights,
-                 speeds, directions, gusts, with_rate, gravity, earth, geometry, inertia,
-                 inverse, alpha_grid, mach_grid, by_cell, wind_axes, clamps):
-    """(state after one plant step of dt [s], table clamps in it, state finite): `substeps` RK4
-    sub-steps of _evaluate (the compiled SixDofPlant.step; the same stages, times and
-    quaternion normalisation)."""
+def _step_entry(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading, turbulence,
+                pack, layout, grid, work):
+    """The compiled SixDofPlant.step (_step)."""
+    return _step(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading,
+                 _unpack(pack, layout), layout, grid, turbulence, work)
+
+
+@njit(cache=True)
+def _advance_entry(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading,
+                   turbulence, o, pack, layout, grid, work):
+    """The compiled SixDofPlant.advance: _step, then _outputs at the new state and time t + dt
+    (o not filled if the step failed)."""
+    arguments = _unpack(pack, layout)
+    status = _step(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading,
+                   arguments, layout, grid, turbulence, work)
+    if status & (BAD_SURFACES | NOT_FINITE | _TURBULENCE_ERRORS):
+        return status
+    return status | _outputs(new, t + dt, t, airspeed, cos_heading, sin_heading, arguments,
+                             layout, grid, turbulence, work, o)
+
+
+@njit(cache=True, inline='always')
+def _outputs(s, t, t_k, airspeed, cos_heading, sin_heading, arguments, layout, grid, turbulence,
+             work, o):
+    """_evaluate at the state, then _fill_outputs into o; returns STATUS bits (o is not filled
+    on a turbulence error)."""
+    round_earth = layout[0] != 0
+    left0, right0, rudder0, left_rate, right_rate, rudder_rate = _surface_state(work)
+    derivative, extra = work[0, :s.shape[0]], work[_EXTRA_ROW]
+    status = _evaluate(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_rate,
+                       rudder_rate, airspeed, cos_heading, sin_heading, arguments, derivative,
+                       extra, layout[_CLAMPS:], grid, turbulence)
+    if status & _TURBULENCE_ERRORS:
+        return status
+    _fill_outputs(round_earth, s, derivative, extra, arguments[11], arguments[-2], arguments[-1],
+                  arguments[12][MASS], arguments[10], o)
+    return status
+
+
+@njit(cache=True, inline='always')
+def _step(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading, arguments, layout,
+          grid, turbulence, work):
+    """One plant step: the surface state (positions, rates [3]) into work, new = the state dt
+    [s] after s, layout[1] RK4 sub-steps of _evaluate (the same stages, times and quaternion
+    normalisation as the per-stage path); returns STATUS bits (new is not filled on bad
+    surfaces or a turbulence error)."""
+    left0, right0, rudder0 = positions[0], positions[1], positions[2]
+    left_rate, right_rate, rudder_rate = rates[0], rates[1], rates[2]
+    if not math.isfinite(left0 + right0 + rudder0 + left_rate + right_rate + rudder_rate):
+        return BAD_SURFACES
+    surfaces = work[_SURFACES_ROW]
+    surfaces[0], surfaces[1], surfaces[2] = left0, right0, rudder0
+    surfaces[3], surfaces[4], surfaces[5] = left_rate, right_rate, rudder_rate
+    round_earth, substeps = layout[0] != 0, layout[1]
     n = s.shape[0]
-    quaternion_at = 6 if round_earth else 8
-    k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    extra = np.empty(_OUTPUT_SIZE)
+    quaternion_at = _QUATERNION_AT_ROUND if round_earth else _QUATERNION_AT_FLAT
+    k1, k2, k3, k4, stage = work[0, :n], work[1, :n], work[2, :n], work[3, :n], work[4, :n]
+    extra = work[_EXTRA_ROW]
+    clamps = layout[_CLAMPS:]
     h = dt / substeps
-    clamped = 0
+    status = 0
+    state, t_k = s, t
     for _ in range(substeps):
-        for k, factor, previous in ((k1, 0.0, k1), (k2, 0.5, k1), (k3, 0.5, k2), (k4, 1.0, k3)):
-            stage = s if factor == 0.0 else _shifted(s, factor * h, previous)
-            clamped += _evaluate(round_earth, stage, t + factor * h, t_k, left0, right0, rudder0,
-                                 left_rate, right_rate, rudder_rate, airspeed, limits,
-                                 has_limits, origin_height, heights, speeds, directions, gusts,
-                                 with_rate, gravity, earth, geometry, inertia, inverse,
-                                 alpha_grid, mach_grid, by_cell, wind_axes, k, extra, clamps)
-        s = _rk4_update(s, h, k1, k2, k3, k4, quaternion_at)
+        status |= _evaluate(round_earth, state, t, t_k, left0, right0, rudder0, left_rate,
+                            right_rate, rudder_rate, airspeed, cos_heading, sin_heading,
+                            arguments, k1, extra, clamps, grid, turbulence)
+        for factor, previous, k in ((0.5, k1, k2), (0.5, k2, k3), (1.0, k3, k4)):
+            _shifted(stage, state, factor * h, previous)
+            status |= _evaluate(round_earth, stage, t + factor * h, t_k, left0, right0, rudder0,
+                                left_rate, right_rate, rudder_rate, airspeed, cos_heading,
+                                sin_heading, arguments, k, extra, clamps, grid, turbulence)
+        if status & _TURBULENCE_ERRORS:
+            return status
+        _rk4_update(new, state, h, k1, k2, k3, k4, quaternion_at)
+        state = new
         t += h
-    finite = True
     for i in range(n):
-        finite = finite and math.isfinite(s[i])
-    return s, clamped, finite
+        if not math.isfinite(new[i]):
+            return status | NOT_FINITE
+    return status
 
 
 STATE_NAMES = ("north", "east", "down", "latitude", "longitude", "u", "v", "w",

@@ -15,7 +15,7 @@ CHAPTER4_FILE = DATA_DIR / "chapter4.yaml"
 AREA, SPAN, CHORD, MASS, CG_DX, CG_DZ = range(6)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def angular_acceleration_kernel(inertia, inverse, p, q, r, moment_l, moment_m, moment_n):
     """omega_dot = I^-1 (G - omega x I omega), (A-39-b) / (A-75-a), full inertia tensor."""
     hx = inertia[0, 0] * p + inertia[0, 1] * q + inertia[0, 2] * r
