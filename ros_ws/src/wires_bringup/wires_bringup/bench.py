@@ -10,22 +10,24 @@ from wires_control.analysis.cli import print_result
 
 
 def bench_plant(args) -> dict:
-    """Steps per second of the 6-DOF plant (step + outputs), in process, at the scenario's loop
-    rate; and, side by side in this run, the plant and JSBSim on the WIRES#015 aircraft and the
-    rotating WGS-84 Earth, each step with its outputs (jsbsim_steps_per_s, ratio = ours /
-    JSBSim's) and step only (jsbsim_aircraft: wires_plant.jsbsim_check.step_rates)."""
+    """Steps per second of the plant (step + outputs as the plant loop calls them), in process,
+    at the scenario's loop rate; and, side by side in this run, the plant and JSBSim on the
+    WIRES#015 aircraft and the rotating WGS-84 Earth, each step with its outputs
+    (jsbsim_steps_per_s, ratio = ours / JSBSim's) and step only (jsbsim_aircraft:
+    wires_plant.jsbsim_check.step_rates)."""
     from wires_plant.configure import build_plant
+    from wires_plant.plant_loop import advance_of
     from wires_msgs.scenario import load_scenario
     scenario = load_scenario(args.scenario, args.overrides)
     dt = 1.0 / scenario.simulation.loop_rate_hz
     plant, _environment = build_plant(scenario)
+    advance = advance_of(plant)
     surfaces = (np.zeros(3), np.zeros(3))
     rates = []
     for _repeat in range(args.repeats):
         started = time.perf_counter()
         for _ in range(args.steps):
-            plant.step(dt, surfaces)
-            plant.outputs()
+            advance(dt, surfaces)
         rates.append(args.steps / (time.perf_counter() - started))
     steps_per_s = statistics.median(rates)
     result = {"steps_per_s": steps_per_s, "step_us": 1e6 / steps_per_s,

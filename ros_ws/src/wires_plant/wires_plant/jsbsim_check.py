@@ -190,10 +190,12 @@ def step_rates(steps=3000, repeats=3) -> dict:
     """Steps per second on the same aircraft, flight and Earth (rotating WGS-84), measured
     alternately in this process (median of `repeats`): the plant's step() and JSBSim's run()
     at the same 10 ms (`*_step_only`), and each with its outputs as a plant node needs them
-    (our outputs(); JSBSim's JSBSIM_OUTPUTS read from its property tree)."""
+    (our advance(), the step and its outputs as the plant loop calls it; JSBSim's
+    JSBSIM_OUTPUTS read from its property tree). The surface state is float arrays, as the
+    actuators' messages deliver it."""
     case = fixed_deflections(duration_s=steps * 0.01)
     rates = {"ours": [], "jsbsim": [], "ours_step_only": [], "jsbsim_step_only": []}
-    surface_state = (case.surfaces[0], (0.0, 0.0, 0.0))
+    surface_state = (np.array(case.surfaces[0], dtype=float), np.zeros(3))
 
     def timed(label, body):
         started = time.perf_counter()
@@ -207,7 +209,7 @@ def step_rates(steps=3000, repeats=3) -> dict:
             timed("ours_step_only", lambda: plant.step(case.dt, surface_state))
             timed("jsbsim_step_only", fdm.run)
             plant, fdm = our_plant(case), jsbsim_exec(case, scratch)
-            timed("ours", lambda: (plant.step(case.dt, surface_state), plant.outputs()))
+            timed("ours", lambda: plant.advance(case.dt, surface_state))
             timed("jsbsim", lambda: (fdm.run(), [fdm[name] for name in JSBSIM_OUTPUTS]))
     median = {label: float(np.median(values)) for label, values in rates.items()}
     return {"steps_per_s": median["ours"], "jsbsim_steps_per_s": median["jsbsim"],

@@ -39,6 +39,19 @@ OUTPUT_VALUES = {
 }
 
 
+def advance_of(model):
+    """model.advance(dt, surface_state): the step and then its outputs in one call (the 6-DOF
+    plant's is one compiled call); for a model without it, step() then outputs()."""
+    advance = getattr(model, "advance", None)
+    if advance is not None:
+        return advance
+
+    def step_then_outputs(dt, surface_state):
+        model.step(dt, surface_state)
+        return model.outputs()
+    return step_then_outputs
+
+
 class PlantLoop:
     """Plant, time and the end of the run for one scenario."""
 
@@ -56,6 +69,8 @@ class PlantLoop:
         self.end_reason = ""
         self.sent = False           # the outputs of step k go out
         self.outputs = None         # PlantOutputs of the last step sent
+        # step + outputs in one call where the model has it (SixDofPlant: one compiled call)
+        self._advance = advance_of(self.model)
 
     def start(self) -> bool:
         """Outputs of step 0; True when they go out."""
@@ -65,22 +80,24 @@ class PlantLoop:
         """Integrate step k -> k+1 under surface_state = (positions[3], rates[3]) [rad, rad/s],
         valid at t_k; True when the outputs of step k+1 go out."""
         try:
-            self.model.step(self.dt, surface_state)
+            out = self._advance(self.dt, surface_state)
         except ValueError as error:
             return self._end(f"error: plant: {error}")
         self.k += 1
         self.stamp_ns = self.k * self.step_ns
-        return self._sample()
+        return self._sample(out)
 
     def _end(self, reason: str) -> bool:
         self.end_reason, self.sent = reason, False
         return False
 
-    def _sample(self) -> bool:
-        try:
-            out = self.model.outputs()
-        except ValueError as error:
-            return self._end(f"error: plant outputs: {error}")
+    def _sample(self, out=None) -> bool:
+        """Check and keep the outputs of step k (out: from the step; None: asked now)."""
+        if out is None:
+            try:
+                out = self.model.outputs()
+            except ValueError as error:
+                return self._end(f"error: plant outputs: {error}")
         divergence = self.divergence(out)
         if divergence:
             return self._end(f"diverged: {divergence}")

@@ -21,16 +21,18 @@ as position + rate (t - t_k) (docs/DESIGN.md section 4), clipped to `surface_lim
 The Cm_alphadot term uses alpha_dot of the air-relative acceleration; the wind's own time
 derivative enters only if `wind_rate_ned` is given (else the wind is frozen in that term).
 The equations are the compiled (numba) `rigid_body_rates` / `round_earth_rates`. With an
-`environment` (wires_plant.environment.Environment without turbulence) and the US76 atmosphere
-the whole step is one compiled call (`_step_kernel`: RK4, surfaces, steady wind, gusts and
-atmosphere inside); otherwise wind and atmosphere are Python callables evaluated per stage.
+`environment` (wires_plant.environment.Environment) and the US76 atmosphere the whole step is
+one compiled call (`_step`: RK4, surfaces, steady wind, gusts, Dryden turbulence and atmosphere
+inside), and `advance` is the step and its outputs in one call; otherwise wind and atmosphere
+are Python callables evaluated per stage.
 """
 import dataclasses
+import functools
 import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from wires_plant.aero_database import interpolate_coefficients
 from wires_plant.aerodynamics import body_force_axes_kernel, body_moment_kernel, force_coefficients_kernel
@@ -163,13 +165,6 @@ class PlantOutputs(_Fields):
     altitude = _Fields.height_m
 
     @classmethod
-    def _over(cls, time, o):
-        """The outputs at `time` over the array o (VECTOR_FIELDS, SCALAR_FIELDS layout)."""
-        v = o[_SCALARS:].tolist()
-        return tuple.__new__(cls, (time, o, o[0:3], o[3:7], o[7:10], o[10:13], o[13:16], o[16:19],
-                                   *v[:-1], v[-1] != 0.0))
-
-    @classmethod
     def of(cls, time, **fields):
         """The outputs of every vector and scalar field by name (rates_inertial_body may be left
         out: = rates_body); for plants that do not fill the array themselves."""
@@ -182,7 +177,7 @@ class PlantOutputs(_Fields):
         for name, (span, _) in VECTOR_FIELDS.items():
             o[span] = fields[name]
         o[_SCALARS:] = [float(fields[name]) for name in SCALAR_FIELDS]
-        return cls._over(float(time), o)
+        return _outputs_over(float(time), o)
 
 
 def _view(name):
@@ -192,6 +187,16 @@ def _view(name):
 
 for _name in VECTOR_FIELDS.keys() - set(_STEP_VECTORS):
     setattr(PlantOutputs, _name, _view(_name))
+_STEP_SPANS = tuple(VECTOR_FIELDS[name][0] for name in _STEP_VECTORS)
+
+
+def _outputs_over(time, o, _new=tuple.__new__, _spans=_STEP_SPANS):
+    """PlantOutputs at `time` over the array o (VECTOR_FIELDS, SCALAR_FIELDS layout); the
+    plant makes one per step (slices made once, no star-unpacking of a slice)."""
+    s0, s1, s2, s3, s4, s5 = _spans
+    v = o[_SCALARS:].tolist()
+    v[-1] = v[-1] != 0.0                                  # atmosphere_clamped
+    return _new(PlantOutputs, (time, o, o[s0], o[s1], o[s2], o[s3], o[s4], o[s5], *v))
 
 
 def _zero_wind(t, position_ned):
@@ -210,7 +215,7 @@ class SixDofPlant:
         atmosphere(height_m) -> atmosphere.Atmosphere (default US76; height clamped to its range).
         earth: None (flat, gravity_mps2 along local down) or an EarthModel.
         environment: an Environment instead of wind_ned (its wind_rate_ned if environment_rate):
-        without turbulence and with US76 the step is one compiled call."""
+        with US76 the step is one compiled call."""
         if not (isinstance(substeps, int) and substeps >= 1):
             raise ValueError("substeps must be an integer >= 1")
         if not (math.isfinite(gravity_mps2) and gravity_mps2 > 0.0):
@@ -249,6 +254,21 @@ class SixDofPlant:
     def round_earth(self):
         return self.earth is not None
 
+    @property
+    def state(self):
+        """The state vector (STATE_NAMES, or ROUND_STATE_NAMES on a round Earth); a new array
+        after each step (one held from before keeps its values)."""
+        return self._state
+
+    @state.setter
+    def state(self, value):
+        """Set the state (a float copy of value, its size checked: the compiled entries take
+        it unchecked)."""
+        value = np.array(value, dtype=float)
+        if value.shape != (len(ROUND_STATE_NAMES if self.round_earth else STATE_NAMES),):
+            raise ValueError(f"state must be {len(self._state)} values")
+        self._state = value
+
     def reset(self, initial, time=0.0):
         """Set the state from an InitialCondition (the wind at the start is taken into account)
         or an InitialState."""
@@ -271,7 +291,7 @@ class SixDofPlant:
             velocity_body = quat_to_dcm(q).T @ np.array(initial.velocity_ned)
             rates, rates_inertial = initial.rates_body, initial.rates_inertial
         if self.earth is None:
-            self.state = np.concatenate([position, [initial.latitude_rad, initial.longitude_rad],
+            self._state = np.concatenate([position, [initial.latitude_rad, initial.longitude_rad],
                                          velocity_body, q, rates])
         else:
             self._origin = (initial.latitude_rad, initial.longitude_rad)
@@ -281,7 +301,7 @@ class SixDofPlant:
             body_to_ecef = ned_to_ecef @ quat_to_dcm(q)
             earth_rate_body = body_to_ecef.T @ np.array([0.0, 0.0, self.earth.rotation_radps])
             rates_inertial_body = np.array(rates) + (0.0 if rates_inertial else earth_rate_body)
-            self.state = np.concatenate([
+            self._state = np.concatenate([
                 self.earth.ecef(initial.latitude_rad, initial.longitude_rad, initial.height_m),
                 body_to_ecef @ velocity_body, quat_from_dcm(body_to_ecef), rates_inertial_body])
         self._check_state()
@@ -293,14 +313,14 @@ class SixDofPlant:
         new array (one held from before keeps its values)."""
         positions, rates = _surface_arrays(dt, surface_state)
         if self._compiled:
-            new, environment = np.empty(self.state.shape[0]), self.environment
-            status = _step_entry(self.state, new, positions, rates, self.time, dt,
-                                 environment.airspeed_mps, environment.cos_heading,
-                                 environment.sin_heading, environment.turbulence_state(dt),
-                                 *(self._pack or self._packed_arguments()))
+            new, environment = np.empty(self._state.shape[0]), self.environment
+            status = _direct(_step_entry)(
+                self._state, new, positions, rates, self.time, dt, environment.airspeed_mps,
+                environment.cos_heading, environment.sin_heading,
+                environment.turbulence_state(dt), *(self._pack or self._packed_arguments()))
             if status:
                 self._check_status(status, new, dt)
-            self.state, self._t_k = new, self.time
+            self._state, self._t_k = new, self.time
             self.time = self._t_k + dt
             return
         if not math.isfinite(positions.sum() + rates.sum()):          # a NaN or inf anywhere
@@ -308,7 +328,7 @@ class SixDofPlant:
         self._work[_SURFACES_ROW, :6] = (*positions, *rates)
         self._t_k = self.time
         h = dt / self.substeps
-        s, t = self.state, self.time
+        s, t = self._state, self.time
         n, quaternion_at = s.shape[0], _QUATERNION_AT[self.round_earth]
         for _ in range(self.substeps):
             k1 = self._derivative(t, s)
@@ -317,7 +337,7 @@ class SixDofPlant:
             k4 = self._derivative(t + h, _shifted(np.empty(n), s, h, k3))
             s = _rk4_update(np.empty(n), s, h, k1, k2, k3, k4, quaternion_at)
             t += h
-        self.state, self.time = s, self._t_k + dt
+        self._state, self.time = s, self._t_k + dt
         self._check_state()
 
     def advance(self, dt, surface_state):
@@ -327,16 +347,16 @@ class SixDofPlant:
             self.step(dt, surface_state)
             return self.outputs()
         positions, rates = _surface_arrays(dt, surface_state)
-        new, o, environment = np.empty(self.state.shape[0]), np.empty(_OUTPUTS), self.environment
-        status = _advance_entry(self.state, new, positions, rates, self.time, dt,
-                                environment.airspeed_mps, environment.cos_heading,
-                                environment.sin_heading, environment.turbulence_state(dt), o,
-                                *(self._pack or self._packed_arguments()))
+        new, o, environment = np.empty(self._state.shape[0]), np.empty(_OUTPUTS), self.environment
+        status = _direct(_advance_entry)(
+            self._state, new, positions, rates, self.time, dt, environment.airspeed_mps,
+            environment.cos_heading, environment.sin_heading, environment.turbulence_state(dt), o,
+            *(self._pack or self._packed_arguments()))
         if status:
             self._check_status(status, new, dt)
-        self.state, self._t_k = new, self.time
+        self._state, self._t_k = new, self.time
         self.time = self._t_k + dt
-        return PlantOutputs._over(self.time, o)
+        return _outputs_over(self.time, o)
 
     def _packed_arguments(self):
         """(pack, layout, turbulence grid, work): the compiled entries' last arguments, the same
@@ -373,12 +393,12 @@ class SixDofPlant:
         if status & NOISE_EXHAUSTED:
             raise ValueError("turbulence noise not reserved for the step")
         if status & NOT_FINITE:
-            self.state, self._t_k = new, self.time
+            self._state, self._t_k = new, self.time
             self.time = self._t_k + dt
             self._check_state()
 
     def _check_state(self):
-        if not np.all(np.isfinite(self.state)):
+        if not np.all(np.isfinite(self._state)):
             raise ValueError(f"plant state became non-finite at t = {self.time} s")
 
     def _surfaces(self, t):
@@ -442,20 +462,20 @@ class SixDofPlant:
         o = np.empty(_OUTPUTS)
         if self._compiled:
             environment = self.environment
-            status = _outputs_entry(self.state, self.time, self._t_k, environment.airspeed_mps,
-                                    environment.cos_heading, environment.sin_heading,
-                                    environment.turbulence_state(0.0), o,
-                                    *(self._pack or self._packed_arguments()))
+            status = _direct(_outputs_entry)(
+                self._state, self.time, self._t_k, environment.airspeed_mps,
+                environment.cos_heading, environment.sin_heading,
+                environment.turbulence_state(0.0), o, *(self._pack or self._packed_arguments()))
             if status:
                 self._check_status(status)
         else:
             origin_rows, origin_ecef = ((self._origin_rows, self._origin_ecef) if self.round_earth
                                         else (_NO_ORIGIN_ROWS, _NO_ORIGIN))
-            derivative = self._derivative(self.time, self.state, details=True)
-            _fill_outputs(self.round_earth, self.state, derivative, self._extra,
+            derivative = self._derivative(self.time, self._state, details=True)
+            _fill_outputs(self.round_earth, self._state, derivative, self._extra,
                           self._earth_parameters, origin_rows, origin_ecef, self.vehicle.mass_kg,
                           self.gravity, o)
-        return PlantOutputs._over(self.time, o)
+        return _outputs_over(self.time, o)
 
     def state_derivative(self, surfaces=None):
         """d/dt of the state vector at the current state (for tests and linearisation);
@@ -464,13 +484,13 @@ class SixDofPlant:
             self._work[_SURFACES_ROW, :6] = (*map(float, surfaces), 0.0, 0.0, 0.0)
             self._t_k = self.time
         if not self._compiled:
-            return self._derivative(self.time, self.state)
-        derivative = np.empty(self.state.shape[0])
+            return self._derivative(self.time, self._state)
+        derivative = np.empty(self._state.shape[0])
         environment = self.environment
-        status = _evaluate_entry(self.state, self.time, self._t_k, environment.airspeed_mps,
-                                 environment.cos_heading, environment.sin_heading,
-                                 environment.turbulence_state(0.0), derivative,
-                                 *(self._pack or self._packed_arguments()))
+        status = _direct(_evaluate_entry)(
+            self._state, self.time, self._t_k, environment.airspeed_mps,
+            environment.cos_heading, environment.sin_heading, environment.turbulence_state(0.0),
+            derivative, *(self._pack or self._packed_arguments()))
         if status:
             self._check_status(status)
         return derivative
@@ -979,6 +999,29 @@ def _step(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading, a
         if not math.isfinite(new[i]):
             return status | NOT_FINITE
     return status
+
+
+_VECTOR, _FLOAT64 = types.float64[::1], types.float64
+# the argument types of the compiled entries, as SixDofPlant passes them: its state and the
+# arrays it makes (float64, C order), the surface arrays of _surface_arrays, floats, then
+# _packed_arguments' (pack, layout (int64), turbulence grid, work (2-D))
+_PACKED_TYPES = (_VECTOR, types.int64[::1], _VECTOR, types.float64[:, ::1])
+_AIR_PATH_TYPES = (_FLOAT64,) * 3                       # airspeed, cos and sin of the heading
+_STEP_TYPES = (_VECTOR,) * 4 + (_FLOAT64,) * 2 + _AIR_PATH_TYPES + (_VECTOR,)
+_AT_STATE_TYPES = (_VECTOR,) + (_FLOAT64,) * 2 + _AIR_PATH_TYPES + (_VECTOR,) * 2
+_ENTRY_TYPES = {_step_entry: _STEP_TYPES + _PACKED_TYPES,
+                _advance_entry: _STEP_TYPES + (_VECTOR,) + _PACKED_TYPES,
+                _outputs_entry: _AT_STATE_TYPES + _PACKED_TYPES,
+                _evaluate_entry: _AT_STATE_TYPES + _PACKED_TYPES}
+
+
+@functools.cache
+def _direct(entry):
+    """The machine code of a compiled entry for _ENTRY_TYPES (compiled or loaded from the cache
+    at the first call), called without numba's type dispatch per call (about a third of a call's
+    overhead with 15 arguments). It does not check the types: SixDofPlant passes only arrays it
+    made or checked."""
+    return entry.compile(_ENTRY_TYPES[entry])
 
 
 STATE_NAMES = ("north", "east", "down", "latitude", "longitude", "u", "v", "w",
