@@ -22,6 +22,7 @@ def warm_up() -> float:
     plant, _environment = build_plant(scenario)
     plant.step(0.01, (np.zeros(3), np.zeros(3)))
     out = plant.outputs()
+    plant.advance(0.01, (np.zeros(3), np.zeros(3)))      # what the plant loop calls per step
     controller = AttitudeController(attitude_controller_config(scenario))
     x1 = np.array([out.airspeed, out.alpha, out.beta, *out.rates_body, *out.euler[:2]])
     controller.compute(x1, AirPoint(out.density, out.airspeed / out.mach, 9.80665),

@@ -12,6 +12,7 @@ from wires_plant.earth import WGS84_A, EarthModel
 from wires_plant.environment import Environment
 from wires_plant.gusts import OneMinusCosineGust
 from wires_plant.sixdof import InitialState, SixDofPlant
+from wires_plant.turbulence import DrydenTurbulence
 from wires_plant.vehicle import VehicleParameters
 from wires_plant.wind import WindProfile
 
@@ -73,30 +74,39 @@ def test_a_dropped_body_drifts_east_by_the_coriolis_term():
     assert drop == pytest.approx(0.5 * 3.986004418e14 / (WGS84_A + 9144.0) ** 2 * t**2, rel=2e-3)
 
 
-def test_compiled_step_equals_the_per_stage_path_bit_for_bit():
+@pytest.mark.parametrize("turbulence", [False, True])
+def test_compiled_step_equals_the_per_stage_path_bit_for_bit(turbulence):
     """One compiled call per step (environment) and the Python callables per RK4 stage give the
-    same state, flat and round, steady wind and gusts included."""
+    same state and outputs, flat and round, steady wind and gusts included, and the Dryden
+    turbulence (seeded, altitude-dependent) with it; advance() = step() then outputs()."""
     vehicle, db = VehicleParameters.load(), AeroDatabase.load()
     scenario = load_scenario()
     from wires_plant.configure import initial_condition
     initial = initial_condition(scenario)
     for earth in (None, EarthModel.load("wgs84")):
         def environment():
+            dryden = DrydenTurbulence.mil_f_8785c(3, "severe") if turbulence else None
             return Environment(WindProfile.preset("moderate", 270.0),
-                               [OneMinusCosineGust(4.0, 80.0, 0.2, (0.0, 0.6, 0.8))], None, 80.0)
-        compiled_env, python_env = environment(), environment()
-        compiled = SixDofPlant(vehicle, db, initial, substeps=2, earth=earth,
-                               environment=compiled_env, environment_rate=True)
+                               [OneMinusCosineGust(4.0, 80.0, 0.2, (0.0, 0.6, 0.8))], dryden,
+                               80.0, heading_rad=0.4)
+        compiled_env, python_env, advance_env = environment(), environment(), environment()
+        compiled, advanced = (SixDofPlant(vehicle, db, initial, substeps=2, earth=earth,
+                                          environment=env, environment_rate=True)
+                              for env in (compiled_env, advance_env))
         per_stage = SixDofPlant(vehicle, db, initial, substeps=2, earth=earth,
                                 wind_ned=python_env.wind_ned, wind_rate_ned=python_env.wind_rate_ned)
-        assert compiled._compiled and not per_stage._compiled
-        surfaces = ((0.01, -0.02, 0.005), (0.1, 0.05, -0.02))
-        for _ in range(100):
+        assert compiled._compiled and advanced._compiled and not per_stage._compiled
+        surfaces = (np.array([0.01, -0.02, 0.005]), (0.1, 0.05, -0.02))
+        for _ in range(150):
             compiled.step(0.01, surfaces)
             per_stage.step(0.01, surfaces)
+            a, b = compiled.outputs(), per_stage.outputs()
+            c = advanced.advance(0.01, surfaces)
+            assert np.array_equal(a.values, b.values) and np.array_equal(a.values, c.values)
+            assert a.time == c.time and a.atmosphere_clamped == c.atmosphere_clamped
         assert np.array_equal(compiled.state, per_stage.state)
-        a, b = compiled.outputs(), per_stage.outputs()
-        assert np.array_equal(a.euler, b.euler) and a.alpha == b.alpha
+        assert np.array_equal(compiled.state, advanced.state)
+        assert np.any(a.wind_ned != 0.0) and compiled.time == per_stage.time == advanced.time
 
 
 def test_scenario_earth_models_and_the_map_ned_outputs():

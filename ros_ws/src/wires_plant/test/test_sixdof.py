@@ -173,6 +173,14 @@ def test_outputs_and_bad_inputs(vehicle, db):
     with pytest.raises(ValueError, match="substeps"):
         SixDofPlant(vehicle, db, InitialCondition(0.6, -2.0, 5000.0, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0), substeps=0)
     assert isinstance(constant_atmosphere(1.0), Atmosphere)
+    with pytest.raises(ValueError, match="surface_state"):
+        plant.advance(0.01, ((0.0, math.nan, 0.0), (0.0, 0.0, 0.0)))
+    with pytest.raises(ValueError, match="state must be 15 values"):
+        plant.state = np.zeros(13)
+    held = plant.state
+    plant.state = held.tolist()               # a float copy: the compiled entries' type
+    assert plant.state is not held and plant.state.dtype == float
+    assert np.array_equal(plant.state, held)
 
 
 def test_compiled_derivative_counts_clamps_and_is_defined_at_zero_airspeed(vehicle, db):

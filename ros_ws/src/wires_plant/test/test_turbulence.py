@@ -118,3 +118,22 @@ def test_validation():
         DrydenTurbulence(1, DrydenParameters((1.0, 1.0, 1.0), (1.0, 0.0, 1.0))).step(0.1, 50.0, 0.0)
     with pytest.raises(ValueError, match="sigma_scale"):
         DrydenTurbulence.mil_f_8785c(1, "light", sigma_scale=-1.0)
+
+
+def test_noise_drawn_ahead_in_blocks_is_the_sequence_of_one_draw_per_step(monkeypatch):
+    """The filter's noise comes in blocks (turbulence.NOISE_ROWS rows of 5); any block size,
+    down to one row per step (the former one draw of 5 per step), gives the same gusts bit for
+    bit, across block boundaries and changing airspeed and altitude."""
+    import wires_plant.turbulence as turbulence
+
+    def gusts(rows):
+        monkeypatch.setattr(turbulence, "NOISE_ROWS", rows)
+        t = DrydenTurbulence.mil_f_8785c(5, "moderate")
+        return np.array([t.step(0.01, 60.0 + 0.1 * k, 300.0 + 2.0 * k) for k in range(700)])
+    reference = gusts(1)
+    for rows in (7, 256):
+        assert np.array_equal(gusts(rows), reference)
+    rng = np.random.default_rng(5)            # the draws themselves: the seed's normal stream
+    rng.standard_normal(5)
+    t = DrydenTurbulence.mil_f_8785c(5, "moderate")
+    assert np.array_equal(t.state[6:11], rng.standard_normal(5))

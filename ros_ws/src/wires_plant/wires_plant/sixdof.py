@@ -615,7 +615,7 @@ def _air_moments(c, airspeed, alpha, beta, dynamic_pressure, fx, fy, fz, da, de,
                               fx, fy, fz, dynamic_pressure, geometry)
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, rate_d, density,
                      speed_of_sound, gravity, left, right, rudder, geometry, inertia, inverse,
                      alpha_grid, mach_grid, by_cell, wind_axes, derivative, extra, clamps):
@@ -660,7 +660,7 @@ def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, r
     return clamped
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def round_earth_rates(s, latitude, longitude, wind_n, wind_e, wind_d, has_wind_rate, rate_n,
                       rate_e, rate_d, density, speed_of_sound, left, right, rudder, earth,
                       geometry, inertia, inverse, alpha_grid, mach_grid, by_cell, wind_axes,
@@ -982,14 +982,16 @@ def _step(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading, a
     status = 0
     state, t_k = s, t
     for _ in range(substeps):
-        status |= _evaluate(round_earth, state, t, t_k, left0, right0, rudder0, left_rate,
-                            right_rate, rudder_rate, airspeed, cos_heading, sin_heading,
-                            arguments, k1, extra, clamps, grid, turbulence)
-        for factor, previous, k in ((0.5, k1, k2), (0.5, k2, k3), (1.0, k3, k4)):
-            _shifted(stage, state, factor * h, previous)
-            status |= _evaluate(round_earth, stage, t + factor * h, t_k, left0, right0, rudder0,
-                                left_rate, right_rate, rudder_rate, airspeed, cos_heading,
-                                sin_heading, arguments, k, extra, clamps, grid, turbulence)
+        for i in range(4):     # the RK4 stages: one call site of the inlined _evaluate
+            if i == 0:
+                at, at_time = state, t
+            else:
+                factor = 1.0 if i == 3 else 0.5
+                at = _shifted(stage, state, factor * h, work[i - 1, :n])
+                at_time = t + factor * h
+            status |= _evaluate(round_earth, at, at_time, t_k, left0, right0, rudder0, left_rate,
+                                right_rate, rudder_rate, airspeed, cos_heading, sin_heading,
+                                arguments, work[i, :n], extra, clamps, grid, turbulence)
         if status & _TURBULENCE_ERRORS:
             return status
         _rk4_update(new, state, h, k1, k2, k3, k4, quaternion_at)
