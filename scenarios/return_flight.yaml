@@ -60,6 +60,9 @@ environment:
 control:
   law: hdi                     # hdi (hierarchical dynamic inversion) | sas (TM-600 pitch SAS)
                                #   | hdi_longitudinal (chapter-4 single-input law (4.2-22))
+                               #   | indi (hdi in incremental form: the measured angular
+                               #   acceleration and the servo model's deflection replace the
+                               #   moment model; Sieberling 2010, Smeur 2016)
   pseudo_input: pd             # pd (5.2-19) | pid (appendix D, with anti-windup)
   omega_hz: 1.0                # [Hz] attitude natural frequency of alpha, beta, bank (table 5.4-2)
   zeta: 0.7071067811865476     # [-] attitude damping, 1/sqrt(2) (table 5.4-2)
@@ -79,6 +82,12 @@ control:
   sas:                         # TM-600 pitch SAS u = K_q (q + T_q q_dot) (law: sas)
     gain_kq: 0.6               # [rad/(rad/s)] K_q
     lead_tq_s: 0.0             # [s] T_q
+  feedback_omega_hz: null      # [Hz] hdi/indi with pd: model following. The command response
+                               #   comes from a reference model at omega_hz/zeta (the ideal loop
+                               #   4.3-7), fed forward; the PD feedback on its error runs at this
+                               #   frequency, the one the servos must hold (rate limits: see the
+                               #   pre-flight check). null = the thesis law (PD on the state), 0..50
+  feedback_zeta: 0.7071067811865476  # [-] damping of that feedback (model following only)
 
 actuators:
   model: second_order          # second_order (A-83) | first_order (TM-600 2.4)
@@ -136,6 +145,28 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
     profile: null              #   calm | moderate | strong; null = environment.wind.profile
     direction_from_deg: null   # [deg] 0..360; null = environment.wind.direction_from_deg
     scale: null                # [-] 0..10; null = environment.wind.scale
+  wind_estimate:               # the guidance learns the wind it flies through (issue 15)
+    enabled: false             # true: the prediction flies wind_model plus the filtered
+                               #   difference (vertical included) of the measured wind = odometry
+                               #   ground velocity - air-data velocity; false: wind_model alone
+    time_constant_s: 3.0       # [s] first-order filter of that difference, (0, 1000]
+    replan_change_mps: 2.0     # [m/s] 0..100: re-plan at once when the filtered difference has
+                               #   moved this much since the plan (0 = only every replan_period_s)
+  polar_estimate:              # the guidance learns the lift and drag it really has (issue 15)
+    enabled: false             # true: the prediction's CL and CD are scaled by the filtered
+                               #   ratio of the accelerometers' lift and drag per mass to its
+                               #   model's at the same airspeed, alpha and altitude; false: the
+                               #   model's trimmed polar (plant.aero_database_dir, vehicle file)
+    time_constant_s: 10.0      # [s] first-order filter of both, (0, 1000]
+    min_dynamic_pressure_pa: 2000.0  # [Pa] samples below it are skipped (the release's low q)
+  energy_reserve_m: 0.0        # [m] 0..10000: the plan arrives this high over the target (an
+                               #   energy reserve against an unforeseen sink), burned off late;
+                               #   0 = the thesis's plan to the terminal altitude
+  reserve_release_altitude_m: 10000.0  # [m] the reserve is held in full above this altitude,
+  reserve_spent_altitude_m: 3000.0     # [m] and released linearly down to 0 at this one
+                               #   (terminal_altitude_m <= spent < release)
+  best_reach: false            # true: a plan out of reach is re-planned without the heading
+                               #   term; when that one misses too it is flown (best reach)
 
 truth:                         # the real vehicle and servos, as differences from the model the
                                # flight software flies (plant.vehicle_file, plant.aero_database_dir

@@ -15,6 +15,8 @@ SUBCOMMANDS = (
     "wires_control.analysis.hdi_longitudinal",
     "wires_control.analysis.linearize",
     "wires_control.analysis.tm600",
+    "wires_control.analysis.preflight",
+    "wires_guidance.reach_cli",
 )
 
 

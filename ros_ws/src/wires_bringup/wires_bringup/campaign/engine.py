@@ -1,0 +1,20 @@
+"""One flight of a campaign through the chosen engine: scenario, run folder -> summary dict.
+
+`graph` flies the real node graph in one process (lockstep), the reference; `bare` the same
+core objects by direct calls without ROS (wires_bringup.bare, bit-identical to the graph).
+Both through `wires_bringup.fly.fly`, which writes the same summary.json and recording.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from wires_bringup.fly import ENGINES     # ("graph", "bare")
+
+__all__ = ["ENGINES", "DEFAULT_ENGINE", "fly_run"]
+DEFAULT_ENGINE = "graph"
+
+
+def fly_run(scenario, run_dir: Path, engine: str = DEFAULT_ENGINE) -> dict:
+    """Fly `scenario` with `engine` into `run_dir`; the run's summary (summary.json)."""
+    from wires_bringup.fly import fly
+    return fly(scenario, run_dir, progress=False, report=False, engine=engine)
