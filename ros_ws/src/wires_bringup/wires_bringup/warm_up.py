@@ -23,7 +23,8 @@ def warm_up(parts=PARTS) -> float:
         plant, environment = build_plant(scenario)
         plant.step(0.01, (np.zeros(3), np.zeros(3)))
         plant.outputs()
-        # the round Earth's per-stage path (a wind callable, turbulence): its own specialisations
+        plant.advance(0.01, (np.zeros(3), np.zeros(3)))    # what the plant loop calls per step
+        # the round Earth's per-stage path (a wind callable): its own specialisations
         round_earth = SixDofPlant(plant.vehicle, plant.db, initial_condition(scenario),
                                   earth=EarthModel.load("wgs84"), wind_ned=environment.wind_ned)
         round_earth.step(0.01, (np.zeros(3), np.zeros(3)))
