@@ -15,7 +15,7 @@ control:
   authority_error_deg: null    # the control-power-aware bandwidth that ends the release's
                                #   bang (6 deg: 84 % -> 2-5 % of the first 15 s at the limit)
                                #   slows alpha above 12 km for the whole flight and costs miss
-                               #   (default flight 114 -> 271 m, aero_error 36 -> 411 m): off
+                               #   (default flight 114 -> 271 m; docs/DESIGN.md Start-up): off
 guidance:
   wind_estimate: {enabled: true}    # learns the wind: odometry ground velocity - air data
   polar_estimate: {enabled: true}   # learns the lift and drag per mass: accelerometers
