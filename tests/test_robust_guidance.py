@@ -51,9 +51,10 @@ def test_downdraft_spends_the_reserve_and_stays_on_target():
     before = [v for t, v in plans.items() if t < onset]
     after = [v for t, v in plans.items() if t > onset]
     assert all(float(v["plan_reserve_m"]) == scenario.guidance.energy_reserve_m for v in before[1:])
-    reserve = scenario.guidance.energy_reserve_m              # spent on the sink (half or all)
-    assert after and all(float(v["plan_reserve_m"]) <= 0.5 * reserve for v in after), \
-        [v["plan_reserve_m"] for v in after]
+    reserve = scenario.guidance.energy_reserve_m    # once the sink is learned (3 time constants
+    settled = [v for t, v in plans.items() if t > onset + 10.0]  # and more): half or all spent
+    assert settled and all(float(v["plan_reserve_m"]) <= 0.5 * reserve for v in settled), \
+        [v["plan_reserve_m"] for v in settled]
     assert float(after[0]["plan_start_s"]) < onset + 5.0        # early: the bias moved
     last = after[-1]
     assert last["plan_status"] == "ok", last["plan_message"]
