@@ -88,6 +88,12 @@ control:
                                #   frequency, the one the servos must hold (rate limits: see the
                                #   pre-flight check). null = the thesis law (PD on the state), 0..50
   feedback_zeta: 0.7071067811865476  # [-] damping of that feedback (model following only)
+  authority_error_deg: null    # [deg] hdi/indi with pd: control-power-aware bandwidth. Where
+                               #   the surfaces' whole travel gives less pitch (roll, yaw)
+                               #   acceleration than omega^2 times this error (low dynamic
+                               #   pressure: the release), the axis's frequency is lowered until
+                               #   it does not; the feedback's with feedback_omega_hz. null = the
+                               #   thesis law (docs/DESIGN.md "Start-up"), 0..90
 
 actuators:
   model: second_order          # second_order (A-83) | first_order (TM-600 2.4)
@@ -98,6 +104,9 @@ actuators:
   rudder_travel_deg: 20.0      # [deg] +- rudder travel
   rate_limit_dps: 1000.0       # [deg/s] rate limit; 1000 = none, as the thesis
                                #   (AERO.md 7 suggests 60 deg/s for a physical actuator)
+  initial_deflection: zero     # zero (table 5.4-1 gives none: the servos start at 0, the
+                               #   thesis) | trim (servos and the controller's servo model start
+                               #   at the moment trim of the model at plant.initial)
   failures: []                 # entries: {surface: elevon_left|elevon_right|rudder, time_s: [s],
                                #   mode: stuck|hard_over|zero, direction: 1|-1 (hard_over side)}
 
@@ -158,7 +167,9 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
                                #   model's at the same airspeed, alpha and altitude; false: the
                                #   model's trimmed polar (plant.aero_database_dir, vehicle file)
     time_constant_s: 10.0      # [s] first-order filter of both, (0, 1000]
-    min_dynamic_pressure_pa: 2000.0  # [Pa] samples below it are skipped (the release's low q)
+    min_dynamic_pressure_pa: 1000.0  # [Pa] samples below it are skipped (the release's low q)
+    replan_change: 0.03        # [-] 0..1: re-plan at once when a scale has moved this much
+                               #   since the plan (the first estimate: at about 15 s); 0 = never
   energy_reserve_m: 0.0        # [m] 0..10000: the plan arrives this high over the target (an
                                #   energy reserve against an unforeseen sink), burned off late;
                                #   0 = the thesis's plan to the terminal altitude
