@@ -92,14 +92,20 @@ def _positive(where, value) -> float:
     return float(value)
 
 
+def _first_unknown(data: dict, allowed) -> str:
+    """The first key of `data` (sorted) not in `allowed`, or '' when there is none."""
+    unknown = sorted(set(data) - set(allowed))
+    return unknown[0] if unknown else ""
+
+
 def _criteria(data) -> Criteria:
     if data is None:
         return Criteria()
     if not isinstance(data, dict):
         raise CampaignError(f"criteria: expected a mapping, got {data!r}")
-    unknown = sorted(set(data) - set(CRITERIA))
+    unknown = _first_unknown(data, CRITERIA)
     if unknown:
-        raise CampaignError(f"criteria.{unknown[0]}: unknown criterion (allowed: "
+        raise CampaignError(f"criteria.{unknown}: unknown criterion (allowed: "
                             f"{', '.join(CRITERIA)})")
     values = {}
     for name in CRITERIA[:3]:
@@ -151,9 +157,9 @@ def parse_campaign(data, source: Path, runs=None) -> CampaignSpec:
     """Validate a campaign mapping (`runs` overrides the file's run count)."""
     if not isinstance(data, dict):
         raise CampaignError(f"campaign file {source}: top level must be a mapping")
-    unknown = sorted(set(data) - set(TOP_KEYS))
+    unknown = _first_unknown(data, TOP_KEYS)
     if unknown:
-        raise CampaignError(f"{unknown[0]}: unknown campaign field "
+        raise CampaignError(f"{unknown}: unknown campaign field "
                             f"(allowed: {', '.join(TOP_KEYS)})")
     scenario_file, fixed, base = _base_scenario(source, data)
     seed = _integer("seed", data.get("seed"), 0, MAX_SEED)
