@@ -148,6 +148,11 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
   filter_time_constant_s: 0.4  # [s] first-order command filter (section 5.4); 0 = none
   reach_tolerance_m: 500.0     # [m] predicted miss above which the target is flagged out of reach
   heading_tolerance_deg: 5.0   # [deg] predicted heading error above which it is flagged
+  heading_band:                # the heading term P_azi of (C-3-d) with a band (issue 15)
+    band_deg: 0.0              # [deg] 0..180: a heading error e inside it counts `weight` times,
+    weight: 1.0                #   beyond it in full: (weight min(|e|,b)^2 + max(|e|-b,0)^2)/2pi
+                               #   [-] 0..1; band 0 = the thesis's term (the GA then never trades
+                               #   heading for miss: 4 deg costs as much as a 2.5 km miss)
   wind_shear: true             # steady-wind gradient terms in the prediction
   hold_bank_deg: 0.0           # [deg] bank command of law: hold (alpha from the schedule)
   wind_model:                  # the steady wind the guidance's prediction assumes (its forecast);

@@ -64,6 +64,7 @@ def guidance_config(scenario) -> GuidanceConfig:
         "warm_start_fraction": g.warm_start_fraction, "warm_start_spread": g.warm_start_spread,
         "bank_lag_s": g.bank_lag_s, "filter_time_constant_s": g.filter_time_constant_s,
         "reach_tolerance_m": g.reach_tolerance_m, "heading_tolerance_deg": g.heading_tolerance_deg,
+        "heading_band_deg": g.heading_band.band_deg, "heading_band_weight": g.heading_band.weight,
         "wind_shear": g.wind_shear, "seed": g.seed,
         "kernel_threads": g.kernel_threads,
         "wind_estimation": g.wind_estimate.enabled,

@@ -101,7 +101,8 @@ def wrap_angle(angle):
     return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def fitness_terms(prediction, initial, target, terminal_altitude_m, azimuth_in_degrees=True):
+def fitness_terms(prediction, initial, target, terminal_altitude_m, azimuth_in_degrees=True,
+                  heading_band_rad=0.0, band_weight=1.0):
     """(P_range, P_dis, P_azi) arrays of (C-3-b..d) for a Prediction from GlideState `initial`.
 
     P_range: landing miss distance [m]; P_dis: flown ground path / straight distance from the
@@ -111,14 +112,20 @@ def fitness_terms(prediction, initial, target, terminal_altitude_m, azimuth_in_d
     degrees are the reading consistent with it: with w_azi = 1000 ("the heading weight is made
     large", C-3) a 1 deg error costs as much as a 159 m miss, whereas in radians the whole
     heading term would stay below 1.6 km and 5 deg would cost 1.2 m, so the plans would ignore
-    the heading, which the thesis reports as achieved. Computed by kernels.fitness_terms.
+    the heading, which the thesis reports as achieved.
+    heading_band_rad > 0 (an option; 0 is the thesis's term): the error e inside the band counts
+    band_weight times, beyond it in full, P_azi = (band_weight min(|e|, b)^2 + max(|e| - b, 0)^2)
+    / 2 pi: where the target cannot be reached on the exact heading, the plan trades heading
+    inside the band for miss (a 4 deg error then costs 0.05 x 2.5 km, not 2.5 km of miss).
+    Computed by kernels.fitness_terms.
     """
     return kernels.fitness_terms(np.ascontiguousarray(prediction.landing_state, dtype=float),
                                  np.ascontiguousarray(prediction.path_length_m, dtype=float),
                                  float(target.north_m), float(target.east_m),
                                  float(target.heading_rad),
                                  straight_distance(initial, target, terminal_altitude_m),
-                                 bool(azimuth_in_degrees))
+                                 bool(azimuth_in_degrees), float(heading_band_rad),
+                                 float(band_weight))
 
 
 def straight_distance(initial, target, terminal_altitude_m):

@@ -355,17 +355,24 @@ def wrap(angle):
 
 @njit(cache=True)
 def fitness_terms(landing_state, path_length, target_north, target_east, target_heading,
-                  straight, degrees):
-    """(P_range, P_dis, P_azi) (N,) of (C-3-b..d) (genetic.fitness_terms)."""
+                  straight, degrees, band, band_weight):
+    """(P_range, P_dis, P_azi) (N,) of (C-3-b..d) (genetic.fitness_terms); band > 0 [rad]: the
+    heading error inside it counts band_weight times, beyond it in full."""
     n = landing_state.shape[1]
     p_range, p_dis, p_azi = np.empty(n), np.empty(n), np.empty(n)
+    if degrees:
+        band = band * (180.0 / math.pi)
     for i in range(n):
         p_range[i] = math.hypot(landing_state[4, i] - target_north, landing_state[5, i] - target_east)
         p_dis[i] = path_length[i] / straight
         error = wrap(landing_state[2, i] - target_heading)
         if degrees:
             error = error * (180.0 / math.pi)
-        p_azi[i] = error * error / (2.0 * math.pi)
+        if band > 0.0:
+            inside, beyond = min(abs(error), band), max(abs(error) - band, 0.0)
+            p_azi[i] = (band_weight * inside * inside + beyond * beyond) / (2.0 * math.pi)
+        else:
+            p_azi[i] = error * error / (2.0 * math.pi)
     return p_range, p_dis, p_azi
 
 

@@ -24,7 +24,10 @@ Robust options (issue 15; all off by default, so the thesis's GA stays as it was
   (w_azi = 0, the GA's own seeded stream); when that one misses too, the target is out of
   reach whatever the heading, and it is flown if it lands nearer by more than
   reach_tolerance_m (the heading is given up only for a gain that counts). Otherwise the
-  heading-weighted plan is kept: the thesis's trade of miss against heading.
+  heading-weighted plan is kept: the thesis's trade of miss against heading;
+- heading band (heading_band_rad > 0): P_azi counts the heading error inside the band
+  heading_band_weight times (genetic.fitness_terms), so the GA trades heading inside it for
+  miss where the exact heading costs kilometres.
 """
 import dataclasses
 import math
@@ -92,6 +95,8 @@ class GuidanceConfig:
     seed: int = 3
     kernel_threads: int = 1              # threads of the population glide (kernels.kernel_threads)
     azimuth_in_degrees: bool = True      # heading error of P_azi (C-3-d) in degrees (genetic.py)
+    heading_band_rad: float = 0.0        # P_azi counts the error inside it heading_band_weight
+    heading_band_weight: float = 1.0     #   times (genetic.fitness_terms); 0: the thesis's term
     wind_estimation: bool = False        # the node learns the wind (wind_estimate.py)
     wind_time_constant_s: float = 3.0    # its filter's time constant
     replan_bias_change_mps: float = 2.0  # re-plan at once when the bias moved this much (0: never)
@@ -121,6 +126,7 @@ class GuidanceConfig:
             "replan_period_s": (0.0, 1.0e4, True), "warm_start_fraction": (0.0, 1.0),
             "warm_start_spread": (0.0, 1.0), "bank_lag_s": (0.0, 10.0), "filter_time_constant_s": (0.0, 10.0),
             "reach_tolerance_m": (0.0, big, True), "heading_tolerance_rad": (0.0, math.pi, True),
+            "heading_band_rad": (0.0, math.pi), "heading_band_weight": (0.0, 1.0),
             "ned_origin_altitude_m": (-1000.0, 86000.0),
             "wind_time_constant_s": (0.0, 1000.0, True), "replan_bias_change_mps": (0.0, 100.0),
             "polar_time_constant_s": (0.0, 1000.0, True),
@@ -151,7 +157,8 @@ class GuidanceConfig:
 
     _DEGREE_FIELDS = {"target_heading_deg": "target_heading_rad", "bank_limit_deg": "bank_limit_rad",
                       "alpha_high_deg": "alpha_high_rad", "alpha_low_deg": "alpha_low_rad",
-                      "heading_tolerance_deg": "heading_tolerance_rad"}
+                      "heading_tolerance_deg": "heading_tolerance_rad",
+                      "heading_band_deg": "heading_band_rad"}
 
     @classmethod
     def from_mapping(cls, mapping):
@@ -383,10 +390,12 @@ class Planner:
         predict = model.series_predictor(state, self.series, self.schedule, c.prediction_step_s,
                                          terminal, c.max_prediction_time_s, c.bank_lag_s)
 
+        azimuth = (c.azimuth_in_degrees, c.heading_band_rad, c.heading_band_weight)
+
         def fitness(genes):
             prediction = predict(genes)
             return fitness_value(fitness_terms(prediction, state, target, terminal,
-                                               c.azimuth_in_degrees), weights, prediction)
+                                               *azimuth), weights, prediction)
 
         lower, upper = self.series.bounds()
         settings = c.genetic
@@ -397,7 +406,7 @@ class Planner:
             best = evolution.best
             path = predict(best[None, :], record=True)
         p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(
-            path, state, target, terminal, c.azimuth_in_degrees))
+            path, state, target, terminal, *azimuth))
         heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))
         landed = bool(path.landed[0])
         reachable = landed and p_range <= c.reach_tolerance_m

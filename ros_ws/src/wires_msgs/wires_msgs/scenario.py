@@ -277,6 +277,10 @@ SCHEMA = {
         "filter_time_constant_s": Number("s", 0.0, 10.0),
         "reach_tolerance_m": _positive("m", 1e7),
         "heading_tolerance_deg": _deg(0.0, 180.0, open_low=True),
+        "heading_band": {
+            "band_deg": _deg(0.0, 180.0),
+            "weight": Number("-", 0.0, 1.0),
+        },
         "wind_shear": Flag(),
         "hold_bank_deg": _deg(-90.0, 90.0),
         "wind_model": {
