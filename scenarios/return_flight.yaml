@@ -183,6 +183,9 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
                                #   (terminal_altitude_m <= spent < release)
   best_reach: false            # true: a plan out of reach is re-planned without the heading
                                #   term; when that one misses too it is flown (best reach)
+  node_fallback:               # a GA plan off target is re-planned as a piecewise-linear bank
+    enabled: false             #   program (the reach search's, wires_guidance/node_program.py),
+    nodes: 8                   #   flown when it reaches on the heading [-] 2..60 nodes
 
 truth:                         # the real vehicle and servos, as differences from the model the
                                # flight software flies (plant.vehicle_file, plant.aero_database_dir

@@ -121,6 +121,8 @@ def guidance_figures(recording):
             "out_of_reach_plans": int(counts["out_of_reach_plans"]) if counts else None,
             "out_of_reach_times_s": [float(v) for v in flagged.split(",") if v],
             "best_reach_plans": int(counts["best_reach_plans"]) if counts else None,
+            "node_fallback_plans": (int(counts["node_fallback_plans"])
+                                    if "node_fallback_plans" in counts else None),
             "polar_scale": ({"lift": float(counts["polar_scale_lift"]),
                              "drag": float(counts["polar_scale_drag"])}
                             if "polar_scale_lift" in counts else None)}

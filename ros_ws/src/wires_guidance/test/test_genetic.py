@@ -91,3 +91,16 @@ def test_seeds_enter_the_initial_population():
     result = evolve(_sphere, lower, upper, GeneticSettings(population=10, generations=0),
                     np.random.default_rng(1), seeds=seed)
     assert result.fitness[0] == 0.0 and np.allclose(result.best, 0.3)
+
+
+def test_heading_band_weighs_the_error_inside_it_less():
+    """guidance.heading_band: inside the band the error counts band_weight times, beyond it in
+    full; band 0 is (C-3-d) bit for bit."""
+    start = GlideState(0.0, 0.0, 4000.0, 100.0, 0.0, 0.0)
+    target = Target(3000.0, 0.0, math.radians(10.0))
+    for error_deg, expected in ((3.0, 0.05 * 9.0), (6.0, 0.05 * 16.0 + 4.0), (-6.0, 0.05 * 16.0 + 4.0)):
+        prediction = _prediction(3000.0, 0.0, math.radians(10.0 + error_deg), 4000.0)
+        banded = fitness_terms(prediction, start, target, 0.0, True, math.radians(4.0), 0.05)[2]
+        assert banded[0] == pytest.approx(expected / (2 * math.pi), rel=1e-9)
+        thesis = fitness_terms(prediction, start, target, 0.0)[2]
+        assert np.array_equal(fitness_terms(prediction, start, target, 0.0, True, 0.0, 0.3)[2], thesis)

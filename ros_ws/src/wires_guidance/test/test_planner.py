@@ -12,7 +12,7 @@ from wires_guidance.genetic import fitness_terms, fitness_value
 from wires_guidance.kernels import kernel_threads
 from wires_guidance.configure import default_guidance_config
 from wires_guidance.planner import GuidanceConfig, Planner
-from wires_guidance.point_mass import EAST, NORTH, GlideState
+from wires_guidance.point_mass import CHI, EAST, GAMMA, H, NORTH, V, GlideState
 
 # 8 km, 140 m/s, northbound: a ~200 s glide (fast tests). Target 14 km north, 3 km east, landing
 # eastbound. Thesis weights 1, 1, 1000 with P_azi in deg^2 (genetic.fitness_terms).
@@ -167,3 +167,30 @@ def test_benchmark_reports_every_replan():
     assert result["altitude_m"][0] == 20000.0 and np.all(np.diff(result["altitude_m"]) < 0.0)
     assert result["settings"]["generations"] == 2
     assert len(result["heading_error_deg"]) == 3 and result["warm_up_s"] >= 0.0
+
+
+def test_node_fallback_reaches_where_the_fourier_series_cannot():
+    """Released eastbound at 8 km, target 10 km behind it, landing westbound: the GA's series
+    (C-2-b) cannot bank at the limit and roll out, so its plan misses by kilometres; the node
+    fallback (reach.heading_program) finds a program on target, flown as a NodeProgram, and
+    refines it at the next re-plan from the state it predicts."""
+    start = GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, math.radians(90.0))
+    config = GuidanceConfig(target_north_m=2000.0, target_east_m=-10000.0,
+                            target_heading_rad=math.radians(-90.0), seed=11)
+    thesis = Planner(config).replan(start, 0.0)
+    assert thesis.status == "out_of_reach" and thesis.predicted_miss_m > 1000.0
+    planner = Planner(dataclasses.replace(config, node_fallback=True))
+    plan = planner.replan(start, 0.0)
+    assert plan.node_fallback and plan.status == "ok", plan.message
+    assert plan.predicted_miss_m < 500.0 and abs(plan.heading_error_rad) < math.radians(2.5)
+    fine = planner.model.predict(start, plan.bank_series.bank_of_time(plan.genes[None]),
+                                 planner.schedule, 0.5, bank_lag_s=config.bank_lag_s)
+    assert math.hypot(fine.landing_state[NORTH, 0] - 2000.0,
+                      fine.landing_state[EAST, 0] + 10000.0) < 500.0
+    path = planner.model.predict(start, plan.bank_series.bank_of_time(plan.genes[None]),
+                                 planner.schedule, config.prediction_step_s,
+                                 bank_lag_s=config.bank_lag_s, record=True)
+    y = path.states[4, :, 0]                                     # 24 s on
+    later = GlideState(y[NORTH], y[EAST], y[H], y[V], y[GAMMA], y[CHI], plan.bank(path.times[4]))
+    again = planner.replan(later, path.times[4])
+    assert again.node_fallback and again.status == "ok", again.message

@@ -77,6 +77,7 @@ def guidance_config(scenario) -> GuidanceConfig:
         "energy_reserve_m": g.energy_reserve_m,
         "reserve_release_altitude_m": g.reserve_release_altitude_m,
         "reserve_spent_altitude_m": g.reserve_spent_altitude_m, "best_reach": g.best_reach,
+        "node_fallback": g.node_fallback.enabled, "fallback_nodes": g.node_fallback.nodes,
     })
 
 

@@ -79,7 +79,7 @@ class GuidanceLoop:
         self.plan = None
         self.replans = 0
         self.out_of_reach_s = []            # start times of the plans flagged out of reach
-        self.best_reach_plans = 0
+        self.best_reach_plans = self.node_fallback_plans = 0
         self.replan_error = ""
         self._lock = threading.Lock()
 
@@ -125,6 +125,7 @@ class GuidanceLoop:
             if not plan.reachable:
                 self.out_of_reach_s.append(t)
             self.best_reach_plans += plan.best_reach
+            self.node_fallback_plans += plan.node_fallback
         return plan
 
     def _estimate_wind(self, stamp_ns, odometry, air):
@@ -182,12 +183,13 @@ class GuidanceLoop:
         with self._lock:
             plan, replans = self.plan, self.replans
             out_of_reach, best_reach = list(self.out_of_reach_s), self.best_reach_plans
+            node_fallback = self.node_fallback_plans
         values = {"law": self.law, "replans": replans,
                   "target_north_m": self.config.target_north_m,
                   "target_east_m": self.config.target_east_m,
                   "out_of_reach_plans": len(out_of_reach),
                   "out_of_reach_times_s": ",".join(f"{t:.2f}" for t in out_of_reach),
-                  "best_reach_plans": best_reach}
+                  "best_reach_plans": best_reach, "node_fallback_plans": node_fallback}
         if self.estimator is not None:
             values["wind_bias_ned_mps"] = ",".join(f"{v:.3f}" for v in self.estimator.bias_ned)
         if self.polar_scale is not None:

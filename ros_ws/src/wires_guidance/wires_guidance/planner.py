@@ -25,6 +25,13 @@ Robust options (issue 15; all off by default, so the thesis's GA stays as it was
   reach whatever the heading, and it is flown if it lands nearer by more than
   reach_tolerance_m (the heading is given up only for a gain that counts). Otherwise the
   heading-weighted plan is kept: the thesis's trade of miss against heading;
+- node fallback (node_fallback): a GA plan out of reach or off the heading is re-planned as a
+  piecewise-linear bank program (node_program.py) by the reach search's Levenberg-Marquardt
+  (reach.heading_program), from the node program flown now when there is one, else from the
+  one-turn and Sobol sweep; flown when it reaches the target on its heading. The Fourier
+  series (C-2-b) cannot bank at the limit and roll out, the max-range shape when the vehicle
+  is released heading away from the target with little energy to spare; the next re-plan
+  tries the GA first again (not warm-started from a node program);
 - heading band (heading_band_rad > 0): P_azi counts the heading error inside the band
   heading_band_weight times (genetic.fitness_terms), so the GA trades heading inside it for
   miss where the exact heading costs kilometres.
@@ -38,8 +45,10 @@ import numpy as np
 from wires_guidance.genetic import (BankSeries, FitnessWeights, GeneticSettings, Target, evolve,
                                     fitness_terms, fitness_value, wrap_angle)
 from wires_guidance.kernels import kernel_threads
+from wires_guidance.node_program import NodeProgram
 from wires_guidance.point_mass import (CHI, EAST, H, NORTH, AlphaSchedule, GlideState,
                                        PointMassModel)
+from wires_guidance.reach import ReachProblem, heading_program
 
 
 
@@ -108,6 +117,8 @@ class GuidanceConfig:
     reserve_release_altitude_m: float = 10000.0  # below it the reserve shrinks ...
     reserve_spent_altitude_m: float = 3000.0     # ... to 0 at this altitude
     best_reach: bool = False             # re-plan an out-of-reach plan without the heading term
+    node_fallback: bool = False          # a GA plan off target is re-planned as a node program
+    fallback_nodes: int = 8              #   of this many nodes (reach.heading_program)
 
     def __post_init__(self):
         big = 1.0e7
@@ -140,7 +151,7 @@ class GuidanceConfig:
         for name, low, high in (("population", 2, 10000), ("generations", 0, 100000),
                                 ("warm_start_generations", 0, 100000),
                                 ("harmonics", 0, 20), ("seed", 0, 2 ** 32 - 1),
-                                ("kernel_threads", 1, 256)):
+                                ("kernel_threads", 1, 256), ("fallback_nodes", 2, 60)):
             object.__setattr__(self, name, _check_int(name, getattr(self, name), low, high))
         if not self.omega_min_radps < self.omega_max_radps:
             raise ValueError("omega_min_radps must be < omega_max_radps")
@@ -151,7 +162,7 @@ class GuidanceConfig:
             raise ValueError("the energy reserve needs terminal_altitude_m <= "
                              "reserve_spent_altitude_m < reserve_release_altitude_m")
         for name in ("wind_shear", "azimuth_in_degrees", "wind_estimation", "polar_estimation",
-                     "best_reach"):
+                     "best_reach", "node_fallback"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false")
 
@@ -202,7 +213,7 @@ class Plan:
     """One GA plan, valid from `start_time_s`; times below are relative to the simulation clock."""
     start_time_s: float
     genes: np.ndarray
-    bank_series: BankSeries
+    bank_series: object         # genetic.BankSeries (the GA's) or node_program.NodeProgram
     alpha_schedule: AlphaSchedule
     fitness: float
     terms: dict                 # P_range [m], P_dis [-], P_azi [deg^2 or rad^2] of (C-3)
@@ -223,6 +234,7 @@ class Plan:
     best_history: np.ndarray = None
     reserve_m: float = 0.0      # the plan arrives this high over the target (energy reserve)
     best_reach: bool = False    # flown without the heading term: no plan reached with it
+    node_fallback: bool = False  # a node program of the fallback (bank_series: NodeProgram)
     wind_bias_ned: np.ndarray = None   # constant wind added to the profile in the prediction
     polar_scale: tuple = None          # (lift, drag) multipliers of the prediction's polar
 
@@ -260,6 +272,10 @@ class Plan:
 
 RESERVE_TOLERANCE = 0.2   # a plan keeps its reserve only within this share of reach_tolerance_m
 RESERVE_SHARES = (1.0, 0.5, 0.0)   # the reserve tried in turn: the whole, half, none
+FALLBACK_STARTS = 2        # node fallback: sweep programs refined (reach.heading_program)
+FALLBACK_ITERATIONS = 15   # and Levenberg-Marquardt iterations per heading weight
+FALLBACK_HEADING_MARGIN = 0.4   # its heading residual from 0.4 x the tolerance (2 deg): the
+                                # flight adds its tracking to the planned landing heading
 
 
 class Planner:
@@ -335,7 +351,7 @@ class Planner:
         """Warm-start individuals: the previous plan shifted to t, then noisy copies of it."""
         c = self.config
         count = int(round(c.warm_start_fraction * c.population))
-        if self.plan is None or count == 0:
+        if self.plan is None or count == 0 or self.plan.bank_series is not self.series:
             return None
         lower, upper = self.series.bounds()
         shifted = np.clip(self.series.shift(self.plan.genes, t - self.plan.start_time_s), lower, upper)
@@ -363,6 +379,10 @@ class Planner:
             if share == 0.0 or (plan.heading_met and plan.predicted_miss_m
                                 <= RESERVE_TOLERANCE * c.reach_tolerance_m):
                 break
+        if c.node_fallback and not (plan.reachable and plan.heading_met):
+            fallback = self._node_plan(state, t, model)
+            if fallback.reachable and fallback.heading_met:
+                plan = fallback
         if c.best_reach and not plan.reachable:
             weights = dataclasses.replace(c.weights, azimuth=0.0)
             reach = self._evolve(state, t, model, seeds, weights, self.reach_rng, 0.0)
@@ -405,8 +425,45 @@ class Planner:
             evolution = evolve(fitness, lower, upper, settings, rng, seeds)
             best = evolution.best
             path = predict(best[None, :], record=True)
-        p_range, p_dis, p_azi = (float(v[0]) for v in fitness_terms(
-            path, state, target, terminal, *azimuth))
+        return self._plan(state, t, model, path, best, self.series, reserve,
+                          fitness=float(evolution.fitness[0]), best_history=evolution.best_history)
+
+    def _node_plan(self, state, t, model):
+        """The node fallback's Plan (reach.heading_program on the prediction's model, to the
+        terminal altitude: no reserve), refined from the node program flown now if there is one."""
+        c = self.config
+        previous = None
+        if self.plan is not None and isinstance(self.plan.bank_series, NodeProgram):
+            flown = self.plan
+            previous = lambda times: np.array([flown.bank(t + x) for x in times])
+        problem = ReachProblem(
+            model, self.schedule, state, c.target, c.bank_limit_rad, c.heading_tolerance_rad,
+            reach_tolerance_m=c.reach_tolerance_m,
+            wind_bias_ned=tuple(model.wind_bias_ned if model.wind_bias_ned is not None else (0.0,) * 3),
+            terminal_altitude_m=c.terminal_altitude_m, step_s=c.prediction_step_s,
+            bank_lag_s=c.bank_lag_s, max_time_s=c.max_prediction_time_s, nodes=c.fallback_nodes,
+            starts=FALLBACK_STARTS, iterations=FALLBACK_ITERATIONS,
+            heading_margin=FALLBACK_HEADING_MARGIN)
+        program, genes, _, _ = heading_program(problem, previous)
+        path = model.predict(state, program.bank_of_time(genes[None, :]), self.schedule,
+                             c.prediction_step_s, terminal_altitude_m=c.terminal_altitude_m,
+                             max_time_s=c.max_prediction_time_s, bank_lag_s=c.bank_lag_s,
+                             record=True)
+        plan = self._plan(state, t, model, path, genes, program, 0.0)
+        return dataclasses.replace(plan, node_fallback=True,
+                                   message="node fallback: " + plan.message)
+
+    def _plan(self, state, t, model, path, genes, series, reserve, fitness=None, best_history=None):
+        """The Plan of the program `genes` of `series` whose recorded prediction is `path`;
+        fitness (C-3) computed when not given."""
+        c = self.config
+        target = c.target
+        terminal = c.terminal_altitude_m + reserve
+        azimuth = (c.azimuth_in_degrees, c.heading_band_rad, c.heading_band_weight)
+        terms = fitness_terms(path, state, target, terminal, *azimuth)
+        if fitness is None:
+            fitness = float(fitness_value(terms, c.weights, path)[0])
+        p_range, p_dis, p_azi = (float(v[0]) for v in terms)
         heading_error = float(wrap_angle(path.landing_state[CHI, 0] - target.heading_rad))
         landed = bool(path.landed[0])
         reachable = landed and p_range <= c.reach_tolerance_m
@@ -429,15 +486,15 @@ class Planner:
             message += f" (arriving {reserve:.0f} m above the terminal altitude: energy reserve)"
         states = path.states[:, :, 0]
         return Plan(
-            start_time_s=t, genes=best.copy(), bank_series=self.series, alpha_schedule=self.schedule,
-            fitness=float(evolution.fitness[0]),
+            start_time_s=t, genes=np.array(genes, dtype=float), bank_series=series,
+            alpha_schedule=self.schedule, fitness=fitness,
             terms={"range": p_range, "distance": p_dis, "azimuth": p_azi},
             predicted_miss_m=p_range, heading_error_rad=heading_error,
             landing_time_s=t + float(path.landing_time_s[0]), landed=landed, reachable=reachable,
             heading_met=heading_met, message=message, times_s=t + path.times,
             north_m=states[:, NORTH], east_m=states[:, EAST], altitude_m=states[:, H],
             heading_rad=states[:, CHI],
-            ned_origin_altitude_m=c.ned_origin_altitude_m, best_history=evolution.best_history,
+            ned_origin_altitude_m=c.ned_origin_altitude_m, best_history=best_history,
             reserve_m=reserve, wind_bias_ned=model.wind_bias_ned, polar_scale=model.polar_scale)
 
     def _keep_plan(self, message):

@@ -10,7 +10,7 @@ picks the starts, and a bounded Levenberg-Marquardt on the landing residuals ref
 starts in one population glide per iteration:
 - `best`: the smallest miss, any landing heading;
 - `best_with_heading`: the smallest miss with |heading error| <= the heading tolerance (the
-  heading enters as a residual beyond 0.8 x the tolerance, its weight raised step by step).
+  heading enters as a residual beyond heading_margin (0.8) x the tolerance, its weight raised step by step).
 The footprint is the outer boundary of the one-turn programs' landing points (the farthest
 landing per bearing from the start: the max-range family of a single turn), an inner bound of
 the true footprint.
@@ -22,6 +22,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from wires_guidance.genetic import Target, wrap_angle
+from wires_guidance.node_program import NodeProgram
 from wires_guidance.point_mass import CHI, EAST, H, NORTH, AlphaSchedule, GlideState
 
 TURN_FRACTIONS = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)   # one-turn banks / limit
@@ -30,7 +31,6 @@ SOBOL_LOG2 = 10                 # 2^10 Sobol programs in the sweep (unscrambled:
 FOOTPRINT_BEARINGS = 72         # bearing bins of the footprint boundary (5 deg)
 DIFFERENCE_STEP = 1.0e-3        # forward-difference step of the node values (fraction of the limit)
 HEADING_WEIGHTS = (0.03, 0.3, 3.0)   # [km/deg] heading residual weights, raised in turn
-HEADING_MARGIN = 0.8            # the heading residual starts at this fraction of the tolerance
 DAMPING_FACTORS = np.array([0.1, 1.0, 10.0, 100.0])   # trial dampings per LM iteration
 
 
@@ -52,6 +52,7 @@ class ReachProblem:
     nodes: int = 12
     starts: int = 3                # LM starts per search (the sweep's best)
     iterations: int = 25           # LM iterations per weight
+    heading_margin: float = 0.8    # the heading residual starts at this fraction of the tolerance
 
     def __post_init__(self):
         if not 0.0 < self.bank_limit_rad < 0.5 * math.pi:
@@ -75,6 +76,7 @@ class _Glides:
     def __init__(self, problem):
         self.problem = problem
         self.model = problem.model.with_wind_bias(problem.wind_bias_ned)
+        self.program = NodeProgram(problem.bank_limit_rad, problem.nodes)
         self.evaluations = 0
         self.span_s = 1.0
         straight = self.run(np.zeros((1, problem.nodes)))
@@ -83,25 +85,15 @@ class _Glides:
         self.span_s = float(straight.landing_time_s[0])
         self.node_times_s = np.linspace(0.0, self.span_s, problem.nodes)
 
-    def _bank_of_time(self, programs):
-        limit, last = self.problem.bank_limit_rad, programs.shape[1] - 1
-        cell = self.span_s / last
-        columns = np.arange(programs.shape[0])[None, :]
-
-        def bank(times):               # times (T,) or (T, N) [s] -> bank (T, N) [rad]
-            t = np.asarray(times, dtype=float)
-            x = np.clip((t[:, None] if t.ndim == 1 else t) / cell, 0.0, float(last))
-            j = np.minimum(x.astype(int), last - 1)
-            f = x - j
-            values = programs[columns, j] * (1.0 - f) + programs[columns, j + 1] * f
-            return limit * np.broadcast_to(values, (t.shape[0], programs.shape[0]))
-        return bank
+    def genes(self, programs):
+        """NodeProgram genes of programs (rows: node values / bank limit) over this span."""
+        return np.column_stack([programs, np.full(len(programs), self.span_s)])
 
     def run(self, programs, record=False):
         p = self.problem
         self.evaluations += programs.shape[0]
         return self.model.predict(
-            p.state, self._bank_of_time(programs), p.schedule, p.step_s,
+            p.state, self.program.bank_of_time(self.genes(programs)), p.schedule, p.step_s,
             population=programs.shape[0], terminal_altitude_m=p.terminal_altitude_m,
             max_time_s=p.max_time_s, bank_lag_s=p.bank_lag_s, record=record)
 
@@ -117,11 +109,12 @@ class _Glides:
 
     def residuals(self, programs, weights):
         """Landing minus target (north, east) [km] and the heading error beyond
-        HEADING_MARGIN x the tolerance [deg] times each row's weight [km/deg]: (N, 3)."""
+        heading_margin x the tolerance [deg] times each row's weight [km/deg]: (N, 3)."""
         landing, miss, heading = self.errors(programs)
         t = self.problem.target
         excess = np.maximum(np.degrees(np.abs(heading))
-                            - HEADING_MARGIN * math.degrees(self.problem.heading_tolerance_rad), 0.0)
+                            - self.problem.heading_margin
+                            * math.degrees(self.problem.heading_tolerance_rad), 0.0)
         r = np.column_stack([(landing[0] - t.north_m) * 1e-3, (landing[1] - t.east_m) * 1e-3,
                              weights * excess])
         return np.where(np.isfinite(miss)[:, None], r, 1.0e3)
@@ -209,23 +202,58 @@ def _program_result(glides, program, tolerance):
                      "altitude_m": path.states[:, H, 0].tolist()}}
 
 
+def _aligned(glides, starts, iterations):
+    """The refinements of `starts` as the heading weight grows (continuation), stacked."""
+    candidates = []
+    for weight in HEADING_WEIGHTS:
+        starts = _refine(glides, starts, np.full(len(starts), weight), iterations)
+        candidates.append(starts)
+    return np.vstack(candidates)
+
+
+def _aligned_starts(glides, sweep, count):
+    """(landing, miss, heading error of the sweep (Glides.errors), its `count` rows nearest the
+    target within the heading tolerance)."""
+    landing, miss, heading = glides.errors(sweep)
+    score = np.where(np.abs(heading) <= glides.problem.heading_tolerance_rad, miss,
+                     miss + 1.0e7 * np.abs(heading))
+    return landing, miss, heading, sweep[np.argsort(score, kind="stable")[:count]]
+
+
+def heading_program(problem: ReachProblem, previous=None):
+    """(NodeProgram, genes, miss [m], heading error [rad]) of the nearest program meeting the
+    heading (best_with_heading of `reach`, cheaper: no free search, no footprint). previous: a
+    callable times [s from the state] -> bank [rad] (the program flown now); its node values
+    are refined first, and the sweep searched only when that one misses."""
+    glides = _Glides(problem)
+    tolerance = problem.heading_tolerance_rad
+    candidates = np.zeros((0, problem.nodes))
+    if previous is not None:
+        start = np.clip(previous(glides.node_times_s) / problem.bank_limit_rad, -1.0, 1.0)
+        candidates = _aligned(glides, start[None, :], problem.iterations)
+        _, miss, heading = glides.errors(candidates)
+        best = _best(miss, heading, tolerance)
+        if abs(heading[best]) <= tolerance and miss[best] <= problem.reach_tolerance_m:
+            return glides.program, glides.genes(candidates[best:best + 1])[0], miss[best], heading[best]
+    turns, sobol = _sweep(problem, glides.node_times_s)
+    starts = _aligned_starts(glides, np.vstack([turns, sobol]), problem.starts)[3]
+    candidates = np.vstack([candidates, starts, _aligned(glides, starts, problem.iterations)])
+    _, miss, heading = glides.errors(candidates)
+    best = _best(miss, heading, tolerance)
+    return glides.program, glides.genes(candidates[best:best + 1])[0], miss[best], heading[best]
+
+
 def reach(problem: ReachProblem) -> dict:
     """Best achievable miss with and without the heading constraint, and the footprint."""
     glides = _Glides(problem)
     tolerance = problem.heading_tolerance_rad
     turns, sobol = _sweep(problem, glides.node_times_s)
     sweep = np.vstack([turns, sobol])
-    landing, miss, heading = glides.errors(sweep)
-    aligned_score = np.where(np.abs(heading) <= tolerance, miss, miss + 1.0e7 * np.abs(heading))
-    starts = np.vstack([sweep[np.argsort(miss, kind="stable")[:problem.starts]],
-                        sweep[np.argsort(aligned_score, kind="stable")[:problem.starts]]])
+    landing, miss, heading, aligned_starts = _aligned_starts(glides, sweep, problem.starts)
+    starts = np.vstack([sweep[np.argsort(miss, kind="stable")[:problem.starts]], aligned_starts])
     free = _refine(glides, starts[:problem.starts], np.zeros(problem.starts), problem.iterations)
     aligned = np.vstack([free, starts[problem.starts:]])     # from the free optimum, and aligned
-    candidates = [starts, free]
-    for weight in HEADING_WEIGHTS:              # continuation: the heading weight grows
-        aligned = _refine(glides, aligned, np.full(len(aligned), weight), problem.iterations)
-        candidates.append(aligned)
-    candidates = np.vstack(candidates)
+    candidates = np.vstack([starts, free, _aligned(glides, aligned, problem.iterations)])
     _, c_miss, c_heading = glides.errors(candidates)
     best = _program_result(glides, candidates[_best(c_miss, c_heading)], tolerance)
     best_heading = _program_result(glides, candidates[_best(c_miss, c_heading, tolerance)],

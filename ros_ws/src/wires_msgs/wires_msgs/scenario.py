@@ -303,6 +303,10 @@ SCHEMA = {
         "reserve_release_altitude_m": Number("m", -1000.0, 86_000.0),
         "reserve_spent_altitude_m": Number("m", -1000.0, 86_000.0),
         "best_reach": Flag(),
+        "node_fallback": {
+            "enabled": Flag(),
+            "nodes": Number("-", 2, 60, integer=True),
+        },
     },
     "truth": {
         "aero": {name: {"scale": Number("-", -10.0, 10.0), "offset": Number("per rad", -10.0, 10.0)}
