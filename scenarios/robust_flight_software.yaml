@@ -22,8 +22,8 @@ guidance:
   energy_reserve_m: 500.0      # [m] arrives this high over the target, burned off below 10 km
                                #   (absorbs an unforeseen sustained sink: downdraft.yaml)
   best_reach: true             # out of reach: re-planned without the heading term
-  heading_band: {band_deg: 4.0, weight: 0.05}   # the GA trades heading within 4 deg for miss
-                               #   (4 deg costs 127 m, not 2.5 km): 8 of the 17 reachable
-                               #   failures of the first acceptance campaign land
+  heading_band: {band_deg: 2.5, weight: 0.05}   # the GA trades heading within 2.5 deg for miss
+                               #   (2.5 deg costs 50 m, not 1 km); a 4 deg band plans
+                               #   landings near 4 deg and the flight adds 1-2 deg (5.6, 7.6)
   node_fallback: {enabled: true}   # a GA plan off target is re-planned as a node program,
                                #   which can bank at the limit and roll out (planner.py)

@@ -172,8 +172,8 @@ def test_benchmark_reports_every_replan():
 def test_node_fallback_reaches_where_the_fourier_series_cannot():
     """Released eastbound at 8 km, target 10 km behind it, landing westbound: the GA's series
     (C-2-b) cannot bank at the limit and roll out, so its plan misses by kilometres; the node
-    fallback (reach.heading_program) finds a program on target, flown as a NodeProgram, and
-    refines it at the next re-plan from the state it predicts."""
+    fallback (reach.heading_program) finds a program on target, flown as a NodeProgram; from
+    the state it predicts 24 s on, its refinement stays on target, and so does the GA."""
     start = GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, math.radians(90.0))
     config = GuidanceConfig(target_north_m=2000.0, target_east_m=-10000.0,
                             target_heading_rad=math.radians(-90.0), seed=11)
@@ -192,5 +192,7 @@ def test_node_fallback_reaches_where_the_fourier_series_cannot():
                                  bank_lag_s=config.bank_lag_s, record=True)
     y = path.states[4, :, 0]                                     # 24 s on
     later = GlideState(y[NORTH], y[EAST], y[H], y[V], y[GAMMA], y[CHI], plan.bank(path.times[4]))
-    again = planner.replan(later, path.times[4])
-    assert again.node_fallback and again.status == "ok", again.message
+    refined = planner._node_plan(later, path.times[4], planner.model)   # from the flown program
+    assert refined.status == "ok", refined.message
+    again = planner.replan(later, path.times[4])      # the turn flown, the GA's series reaches
+    assert again.status == "ok" and not again.node_fallback, again.message
