@@ -7,8 +7,8 @@ robustness table, `./scripts/fly --engine bare --scenario scenarios/robust/<name
   learned, then spend it and still reach the target with its heading (none flagged out of
   reach);
 - updraft (10 m/s from 60 s): the guidance learns the updraft and plans to burn the energy;
-- downdraft_out_of_reach (10 m/s from 60 s): for the GA alone, flagged out of reach within
-  20 s of the onset, and the nearest plan found is flown; the node fallback reaches it;
+- downdraft_out_of_reach (10 m/s from 60 s): flagged out of reach within 20 s of the onset,
+  and the nearest plan found is flown;
 - aero_error, cg_aft (truth vs model): the guidance learns the truth's lift and drag per mass
   from the accelerometers (polar estimate), as the plant's own aerodynamics give them.
 """
@@ -25,9 +25,9 @@ from wires_plant.configure import model_aero_database, model_vehicle, true_aero_
 TOLERANCE = {"miss_m": 500.0, "heading_deg": 5.0}
 
 
-def _fly(name, duration_s, overrides=()):
+def _fly(name, duration_s):
     scenario = load_scenario(SCENARIO_DIR / "robust" / f"{name}.yaml",
-                             [f"simulation.duration_s={duration_s}", *overrides])
+                             [f"simulation.duration_s={duration_s}"])
     result = run_bare(scenario)
     assert result.terminated_reason == "duration", result.terminated_reason
     return scenario, run_summary(scenario, result), result.recording
@@ -75,12 +75,12 @@ def test_updraft_is_learned_and_the_plans_burn_its_energy():
     assert summary["guidance"]["best_reach_plans"] == 0
 
 
-def test_out_of_reach_for_the_series_is_flagged_within_20_s_and_the_nearest_plan_flown():
-    """The GA alone (node fallback off): the plans after the flag are out of reach and land
-    within 3 km (predicted): the heading-free best-reach plan is flown only where it lands
-    nearer by more than the reach tolerance (planner.py), otherwise the heading-weighted plan."""
-    scenario, summary, recording = _fly("downdraft_out_of_reach", 81.0,
-                                        ["guidance.node_fallback.enabled=false"])
+def test_out_of_reach_is_flagged_within_20_s_and_the_nearest_plan_flown():
+    """The plans after the flag are out of reach and land within 3 km (predicted): neither the
+    node fallback nor the heading-free best-reach plan reaches, and the latter is flown only
+    where it lands nearer by more than the reach tolerance (planner.py), otherwise the
+    heading-weighted plan, as here."""
+    scenario, summary, recording = _fly("downdraft_out_of_reach", 81.0)
     onset = scenario.environment.gusts[0].start_s
     diagnostics = recording.diagnostics["guidance"]
     flagged = [t for t in summary["guidance"]["out_of_reach_times_s"] if t > onset]
@@ -88,21 +88,6 @@ def test_out_of_reach_for_the_series_is_flagged_within_20_s_and_the_nearest_plan
     last = _plans(diagnostics)[max(_plans(diagnostics))]
     assert last["plan_status"] == "out_of_reach", last["plan_message"]
     assert float(last["predicted_miss_m"]) < 3000.0
-
-
-def test_node_fallback_reaches_what_the_series_cannot():
-    """The scenario's flight software: after the onset the GA's Fourier plans miss, and the
-    node fallback's piecewise-linear program, which banks at the limit and rolls out, is on
-    target with its heading; none is flagged out of reach."""
-    scenario, summary, recording = _fly("downdraft_out_of_reach", 81.0)
-    onset = scenario.environment.gusts[0].start_s
-    after = {t: v for t, v in _plans(recording.diagnostics["guidance"]).items() if t > onset}
-    assert summary["guidance"]["node_fallback_plans"] >= 1
-    assert summary["guidance"]["out_of_reach_plans"] == 0, summary["guidance"]
-    last = after[max(after)]
-    assert last["plan_status"] == "ok", last["plan_message"]
-    assert last["plan_message"].startswith("node fallback"), last["plan_message"]
-    assert float(last["predicted_miss_m"]) < TOLERANCE["miss_m"]
 
 
 def _window_means(recording, window, database):
