@@ -435,7 +435,10 @@ class Planner:
         previous = None
         if self.plan is not None and isinstance(self.plan.bank_series, NodeProgram):
             flown = self.plan
-            previous = lambda times: np.array([flown.bank(t + x) for x in times])
+
+            def previous(times):       # the flown program's bank at times from now
+                return flown.bank_series.bank(flown.genes[None, :],
+                                              np.asarray(times) + (t - flown.start_time_s))[:, 0]
         problem = ReachProblem(
             model, self.schedule, state, c.target, c.bank_limit_rad, c.heading_tolerance_rad,
             reach_tolerance_m=c.reach_tolerance_m,
