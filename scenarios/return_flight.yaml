@@ -175,6 +175,13 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
     min_dynamic_pressure_pa: 1000.0  # [Pa] samples below it are skipped (the release's low q)
     replan_change: 0.03        # [-] 0..1: re-plan at once when a scale has moved this much
                                #   since the plan (the first estimate: at about 15 s); 0 = never
+    reference: commanded       # the alpha the model is taken at: commanded (the scale then also
+                               #   takes up what the vehicle does not track) or measured (the
+                               #   polar's error at the alpha flown; polar_estimate.py)
+    restart: false             # true: each steady command (the release's alpha, the low alpha
+                               #   after the switch) restarts the filter
+    prior: {lift: 1.0, drag: 1.0}  # [-] 0.5..2: the scale flown before the first sample (about
+                               #   15 s; < 1 lift, > 1 drag: a glide planned short, safe side)
   energy_reserve_m: 0.0        # [m] 0..10000: the plan arrives this high over the target (an
                                #   energy reserve against an unforeseen sink), burned off late;
                                #   0 = the thesis's plan to the terminal altitude
@@ -186,6 +193,8 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
   node_fallback:               # a GA plan off target is re-planned as a piecewise-linear bank
     enabled: false             #   program (the reach search's, wires_guidance/node_program.py),
     nodes: 8                   #   flown when it reaches on the heading [-] 2..60 nodes
+    nearest: false             # true: also flown out of reach, when it lands nearer than the
+                               #   GA's plan (by 0.2 x reach_tolerance_m) on the heading
 
 truth:                         # the real vehicle and servos, as differences from the model the
                                # flight software flies (plant.vehicle_file, plant.aero_database_dir

@@ -18,12 +18,25 @@ control:
                                #   (default flight 114 -> 271 m; docs/DESIGN.md Start-up): off
 guidance:
   wind_estimate: {enabled: true}    # learns the wind: odometry ground velocity - air data
-  polar_estimate: {enabled: true}   # learns the lift and drag per mass: accelerometers
+  polar_estimate:              # learns the lift and drag per mass: accelerometers
+    enabled: true
+    reference: measured        # against the alpha flown: an elevon that cannot trim 20 deg
+                               #   reads as the trim's loss, not as a better polar carried
+                               #   into the 8 deg band (campaign runs 36, 50: 570 m, 1.8 km
+                               #   short against the command; polar_estimate.py)
+    restart: true              # each alpha band learned afresh (not carried over by tau)
+    min_dynamic_pressure_pa: 1500.0  # [Pa] the pull-up's pitch transient is over (about 16 s;
+                               #   at 1-1.5 kPa single samples read the lift 10-20 % off)
+    prior: {lift: 0.9, drag: 1.1}   # the release's plan flies a glide ratio 18 % short (1.4 sigma
+                               #   of the campaign's CL, CD spreads): the first 16 s are flown
+                               #   towards the target, not on a loop the vehicle may not afford
   energy_reserve_m: 500.0      # [m] arrives this high over the target, burned off below 10 km
                                #   (absorbs an unforeseen sustained sink: downdraft.yaml)
   best_reach: true             # out of reach: re-planned without the heading term
   heading_band: {band_deg: 2.5, weight: 0.05}   # the GA trades heading within 2.5 deg for miss
                                #   (2.5 deg costs 50 m, not 1 km); a 4 deg band plans
                                #   landings near 4 deg and the flight adds 1-2 deg (5.6, 7.6)
-  node_fallback: {enabled: true}   # a GA plan off target is re-planned as a node program,
-                               #   which can bank at the limit and roll out (planner.py)
+  node_fallback:               # a GA plan off target is re-planned as a node program,
+    enabled: true              #   which can bank at the limit and roll out (planner.py)
+    nearest: true              # out of reach, flown when it lands nearer on the heading: the
+                               #   nearest approach, from which a better glide can still reach

@@ -91,16 +91,14 @@ def test_out_of_reach_is_flagged_within_20_s_and_the_nearest_plan_flown():
 
 
 def _window_means(recording, window, database):
-    """Mean alpha, commanded alpha, Mach, elevator (elevon mean) and the database's
-    coefficients at the flown alpha and Mach."""
+    """Mean alpha, Mach, elevator (elevon mean) and the database's coefficients at the flown
+    alpha and Mach."""
     air, surfaces = recording.series["air_data"], recording.series["surface_state"]
-    command = recording.series["attitude_command"]
     mask = (air.t >= window[0]) & (air.t <= window[1])
     elevator = np.interp(air.t[mask], surfaces.t,
                          0.5 * (surfaces["elevon_left"] + surfaces["elevon_right"]))
     alpha, mach = float(np.mean(air["alpha"][mask])), float(np.mean(air["mach"][mask]))
-    commanded = float(np.mean(np.interp(air.t[mask], command.t, command["alpha"])))
-    return alpha, commanded, mach, float(np.mean(elevator)), database.coefficients(alpha, mach)
+    return alpha, mach, float(np.mean(elevator)), database.coefficients(alpha, mach)
 
 
 def _learned_scale(recording, time_s):
@@ -111,13 +109,15 @@ def _learned_scale(recording, time_s):
 def test_aero_error_learns_the_truths_drag():
     """CD 10 % high, Cm_de 15 % low (the elevator near its stop at alpha 20 deg): the learned drag
     scale is the truth's drag at the flown alpha, Mach and elevator (CD + CD_de |de| of the
-    true database, (A-47-b)) over the model's trimmed drag at the commanded alpha, to 1 % (the
-    filter's lag and the window's spread)."""
+    true database, (A-47-b)) over the model's trimmed drag at the flown alpha (the robust
+    flight software's polar_estimate.reference: measured), to 1 % (the filter's lag and the
+    window's spread)."""
     scenario, summary, recording = _fly("aero_error", 61.0)
-    alpha, commanded, mach, elevator, truth = _window_means(recording, (45.0, 60.0),
+    assert scenario.guidance.polar_estimate.reference == "measured"
+    alpha, mach, elevator, truth = _window_means(recording, (45.0, 60.0),
                                                             true_aero_database(scenario))
     expected = (truth.CD + truth.CD_de * abs(elevator)) / model_aero_database(
-        scenario).trimmed_lift_drag(commanded, mach)[1]
+        scenario).trimmed_lift_drag(alpha, mach)[1]
     assert expected > 1.10
     assert _learned_scale(recording, 60.0)[1] == pytest.approx(expected, rel=0.01)
     assert summary["guidance"]["polar_scale"]["drag"] == pytest.approx(expected, rel=0.01)
@@ -127,15 +127,15 @@ def test_cg_aft_learns_the_trim_lift_of_the_aft_cg():
     """CG 3 cm aft: the real vehicle trims alpha 20 deg with the elevator moved by about
     -(dx / cbar) C_N / Cm_de (A-49), and that elevator's lift CL_de de moves the trimmed CL: the
     learned lift scale is the truth's CL + CL_de de at the flown alpha, Mach and elevator
-    ((A-47-a)) over the model's trimmed CL at the commanded alpha, to 1 %."""
+    ((A-47-a)) over the model's trimmed CL at the flown alpha, to 1 %."""
     scenario, summary, recording = _fly("cg_aft", 61.0)
-    alpha, commanded, mach, elevator, model = _window_means(recording, (45.0, 60.0),
+    alpha, mach, elevator, model = _window_means(recording, (45.0, 60.0),
                                                             model_aero_database(scenario))
     trim = -model.Cm / model.Cm_de
     c_n = (model.CL + model.CL_de * trim) * math.cos(alpha) + model.CD * math.sin(alpha)
     shift = -(scenario.truth.cg_offset_m.dx / model_vehicle(scenario).mean_chord_m) * c_n / model.Cm_de
     assert elevator - trim == pytest.approx(shift, rel=0.15)              # (A-49)
     expected = (model.CL + model.CL_de * elevator) / model_aero_database(
-        scenario).trimmed_lift_drag(commanded, mach)[0]
+        scenario).trimmed_lift_drag(alpha, mach)[0]
     assert expected > 1.02                                   # less nose-down trim, more lift
     assert _learned_scale(recording, 60.0)[0] == pytest.approx(expected, rel=0.01)

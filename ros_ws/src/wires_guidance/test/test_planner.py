@@ -196,3 +196,18 @@ def test_node_fallback_reaches_where_the_fourier_series_cannot():
     assert refined.status == "ok", refined.message
     again = planner.replan(later, path.times[4])      # the turn flown, the GA's series reaches
     assert again.status == "ok" and not again.node_fallback, again.message
+
+
+def test_node_fallback_nearest_flies_the_nearer_program_out_of_reach():
+    """The same release with the target 13 km behind: out of reach for both; the GA's plan
+    misses by 2.6 km, the node program by 1.6 km on the heading, and fallback_nearest flies the
+    node program (flagged out of reach all the same), without it the GA's plan."""
+    start = GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, math.radians(90.0))
+    config = GuidanceConfig(target_north_m=2000.0, target_east_m=-13000.0,
+                            target_heading_rad=math.radians(-90.0), seed=11, node_fallback=True)
+    kept = Planner(config).replan(start, 0.0)
+    assert kept.status == "out_of_reach" and not kept.node_fallback
+    nearest = Planner(dataclasses.replace(config, fallback_nearest=True)).replan(start, 0.0)
+    assert nearest.node_fallback and nearest.status == "out_of_reach", nearest.message
+    assert nearest.predicted_miss_m < kept.predicted_miss_m - 0.2 * config.reach_tolerance_m
+    assert nearest.heading_met

@@ -102,7 +102,7 @@ def test_against_the_command_once_steady():
     assert scale == pytest.approx((lift / model_lift, drag / model_drag), rel=1e-12)
     assert scale[0] < TRUTH_SCALE[0]              # the untracked half degree costs lift
     held = estimator.scale
-    for t in np.arange(30.0, 34.99, 0.01):        # the command moves, then settles for 5 s
+    for t in np.arange(30.01, 34.99, 0.01):       # the command moves, then settles for 5 s
         moving = commanded - math.radians(min(t - 30.0, 1.0))
         assert estimator.update(t, force, 200.0, flown, 0.0, 15000.0, 5000.0, moving) == held
 
@@ -114,3 +114,46 @@ def test_a_moved_polar_scale_re_plans_early():
     assert not planner.due(1.0, polar_scale=(1.02, 0.98))
     assert planner.due(1.0, polar_scale=(1.0, 1.04))
     assert not planner.due(1.0, polar_scale=None)
+
+
+def test_against_the_alpha_flown_and_restarted_by_each_steady_command():
+    """reference "measured": the vehicle holding 19.5 deg for a 20 deg command gives the
+    truth's own scale (the model at 19.5 deg), to 1e-12; with restart, the estimate after the
+    command moves to 12 deg is that of the new segment alone, though tau is 10 s: a polar
+    whose error changes with the alpha band (here (0.9, 1.2) at 12 deg) is not carried over."""
+    estimator = PolarEstimator(MODEL, time_constant_s=10.0, min_dynamic_pressure_pa=0.0,
+                               settle_time_s=5.0, reference="measured", restart=True)
+    flown, commanded = math.radians(19.5), math.radians(20.0)
+    lift, drag = TRUTH.lift_drag_per_mass(200.0, flown, 15000.0)
+    force = specific_force_body(lift, drag, flown, 0.0)
+    for t in np.arange(0.0, 30.0, 0.01):
+        scale = estimator.update(t, force, 200.0, flown, 0.0, 15000.0, 5000.0, commanded)
+    assert scale == pytest.approx(TRUTH_SCALE, rel=1e-12)
+    low, low_scale = math.radians(12.0), (0.9, 1.2)
+    lift, drag = MODEL.with_polar_scale(low_scale).lift_drag_per_mass(150.0, low, 10000.0)
+    force = specific_force_body(lift, drag, low, 0.0)
+    for t in np.arange(30.01, 33.0, 0.01):         # the command moves to 12 deg, then holds
+        moving = commanded - (commanded - low) * min((t - 30.0) / 2.0, 1.0)
+        assert estimator.update(t, force, 150.0, low, 0.0, 10000.0, 5000.0, moving) == scale
+    for t in np.arange(33.0, 38.5, 0.01):
+        estimate = estimator.update(t, force, 150.0, low, 0.0, 10000.0, 5000.0, low)
+    assert estimate == pytest.approx(low_scale, rel=1e-12)
+    with pytest.raises(ValueError, match="reference"):
+        PolarEstimator(MODEL, reference="flown")
+
+
+def test_the_prior_is_flown_until_the_first_sample():
+    """guidance.polar_estimate.prior: the first plan (at release, no sample yet) flies the prior
+    scale, and the loop reports it; a bad prior fails the config, naming the field."""
+    from wires_guidance.guidance_loop import GuidanceLoop
+    from wires_guidance.planner import GuidanceConfig
+    from wires_msgs.scenario import load_scenario
+    scenario = load_scenario(None, ["guidance.polar_estimate.enabled=true",
+                                    "guidance.polar_estimate.prior.lift=0.9",
+                                    "guidance.polar_estimate.prior.drag=1.1"])
+    loop = GuidanceLoop(scenario)
+    assert loop.polar_scale == (0.9, 1.1)
+    plan = loop.replan(0, GlideState(0.0, 0.0, 20000.0, 80.0, 0.0, -math.pi / 2))
+    assert plan.polar_scale == (0.9, 1.1)
+    with pytest.raises(ValueError, match="polar_prior"):
+        GuidanceConfig(polar_prior=(0.9, 0.0))

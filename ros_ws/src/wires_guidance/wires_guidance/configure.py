@@ -6,6 +6,7 @@ from wires_guidance.point_mass import PointMassModel
 from wires_plant.configure import (model_aero_database, model_vehicle, true_aero_database,
                                    true_vehicle)
 from wires_plant.frames import local_north_east
+from wires_plant.vehicle_polar import VehicleTrimmedPolar
 from wires_plant.wind import WindProfile
 
 
@@ -31,12 +32,22 @@ def true_wind(scenario) -> WindProfile:
     return WindProfile.scaled_preset(w.profile, w.direction_from_deg, w.scale)
 
 
+def true_elevator_travel_rad(scenario) -> float:
+    """The real elevons' travel [rad]: actuators.elevon_travel_deg times
+    truth.actuators.travel_scale (as the plant's servos: wires_control.configure)."""
+    return math.radians(scenario.actuators.elevon_travel_deg
+                        * scenario.truth.actuators.travel_scale)
+
+
 def point_mass_model(scenario, truth=False) -> PointMassModel:
     """The point-mass glide of the guidance's prediction: the model vehicle, database and
     forecast wind (guidance_wind); truth=True: the vehicle, database and steady wind the plant
-    flies (the reach tool's question: what the physics allows)."""
+    flies, on the polar it can trim (its CG offset and elevon travel: VehicleTrimmedPolar; the
+    reach tool's question: what the physics allows)."""
     if truth:
-        vehicle, aero, wind = true_vehicle(scenario), true_aero_database(scenario), true_wind(scenario)
+        vehicle, wind = true_vehicle(scenario), true_wind(scenario)
+        aero = VehicleTrimmedPolar(vehicle, true_aero_database(scenario),
+                                   true_elevator_travel_rad(scenario))
     else:
         vehicle, aero = model_vehicle(scenario), model_aero_database(scenario)
         wind = guidance_wind(scenario)
@@ -74,10 +85,13 @@ def guidance_config(scenario) -> GuidanceConfig:
         "polar_time_constant_s": g.polar_estimate.time_constant_s,
         "polar_min_dynamic_pressure_pa": g.polar_estimate.min_dynamic_pressure_pa,
         "replan_polar_change": g.polar_estimate.replan_change,
+        "polar_reference": g.polar_estimate.reference, "polar_restart": g.polar_estimate.restart,
+        "polar_prior": (g.polar_estimate.prior.lift, g.polar_estimate.prior.drag),
         "energy_reserve_m": g.energy_reserve_m,
         "reserve_release_altitude_m": g.reserve_release_altitude_m,
         "reserve_spent_altitude_m": g.reserve_spent_altitude_m, "best_reach": g.best_reach,
         "node_fallback": g.node_fallback.enabled, "fallback_nodes": g.node_fallback.nodes,
+        "fallback_nearest": g.node_fallback.nearest,
     })
 
 

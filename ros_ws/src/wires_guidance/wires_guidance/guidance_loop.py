@@ -74,7 +74,8 @@ class GuidanceLoop:
             if self.config.polar_estimation:
                 self.polar_estimator = PolarEstimator(
                     self.planner.model, self.config.polar_time_constant_s,
-                    self.config.polar_min_dynamic_pressure_pa)
+                    self.config.polar_min_dynamic_pressure_pa,
+                    reference=self.config.polar_reference, restart=self.config.polar_restart)
         self.filter = CommandFilter(self.config.filter_time_constant_s)
         self.plan = None
         self.replans = 0
@@ -95,9 +96,12 @@ class GuidanceLoop:
 
     @property
     def polar_scale(self):
-        """The estimated (lift, drag) scale of the polar (None without the estimator or before
-        its first sample)."""
-        return None if self.polar_estimator is None else self.polar_estimator.scale
+        """The (lift, drag) scale of the polar the plans fly: the estimate, before its first
+        sample guidance.polar_estimate.prior (None without the estimator)."""
+        if self.polar_estimator is None:
+            return None
+        scale = self.polar_estimator.scale
+        return self.config.polar_prior if scale is None else scale
 
     def replan_due(self, stamp_ns: int) -> bool:
         return self.planner is not None and self.planner.due(stamp_ns * 1e-9, self.wind_bias_ned,

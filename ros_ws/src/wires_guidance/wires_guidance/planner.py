@@ -28,7 +28,11 @@ Robust options (issue 15; all off by default, so the thesis's GA stays as it was
 - node fallback (node_fallback): a GA plan out of reach or off the heading is re-planned as a
   piecewise-linear bank program (node_program.py) by the reach search's Levenberg-Marquardt
   (reach.heading_program), from the node program flown now when there is one, else from the
-  one-turn and Sobol sweep; flown when it reaches the target on its heading. The Fourier
+  one-turn and Sobol sweep; flown when it reaches the target on its heading (fallback_nearest:
+  or, out of reach, when it lands nearer than the GA's plan by NEAREST_GAIN x
+  reach_tolerance_m on its heading: the nearest approach on the heading, from which a
+  better-than-predicted glide can still reach, where the GA's plan spends energy elsewhere).
+  The Fourier
   series (C-2-b) cannot bank at the limit and roll out, the max-range shape when the vehicle
   is released heading away from the target with little energy to spare; the next re-plan
   tries the GA first again (not warm-started from a node program);
@@ -46,6 +50,7 @@ from wires_guidance.genetic import (BankSeries, FitnessWeights, GeneticSettings,
                                     fitness_terms, fitness_value, wrap_angle)
 from wires_guidance.kernels import kernel_threads
 from wires_guidance.node_program import NodeProgram
+from wires_guidance.polar_estimate import REFERENCES as POLAR_REFERENCES
 from wires_guidance.point_mass import (CHI, EAST, H, NORTH, AlphaSchedule, GlideState,
                                        PointMassModel)
 from wires_guidance.reach import ReachProblem, heading_program
@@ -113,12 +118,16 @@ class GuidanceConfig:
     polar_time_constant_s: float = 10.0  # its filter's time constant
     polar_min_dynamic_pressure_pa: float = 1000.0   # samples below it are skipped
     replan_polar_change: float = 0.03    # re-plan at once when a scale moved this much (0: never)
+    polar_reference: str = "commanded"   # the alpha its model is taken at (polar_estimate.REFERENCES)
+    polar_restart: bool = False          # each steady command restarts its filter
+    polar_prior: tuple = (1.0, 1.0)      # (lift, drag) scale flown before its first sample
     energy_reserve_m: float = 0.0        # arrival height over the target (0: none)
     reserve_release_altitude_m: float = 10000.0  # below it the reserve shrinks ...
     reserve_spent_altitude_m: float = 3000.0     # ... to 0 at this altitude
     best_reach: bool = False             # re-plan an out-of-reach plan without the heading term
     node_fallback: bool = False          # a GA plan off target is re-planned as a node program
     fallback_nodes: int = 8              #   of this many nodes (reach.heading_program)
+    fallback_nearest: bool = False       #   flown out of reach too when it lands nearer
 
     def __post_init__(self):
         big = 1.0e7
@@ -162,9 +171,15 @@ class GuidanceConfig:
             raise ValueError("the energy reserve needs terminal_altitude_m <= "
                              "reserve_spent_altitude_m < reserve_release_altitude_m")
         for name in ("wind_shear", "azimuth_in_degrees", "wind_estimation", "polar_estimation",
-                     "best_reach", "node_fallback"):
+                     "polar_restart", "best_reach", "node_fallback", "fallback_nearest"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false")
+        prior = tuple(float(v) for v in self.polar_prior)
+        if len(prior) != 2 or not all(0.5 <= v <= 2.0 for v in prior):
+            raise ValueError(f"polar_prior must be (lift, drag) within [0.5, 2], got {self.polar_prior}")
+        object.__setattr__(self, "polar_prior", prior)
+        if self.polar_reference not in POLAR_REFERENCES:
+            raise ValueError(f"polar_reference must be one of {POLAR_REFERENCES}")
 
     _DEGREE_FIELDS = {"target_heading_deg": "target_heading_rad", "bank_limit_deg": "bank_limit_rad",
                       "alpha_high_deg": "alpha_high_rad", "alpha_low_deg": "alpha_low_rad",
@@ -272,6 +287,8 @@ class Plan:
 
 RESERVE_TOLERANCE = 0.2   # a plan keeps its reserve only within this share of reach_tolerance_m
 RESERVE_SHARES = (1.0, 0.5, 0.0)   # the reserve tried in turn: the whole, half, none
+NEAREST_GAIN = 0.2   # an out-of-reach node program is flown when nearer by this share of
+                     # reach_tolerance_m (fallback_nearest)
 FALLBACK_STARTS = 2        # node fallback: sweep programs refined (reach.heading_program)
 FALLBACK_ITERATIONS = 15   # and Levenberg-Marquardt iterations per heading weight
 FALLBACK_HEADING_MARGIN = 0.4   # its heading residual from 0.4 x the tolerance (2 deg): the
@@ -381,7 +398,9 @@ class Planner:
                 break
         if c.node_fallback and not (plan.reachable and plan.heading_met):
             fallback = self._node_plan(state, t, model)
-            if fallback.reachable and fallback.heading_met:
+            nearer = c.fallback_nearest and (fallback.predicted_miss_m < plan.predicted_miss_m
+                                             - NEAREST_GAIN * c.reach_tolerance_m)
+            if fallback.heading_met and (fallback.reachable or nearer):
                 plan = fallback
         if c.best_reach and not plan.reachable:
             weights = dataclasses.replace(c.weights, azimuth=0.0)

@@ -1,8 +1,9 @@
 """`./scripts/analyze reach`: best achievable miss and footprint from a state (wires_guidance.reach).
 
 The state is a scenario's start, or a recorded flight's at time --at (from its odometry and air
-data). The glide is the guidance's point-mass model flying the truth (the plant's vehicle,
-database and steady wind; --wind model: the guidance's forecast instead) plus a constant wind:
+data). The glide is the guidance's point-mass model flying the truth (the plant's vehicle on
+the polar it can trim, its CG and elevon travel included, database and steady wind; --wind
+model: the guidance's forecast instead) plus a constant wind:
 --bias, or else the scenario's gusts that have started by the state's time, at their full
 amplitude (the 1-cosine gust rises over length_m and stays: wires_plant.gusts).
 """

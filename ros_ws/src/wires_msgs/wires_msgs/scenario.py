@@ -298,6 +298,9 @@ SCHEMA = {
             "time_constant_s": _positive("s", 1000.0),
             "min_dynamic_pressure_pa": Number("Pa", 0.0, 1e6),
             "replan_change": Number("-", 0.0, 1.0),
+            "reference": Choice(("commanded", "measured")),
+            "restart": Flag(),
+            "prior": {"lift": Number("-", 0.5, 2.0), "drag": Number("-", 0.5, 2.0)},
         },
         "energy_reserve_m": Number("m", 0.0, 10_000.0),
         "reserve_release_altitude_m": Number("m", -1000.0, 86_000.0),
@@ -306,6 +309,7 @@ SCHEMA = {
         "node_fallback": {
             "enabled": Flag(),
             "nodes": Number("-", 2, 60, integer=True),
+            "nearest": Flag(),
         },
     },
     "truth": {
