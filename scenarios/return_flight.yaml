@@ -116,6 +116,10 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
     latitude_deg: 35.3473100   # [deg] (the thesis gives no target: this one is well inside the
     longitude_deg: -117.6111767  # [deg] glide's reach of ~26 km east after turning round)
     heading_deg: 90.0          # [deg] final heading (azimuth of the air-relative velocity)
+    heading_reference: air     # air: heading_deg is the air-relative velocity's (the thesis's
+                               #   C-3-d); ground: the ground course's, which summary.json's
+                               #   final_heading_error_deg measures (the plans aim off the
+                               #   crab angle of the forecast wind at the ground)
   population: 50               # [-] individuals (table C-1), 2..10000
   generations: 200             # [-] generations per plan (table C-1)
   warm_start_generations: 0    # [-] generations of a warm-started re-plan (0 = generations)

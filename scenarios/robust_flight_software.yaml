@@ -17,6 +17,8 @@ control:
                                #   slows alpha above 12 km for the whole flight and costs miss
                                #   (default flight 114 -> 271 m; docs/DESIGN.md Start-up): off
 guidance:
+  target: {heading_reference: ground}   # aim at the ground course at landing, which the
+                               #   campaign's criterion measures (a 5 m/s crosswind crabs 3.4 deg)
   wind_estimate: {enabled: true}    # learns the wind: odometry ground velocity - air data
   polar_estimate:              # learns the lift and drag per mass: accelerometers
     enabled: true

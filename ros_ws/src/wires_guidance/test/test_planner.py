@@ -211,3 +211,27 @@ def test_node_fallback_nearest_flies_the_nearer_program_out_of_reach():
     assert nearest.node_fallback and nearest.status == "out_of_reach", nearest.message
     assert nearest.predicted_miss_m < kept.predicted_miss_m - 0.2 * config.reach_tolerance_m
     assert nearest.heading_met
+
+
+def test_ground_heading_reference_aims_off_the_crab_angle():
+    """heading_reference ground: with a 5 m/s wind from the south at the ground and an
+    eastbound target, the plans aim the air-relative heading south of east by asin(5 / V_h),
+    V_h the low alpha's glide speed (L = m g), so that the ground course is east; calm air or a
+    wind along the course leave the target as it is."""
+    from wires_guidance.point_mass import PointMassModel
+    config = GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0,
+                            target_heading_rad=math.radians(90.0), heading_reference="ground")
+    south = PointMassModel(wind_ned=lambda h: (5.0, 0.0, 0.0), wind_smoothing_m=0.0)
+    planner = Planner(config, model=south)
+    target = planner.landing_target(south)
+    lift = south.lift_drag_per_mass
+    speed = 90.0
+    for _ in range(3):
+        speed *= math.sqrt(south.gravity / lift(speed, planner.schedule.low_alpha_rad, 0.0)[0])
+    assert target.heading_rad == pytest.approx(math.radians(90.0) + math.asin(5.0 / speed))
+    east, north = math.sin(target.heading_rad) * speed, math.cos(target.heading_rad) * speed + 5.0
+    assert math.atan2(east, north) == pytest.approx(math.radians(90.0), abs=1e-12)
+    along = PointMassModel(wind_ned=lambda h: (0.0, 5.0, 0.0))
+    assert planner.landing_target(along).heading_rad == pytest.approx(math.radians(90.0))
+    air = Planner(dataclasses.replace(config, heading_reference="air"), model=south)
+    assert air.landing_target(south) == air.config.target

@@ -92,6 +92,7 @@ def guidance_config(scenario) -> GuidanceConfig:
         "reserve_spent_altitude_m": g.reserve_spent_altitude_m, "best_reach": g.best_reach,
         "node_fallback": g.node_fallback.enabled, "fallback_nodes": g.node_fallback.nodes,
         "fallback_nearest": g.node_fallback.nearest,
+        "heading_reference": g.target.heading_reference,
     })
 
 

@@ -55,6 +55,8 @@ from wires_guidance.point_mass import (CHI, EAST, H, NORTH, AlphaSchedule, Glide
                                        PointMassModel)
 from wires_guidance.reach import ReachProblem, heading_program
 
+HEADING_REFERENCES = ("air", "ground")   # GuidanceConfig.heading_reference
+
 
 
 def _check(name, value, low, high, low_open=False, high_open=False):
@@ -128,6 +130,8 @@ class GuidanceConfig:
     node_fallback: bool = False          # a GA plan off target is re-planned as a node program
     fallback_nodes: int = 8              #   of this many nodes (reach.heading_program)
     fallback_nearest: bool = False       #   flown out of reach too when it lands nearer
+    heading_reference: str = "air"       # the landing heading aimed at: air-relative chi (C-1) or
+                                         #   the ground course (Planner.landing_target)
 
     def __post_init__(self):
         big = 1.0e7
@@ -178,6 +182,8 @@ class GuidanceConfig:
         if len(prior) != 2 or not all(0.5 <= v <= 2.0 for v in prior):
             raise ValueError(f"polar_prior must be (lift, drag) within [0.5, 2], got {self.polar_prior}")
         object.__setattr__(self, "polar_prior", prior)
+        if self.heading_reference not in HEADING_REFERENCES:
+            raise ValueError(f"heading_reference must be one of {HEADING_REFERENCES}")
         if self.polar_reference not in POLAR_REFERENCES:
             raise ValueError(f"polar_reference must be one of {POLAR_REFERENCES}")
 
@@ -287,12 +293,38 @@ class Plan:
 
 RESERVE_TOLERANCE = 0.2   # a plan keeps its reserve only within this share of reach_tolerance_m
 RESERVE_SHARES = (1.0, 0.5, 0.0)   # the reserve tried in turn: the whole, half, none
+LANDING_SPEED_GUESS_MPS = 90.0   # landing_target's first guess of the glide speed
 NEAREST_GAIN = 0.2   # an out-of-reach node program is flown when nearer by this share of
                      # reach_tolerance_m (fallback_nearest)
 FALLBACK_STARTS = 2        # node fallback: sweep programs refined (reach.heading_program)
 FALLBACK_ITERATIONS = 15   # and Levenberg-Marquardt iterations per heading weight
 FALLBACK_HEADING_MARGIN = 0.4   # its heading residual from 0.4 x the tolerance (2 deg): the
                                 # flight adds its tracking to the planned landing heading
+
+
+def landing_target(config, model):
+    """The target the prediction aims at: config.target, or with heading_reference "ground"
+    the air-relative heading chi* whose ground course at landing is the target's: the wind
+    W at the terminal altitude (profile plus bias) blows the course off chi by the crab
+    angle, V_h sin(chi* - c) + W_cross = 0, W_cross = -W_n sin c + W_e cos c, with V_h the
+    glide speed of the low alpha there (L = m g); chi = c in calm air. The summary's
+    heading error is the ground course's (wires_bringup.summary): a 5 m/s crosswind at
+    85 m/s is 3.4 deg of it."""
+    c = config
+    target = c.target
+    if c.heading_reference == "air":
+        return target
+    terminal = c.terminal_altitude_m
+    wind = model.steady_wind_ned(terminal)
+    if model.wind_bias_ned is not None:
+        wind = wind + model.wind_bias_ned
+    cross = -wind[0] * math.sin(target.heading_rad) + wind[1] * math.cos(target.heading_rad)
+    speed = LANDING_SPEED_GUESS_MPS
+    for _ in range(3):          # L/m = g at the low alpha (Mach from the speed: iterated)
+        lift = model.lift_drag_per_mass(speed, c.alpha_schedule.low_alpha_rad, terminal)[0]
+        speed *= math.sqrt(model.gravity / lift)
+    crab = math.asin(max(-1.0, min(1.0, cross / speed)))
+    return dataclasses.replace(target, heading_rad=target.heading_rad - crab)
 
 
 class Planner:
@@ -310,12 +342,17 @@ class Planner:
         self.rng = np.random.default_rng(self.config.seed)
         self.reach_rng = np.random.default_rng([self.config.seed, 1])   # best-reach GA's stream
         self.plan = None
+        self.target = self.config.target   # the target of the plan being made (landing_target)
         self.periodic_due_s = None         # next periodic re-plan (early re-plans leave it)
         self.settled_due_s = None          # re-plan once the wind estimate has settled
         # compile the kernels (or load them from the on-disk cache) now, not in the first re-plan;
         # on the re-plans' thread count, so that no idle pool thread is left spinning
         with kernel_threads(self.config.kernel_threads):
             self.warm_up_s = self.model.warm_up(self.schedule)
+
+    def landing_target(self, model):
+        """The target this planner's prediction on `model` aims at (landing_target)."""
+        return landing_target(self.config, model)
 
     def due(self, t, wind_bias_ned=None, polar_scale=None):
         """True when no plan exists, replan_period_s has passed since the last periodic plan, or
@@ -387,6 +424,7 @@ class Planner:
         if state.altitude_m <= c.terminal_altitude_m:
             return self._keep_plan("altitude at or below the terminal altitude: plan kept")
         model = self.model.with_wind_bias(wind_bias_ned).with_polar_scale(polar_scale)
+        self.target = self.landing_target(model)
         seeds = self._seeds(t)
         reserve = self.reserve_at(state.altitude_m)
         if reserve >= state.altitude_m - c.terminal_altitude_m:
@@ -423,7 +461,7 @@ class Planner:
         """One GA run (appendix C) and its Plan: predictions end `reserve` above the terminal
         altitude, fitness (C-3) with `weights`, random draws from `rng`."""
         c = self.config
-        target = c.target
+        target = self.target
         terminal = c.terminal_altitude_m + reserve
 
         predict = model.series_predictor(state, self.series, self.schedule, c.prediction_step_s,
@@ -459,7 +497,7 @@ class Planner:
                 return flown.bank_series.bank(flown.genes[None, :],
                                               np.asarray(times) + (t - flown.start_time_s))[:, 0]
         problem = ReachProblem(
-            model, self.schedule, state, c.target, c.bank_limit_rad, c.heading_tolerance_rad,
+            model, self.schedule, state, self.target, c.bank_limit_rad, c.heading_tolerance_rad,
             reach_tolerance_m=c.reach_tolerance_m,
             wind_bias_ned=tuple(model.wind_bias_ned if model.wind_bias_ned is not None else (0.0,) * 3),
             terminal_altitude_m=c.terminal_altitude_m, step_s=c.prediction_step_s,
@@ -479,7 +517,7 @@ class Planner:
         """The Plan of the program `genes` of `series` whose recorded prediction is `path`;
         fitness (C-3) computed when not given."""
         c = self.config
-        target = c.target
+        target = self.target
         terminal = c.terminal_altitude_m + reserve
         azimuth = (c.azimuth_in_degrees, c.heading_band_rad, c.heading_band_weight)
         terms = fitness_terms(path, state, target, terminal, *azimuth)

@@ -5,7 +5,9 @@ data). The glide is the guidance's point-mass model flying the truth (the plant'
 the polar it can trim, its CG and elevon travel included, database and steady wind; --wind
 model: the guidance's forecast instead) plus a constant wind:
 --bias, or else the scenario's gusts that have started by the state's time, at their full
-amplitude (the 1-cosine gust rises over length_m and stays: wires_plant.gusts).
+amplitude (the 1-cosine gust rises over length_m and stays: wires_plant.gusts). The heading
+aimed at is the guidance's (planner.landing_target: the ground course's with
+guidance.target.heading_reference ground).
 """
 import math
 from pathlib import Path
@@ -13,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from wires_guidance.configure import guidance_config, point_mass_model
+from wires_guidance.planner import landing_target
 from wires_guidance.point_mass import GlideState
 from wires_guidance.reach import ReachProblem, reach
 from wires_guidance.wind_estimate import measured_wind_ned
@@ -93,9 +96,11 @@ def run(args):
     else:
         bias = gust_bias(scenario, time_s)
     config = guidance_config(scenario)
+    model = point_mass_model(scenario, truth=args.wind == "truth")
     problem = ReachProblem(
-        point_mass_model(scenario, truth=args.wind == "truth"), config.alpha_schedule, state,
-        config.target, config.bank_limit_rad, config.heading_tolerance_rad,
+        model, config.alpha_schedule, state,
+        landing_target(config, model.with_wind_bias(bias)), config.bank_limit_rad,
+        config.heading_tolerance_rad,
         reach_tolerance_m=config.reach_tolerance_m, wind_bias_ned=tuple(bias),
         terminal_altitude_m=config.terminal_altitude_m,
         step_s=args.step_s or config.prediction_step_s, bank_lag_s=config.bank_lag_s,

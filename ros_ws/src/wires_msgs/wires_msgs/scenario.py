@@ -244,6 +244,7 @@ SCHEMA = {
             "latitude_deg": _deg(-90.0, 90.0),
             "longitude_deg": _deg(-180.0, 180.0),
             "heading_deg": _deg(-360.0, 360.0),
+            "heading_reference": Choice(("air", "ground")),
         },
         "population": Number("-", 2, 10_000, integer=True),
         "generations": Number("-", 0, 100_000, integer=True),
