@@ -77,9 +77,9 @@ def test_updraft_is_learned_and_the_plans_burn_its_energy():
 
 def test_out_of_reach_is_flagged_within_20_s_and_the_nearest_plan_flown():
     """The plans after the flag are out of reach and land within 3 km (predicted): neither the
-    node fallback nor the heading-free best-reach plan reaches, and the latter is flown only
-    where it lands nearer by more than the reach tolerance (planner.py), otherwise the
-    heading-weighted plan, as here."""
+    node fallback nor the heading-free best-reach plan reaches; the nearest one found is flown
+    (the node program when nearer on the heading: node_fallback.nearest; the heading-free plan
+    only where it lands nearer by more than the reach tolerance: planner.py)."""
     scenario, summary, recording = _fly("downdraft_out_of_reach", 81.0)
     onset = scenario.environment.gusts[0].start_s
     diagnostics = recording.diagnostics["guidance"]

@@ -218,12 +218,13 @@ def test_ground_heading_reference_aims_off_the_crab_angle():
     eastbound target, the plans aim the air-relative heading south of east by asin(5 / V_h),
     V_h the low alpha's glide speed (L = m g), so that the ground course is east; calm air or a
     wind along the course leave the target as it is."""
+    from wires_guidance.planner import landing_target
     from wires_guidance.point_mass import PointMassModel
     config = GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0,
                             target_heading_rad=math.radians(90.0), heading_reference="ground")
     south = PointMassModel(wind_ned=lambda h: (5.0, 0.0, 0.0), wind_smoothing_m=0.0)
     planner = Planner(config, model=south)
-    target = planner.landing_target(south)
+    target = landing_target(planner.config, south)
     lift = south.lift_drag_per_mass
     speed = 90.0
     for _ in range(3):
@@ -232,6 +233,6 @@ def test_ground_heading_reference_aims_off_the_crab_angle():
     east, north = math.sin(target.heading_rad) * speed, math.cos(target.heading_rad) * speed + 5.0
     assert math.atan2(east, north) == pytest.approx(math.radians(90.0), abs=1e-12)
     along = PointMassModel(wind_ned=lambda h: (0.0, 5.0, 0.0))
-    assert planner.landing_target(along).heading_rad == pytest.approx(math.radians(90.0))
+    assert landing_target(planner.config, along).heading_rad == pytest.approx(math.radians(90.0))
     air = Planner(dataclasses.replace(config, heading_reference="air"), model=south)
-    assert air.landing_target(south) == air.config.target
+    assert landing_target(air.config, south) == air.config.target

@@ -32,9 +32,8 @@ Robust options (issue 15; all off by default, so the thesis's GA stays as it was
   or, out of reach, when it lands nearer than the GA's plan by NEAREST_GAIN x
   reach_tolerance_m on its heading: the nearest approach on the heading, from which a
   better-than-predicted glide can still reach, where the GA's plan spends energy elsewhere).
-  The Fourier
-  series (C-2-b) cannot bank at the limit and roll out, the max-range shape when the vehicle
-  is released heading away from the target with little energy to spare; the next re-plan
+  The Fourier series (C-2-b) cannot bank at the limit and roll out, the max-range shape when
+  the vehicle is released heading away from the target with little energy to spare; the next re-plan
   tries the GA first again (not warm-started from a node program);
 - heading band (heading_band_rad > 0): P_azi counts the heading error inside the band
   heading_band_weight times (genetic.fitness_terms), so the GA trades heading inside it for
@@ -56,7 +55,6 @@ from wires_guidance.point_mass import (CHI, EAST, H, NORTH, AlphaSchedule, Glide
 from wires_guidance.reach import ReachProblem, heading_program
 
 HEADING_REFERENCES = ("air", "ground")   # GuidanceConfig.heading_reference
-
 
 
 def _check(name, value, low, high, low_open=False, high_open=False):
@@ -131,7 +129,7 @@ class GuidanceConfig:
     fallback_nodes: int = 8              #   of this many nodes (reach.heading_program)
     fallback_nearest: bool = False       #   flown out of reach too when it lands nearer
     heading_reference: str = "air"       # the landing heading aimed at: air-relative chi (C-1) or
-                                         #   the ground course (Planner.landing_target)
+                                         #   the ground course (landing_target)
 
     def __post_init__(self):
         big = 1.0e7
@@ -350,10 +348,6 @@ class Planner:
         with kernel_threads(self.config.kernel_threads):
             self.warm_up_s = self.model.warm_up(self.schedule)
 
-    def landing_target(self, model):
-        """The target this planner's prediction on `model` aims at (landing_target)."""
-        return landing_target(self.config, model)
-
     def due(self, t, wind_bias_ned=None, polar_scale=None):
         """True when no plan exists, replan_period_s has passed since the last periodic plan, or
         the wind bias has moved (bias_moved): an early re-plan, which leaves the periodic
@@ -424,7 +418,7 @@ class Planner:
         if state.altitude_m <= c.terminal_altitude_m:
             return self._keep_plan("altitude at or below the terminal altitude: plan kept")
         model = self.model.with_wind_bias(wind_bias_ned).with_polar_scale(polar_scale)
-        self.target = self.landing_target(model)
+        self.target = landing_target(c, model)
         seeds = self._seeds(t)
         reserve = self.reserve_at(state.altitude_m)
         if reserve >= state.altitude_m - c.terminal_altitude_m:
