@@ -94,6 +94,10 @@ control:
                                #   pressure: the release), the axis's frequency is lowered until
                                #   it does not; the feedback's with feedback_omega_hz. null = the
                                #   thesis law (docs/DESIGN.md "Start-up"), 0..90
+  roll_reserve_deg: 0.0        # [deg] hdi/indi: differential elevon kept from the pitch command
+                               #   when both ask beyond command_limit_deg (an elevon held at its
+                               #   stop for pitch still rolls). 0 = pitch priority (5.4-1),
+                               #   0..command_limit_deg
 
 actuators:
   model: second_order          # second_order (A-83) | first_order (TM-600 2.4)
@@ -150,6 +154,8 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
   warm_start_spread: 0.05      # [-] gene noise of the seeded copies, fraction of the gene range
   bank_lag_s: 0.4              # [s] bank transient in the prediction (= command filter)
   filter_time_constant_s: 0.4  # [s] first-order command filter (section 5.4); 0 = none
+  bank_rate_limit_dps: null    # [deg/s] (0, 1000]: the filtered bank command changes no faster
+                               #   (a re-plan's new bank is rolled into); null = the thesis's filter
   reach_tolerance_m: 500.0     # [m] predicted miss above which the target is flagged out of reach
   heading_tolerance_deg: 5.0   # [deg] predicted heading error above which it is flagged
   heading_band:                # the heading term P_azi of (C-3-d) with a band (issue 15)
@@ -186,6 +192,10 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
                                #   after the switch) restarts the filter
     prior: {lift: 1.0, drag: 1.0}  # [-] 0.5..2: the scale flown before the first sample (about
                                #   15 s; < 1 lift, > 1 drag: a glide planned short, safe side)
+    warm_up_s: 0.0             # [s] 0..1000: a (re)started estimate is given once its samples
+                               #   span this long (before: the previous scale, or the prior)
+  replan_min_interval_s: 0.0   # [s] 0..10000: early re-plans (wind bias or polar moved) come no
+                               #   sooner than this after the last plan; 0 = at the next step
   energy_reserve_m: 0.0        # [m] 0..10000: the plan arrives this high over the target (an
                                #   energy reserve against an unforeseen sink), burned off late;
                                #   0 = the thesis's plan to the terminal altitude

@@ -16,7 +16,16 @@ control:
                                #   bang (6 deg: 84 % -> 2-5 % of the first 15 s at the limit)
                                #   slows alpha above 12 km for the whole flight and costs miss
                                #   (default flight 114 -> 271 m; docs/DESIGN.md Start-up): off
+  roll_reserve_deg: 2.5        # [deg] an elevon held at its stop for pitch still rolls: a truth
+                               #   that can hardly trim 20 deg otherwise loses roll, and the
+                               #   sideslip limit-cycles with the rudder at its stops (campaign
+                               #   run 81, 20-50 s: beta RMS 7.9 -> 0.04 deg); 5 deg kept
+                               #   rate_limit_60's release limit cycle 10 s longer
 guidance:
+  bank_rate_limit_dps: 10.0    # [deg/s] a re-plan's new bank is rolled into at 10 deg/s, not
+                               #   stepped to: a 30 deg step in moderate turbulence saturates the
+                               #   rudder and the sideslip limit-cycles (campaign run 63: load
+                               #   factor 4.5 at 1.4 km; 20 deg/s: 1.9, 10 deg/s: 1.8 and 98 m)
   target: {heading_reference: ground}   # aim at the ground course at landing, which the
                                #   campaign's criterion measures (a 5 m/s crosswind crabs 3.4 deg)
   wind_estimate: {enabled: true}    # learns the wind: odometry ground velocity - air data
@@ -29,9 +38,13 @@ guidance:
     restart: true              # each alpha band learned afresh (not carried over by tau)
     min_dynamic_pressure_pa: 1500.0  # [Pa] the pull-up's pitch transient is over (about 16 s;
                                #   at 1-1.5 kPa single samples read the lift 10-20 % off)
+    warm_up_s: 1.0             # [s] a band's first second reads the transient of its switch
     prior: {lift: 0.9, drag: 1.1}   # the release's plan flies a glide ratio 18 % short (1.4 sigma
                                #   of the campaign's CL, CD spreads): the first 16 s are flown
                                #   towards the target, not on a loop the vehicle may not afford
+  replan_min_interval_s: 2.0   # [s] early re-plans at most every 2 s (a GA re-plan takes
+                               #   0.2-0.4 s; run 81 re-planned 22 times in 0.7 s, each plan
+                               #   with another bank)
   energy_reserve_m: 500.0      # [m] arrives this high over the target, burned off below 10 km
                                #   (absorbs an unforeseen sustained sink: downdraft.yaml)
   best_reach: true             # out of reach: re-planned without the heading term

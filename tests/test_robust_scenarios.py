@@ -24,6 +24,7 @@ from wires_plant.configure import model_aero_database, model_vehicle
 ROBUST = SCENARIO_DIR / "robust"
 # the thesis's attitude law and start in place of scenarios/robust_flight_software.yaml's
 THESIS_LAW = ["control.law=hdi", "control.feedback_omega_hz=null", "control.authority_error_deg=null",
+              "control.roll_reserve_deg=0",
               "actuators.initial_deflection=zero"]
 SETTLED_S = (30.0, 60.0)      # after the release transient (dynamic pressure below 1 kPa)
 
@@ -77,7 +78,7 @@ def test_aero_error_indi_measures_the_elevator_power_loss():
     window = (25.0, 40.0)
     mask = (state.t >= window[0]) & (state.t <= window[1])
     elevator = math.degrees(float(np.mean(0.5 * (state["elevon_left"] + state["elevon_right"])[mask])))
-    assert elevator == pytest.approx(-20.0, abs=0.01)
+    assert elevator == pytest.approx(-20.0, abs=0.05)   # the roll reserve lends roll a little
     assert indi_correction(recording, "delta_e", window) == pytest.approx(0.15 * elevator, abs=0.01)
 
 
@@ -100,3 +101,40 @@ def test_cg_aft_indi_measures_the_cg_moment():
     expected = math.degrees(float(np.mean(-(dx / vehicle.mean_chord_m) * c_n / cm_de)))
     assert expected == pytest.approx(3.1, abs=0.2)
     assert indi_correction(recording, "delta_e", window) == pytest.approx(expected, rel=0.01)
+
+
+# campaign_dispersed.yaml's run 81 (docs/campaign_dispersed): a truth whose elevons can hardly
+# trim alpha 20 deg (Cm_de x 0.80, CG 1.6 cm high), with its release state
+RUN_81 = ["truth.aero.CL.scale=1.165", "truth.aero.CD.scale=0.9376", "truth.aero.Cm.scale=0.9308",
+          "truth.aero.Cm_de.scale=0.8049", "truth.aero.Cm_q.scale=0.9437",
+          "truth.aero.Cy_beta.scale=0.9599", "truth.aero.Cl_beta.scale=0.836",
+          "truth.aero.Cl_p.scale=1.16", "truth.aero.Cl_da.scale=0.982",
+          "truth.aero.Cn_beta.scale=1.049", "truth.aero.Cn_r.scale=1.079",
+          "truth.aero.Cn_dr.scale=0.9001", "truth.mass_scale=0.9216",
+          "truth.inertia_scale.xx=1.037", "truth.inertia_scale.yy=0.9563",
+          "truth.inertia_scale.zz=1.006", "truth.ixz_offset_kgm2=169.3",
+          "truth.cg_offset_m.dx=-0.002531", "truth.cg_offset_m.dz=-0.01559",
+          "truth.actuators.omega_scale=1.082", "truth.actuators.zeta_scale=1.174",
+          "plant.initial.altitude_m=19923", "plant.initial.airspeed_mps=79.05",
+          "plant.initial.alpha_deg=5.675", "plant.initial.beta_deg=-0.5637",
+          "plant.initial.roll_deg=-1.193", "plant.initial.yaw_deg=-91.35"]
+
+
+def test_roll_reserve_keeps_the_sideslip_loop_closed_at_the_elevons_stop():
+    """Run 81's truth holds both elevons at the -20 deg stop for pitch in the alpha-20 deg phase.
+    With the thesis's pitch priority (roll_reserve_deg 0) no differential is left: from 20 to
+    50 s the sideslip limit-cycles (RMS above 5 deg) with the rudder at its stops most of the
+    time; with the robust flight software's reserve (2.5 deg) beta stays within 0.5 deg RMS and
+    the rudder off its stops."""
+    def lateral(*overrides):
+        recording = run_bare(load_scenario(
+            SCENARIO_DIR / "robust_flight_software.yaml",
+            ["simulation.duration_s=50", *overrides, *RUN_81])).recording
+        air, commands = recording.series["air_data"], recording.series["surface_command"]
+        beta = np.degrees(air["beta"][air.t >= 20.0])
+        rudder = np.abs(commands["rudder"][commands.t >= 20.0])
+        return float(np.sqrt(np.mean(beta ** 2))), float(np.mean(rudder >= math.radians(20.0) * (1 - 1e-9)))
+    beta_rms, rudder_stopped = lateral("control.roll_reserve_deg=0")
+    assert beta_rms > 5.0 and rudder_stopped > 0.5, (beta_rms, rudder_stopped)
+    beta_rms, rudder_stopped = lateral()
+    assert beta_rms < 0.5 and rudder_stopped < 0.01, (beta_rms, rudder_stopped)

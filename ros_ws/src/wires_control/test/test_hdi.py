@@ -293,6 +293,27 @@ def test_limits_pitch_priority_and_flags():
     assert np.allclose(surfaces, [limit, limit, 0.0]) and list(saturated) == [True, True, False]
 
 
+def test_roll_reserve_keeps_roll_from_a_saturated_pitch():
+    """roll_reserve: pitch at the stop (-25 deg asked) and 8 deg of roll asked; with a 5 deg
+    reserve the roll keeps 5 deg and the pitch gets the remaining 15 deg, no elevon beyond
+    the limit; a roll smaller than the reserve costs the pitch only itself; without pitch
+    saturation nothing changes; reserve 0 is pitch priority to the last bit."""
+    limit, reserve = 20 * DEG, 5 * DEG
+    surfaces, raw, _ = limit_surfaces([8 * DEG, -25 * DEG, 0.0], limit, reserve)
+    delta_a, delta_e, _ = unmix(surfaces)
+    assert (delta_a, delta_e) == pytest.approx((5 * DEG, -15 * DEG), abs=1e-15)
+    assert np.all(np.abs(surfaces) <= limit)
+    delta_a, delta_e, _ = unmix(limit_surfaces([2 * DEG, -25 * DEG, 0.0], limit, reserve)[0])
+    assert (delta_a, delta_e) == pytest.approx((2 * DEG, -18 * DEG), abs=1e-15)
+    for command in ([3 * DEG, 10 * DEG, 4 * DEG], [8 * DEG, -25 * DEG, -30 * DEG]):
+        free = limit_surfaces(command, limit, 0.0)
+        assert np.array_equal(free[0], limit_surfaces(command, limit)[0])
+    assert np.array_equal(limit_surfaces([3 * DEG, 10 * DEG, 4 * DEG], limit, reserve)[0],
+                          limit_surfaces([3 * DEG, 10 * DEG, 4 * DEG], limit)[0])
+    with pytest.raises(ValueError, match="roll_reserve_deg"):
+        AttitudeControllerConfig.from_mapping({"roll_reserve_deg": 20.0})
+
+
 def test_controller_limits_and_reports_saturation(vehicle, db):
     controller = AttitudeController(None, vehicle, db)
     x = STATES[0]

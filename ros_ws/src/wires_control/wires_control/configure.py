@@ -31,6 +31,7 @@ def attitude_controller_config(scenario) -> AttitudeControllerConfig:
         "max_condition_number": c.singularity_condition_max,
         "inversion_neglect": list(c.neglect),
         "authority_error_deg": c.authority_error_deg,
+        "roll_reserve_deg": c.roll_reserve_deg,
         "pseudo_input": {"law": c.pseudo_input, "omega_hz": omega, "zeta": zeta,
                          "integrator_limit_deg_s": c.pid_integrator_limit_deg_s,
                          "feedback_omega_hz": c.feedback_omega_hz,

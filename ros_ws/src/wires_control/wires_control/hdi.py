@@ -184,17 +184,22 @@ def solve_guarded(matrix, rhs, max_condition_number):
     return out, float(condition), bool(fallback)
 
 
-def limit_surfaces(delta_ade, limit):
+def limit_surfaces(delta_ade, limit, roll_reserve=0.0):
     """Physical surface commands [eL, eR, rudder] within +-limit, pitch priority.
 
     Policy: the symmetric elevon (delta_e) is clipped first; the differential part (delta_a) gets
     what remains, |delta_a| <= limit - |delta_e|, so no elevon exceeds the limit (5.4-1) and the
-    pitch command survives; the rudder is clipped on its own. Returns (limited [3], raw [3],
+    pitch command survives; the rudder is clipped on its own. roll_reserve [rad] > 0 keeps up to
+    that much differential from the pitch command: delta_e is clipped at limit - min(|delta_a|,
+    roll_reserve) first, so an elevon held at its stop for pitch (a high alpha the elevons can
+    hardly trim) still rolls the vehicle, and the roll and sideslip loops are not opened while
+    the pitch loses a little of its trim (0: the thesis's policy). Returns (limited [3], raw [3],
     saturated [3] bool: the raw physical command of that surface was beyond the limit).
     """
     delta_a, delta_e, delta_r = (float(d) for d in delta_ade)
     raw = mix(delta_a, delta_e, delta_r)
-    delta_e = min(max(delta_e, -limit), limit)
+    pitch_room = limit - min(abs(delta_a), roll_reserve)
+    delta_e = min(max(delta_e, -pitch_room), pitch_room)
     aileron_room = limit - abs(delta_e)
     delta_a = min(max(delta_a, -aileron_room), aileron_room)
     delta_r = min(max(delta_r, -limit), limit)
@@ -217,6 +222,8 @@ class AttitudeControllerConfig:
     feedback_zeta: np.ndarray = field(default=None, repr=False)    # feedback per axis; None: off
     authority_error: float = None           # PD only: control-power-aware bandwidth, the error
                                             # [rad] that may ask the surfaces' full range; None: off
+    roll_reserve: float = 0.0               # differential elevon kept from pitch [rad]
+                                            # (limit_surfaces); 0: pitch priority (5.4-1)
 
     @classmethod
     def from_mapping(cls, mapping=None):
@@ -267,13 +274,16 @@ class AttitudeControllerConfig:
             if not 0.0 < float(authority_error) <= 90.0:
                 raise ValueError(f"authority_error_deg must be in (0, 90], got {authority_error}")
             authority_error = math.radians(float(authority_error))
+        roll_reserve = float(merged["roll_reserve_deg"])
+        if not 0.0 <= roll_reserve < limit_deg:
+            raise ValueError(f"roll_reserve_deg must be in [0, surface_limit_deg), got {roll_reserve}")
         return cls(surface_limit=math.radians(limit_deg), max_condition_number=max_cond,
                    inversion_neglect=frozenset(merged["inversion_neglect"]),
                    pseudo_input_law=law, omega=omega, zeta=zeta,
                    pid_pole_ratio=float(pseudo["pole_ratio"]),
                    integrator_limit=math.radians(integrator_limit),
                    feedback_omega=feedback_omega, feedback_zeta=feedback_zeta,
-                   authority_error=authority_error)
+                   authority_error=authority_error, roll_reserve=math.radians(roll_reserve))
 
     def make_pseudo_input(self):
         """The pseudo-input law of the three axes (alpha, beta, bank)."""
@@ -382,7 +392,8 @@ class AttitudeController:
         if self.incremental is not None:
             correction = self.incremental.correction(terms, angular_accel)
             y2_com = y2_com + correction
-        surfaces, raw, saturated = limit_surfaces(y2_com, self.config.surface_limit)
+        surfaces, raw, saturated = limit_surfaces(y2_com, self.config.surface_limit,
+                                                  self.config.roll_reserve)
         v_achieved = terms.drift + terms.decoupling @ (np.asarray(unmix(surfaces)) - correction)
         if isinstance(self.pseudo_input, PIDPseudoInput):
             self.pseudo_input.advance(dt, terms.y, command, v, v_achieved)

@@ -157,6 +157,24 @@ def test_command_filter_step_response_is_exact():
         filt.update(command, 0.0)
 
 
+def test_command_filter_rate_limit_bounds_each_step():
+    """rate_limit: a 30 deg bank step through the 0.4 s filter moves 10 deg/s at most, so it
+    takes 3 s (the first-order response alone is at 90 % in 0.9 s); the alpha channel (inf)
+    is the unlimited filter's to the last bit, and the output settles on the command."""
+    tau, dt, rate = 0.4, 0.01, math.radians(10.0)
+    limited = CommandFilter(tau, initial=[0.0, 0.0], rate_limit=[math.inf, rate])
+    free = CommandFilter(tau, initial=[0.0, 0.0])
+    command = [math.radians(12.0), math.radians(30.0)]
+    outputs = np.array([limited.update(command, dt) for _ in range(800)])
+    expected = np.array([free.update(command, dt) for _ in range(800)])
+    assert np.array_equal(outputs[:, 0], expected[:, 0])
+    assert np.max(np.abs(np.diff(outputs[:, 1]))) <= rate * dt * (1.0 + 1e-12)
+    assert outputs[298, 1] < math.radians(30.0) - 1e-3 and outputs[-1, 1] == pytest.approx(
+        math.radians(30.0), abs=1e-6)
+    with pytest.raises(ValueError, match="rate_limit"):
+        CommandFilter(tau, rate_limit=[0.0])
+
+
 def test_benchmark_reports_every_replan():
     from wires_guidance.bench import run_benchmark
     config = dataclasses.replace(default_guidance_config(), population=6, generations=2)

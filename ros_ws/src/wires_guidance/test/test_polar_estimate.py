@@ -157,3 +157,42 @@ def test_the_prior_is_flown_until_the_first_sample():
     assert plan.polar_scale == (0.9, 1.1)
     with pytest.raises(ValueError, match="polar_prior"):
         GuidanceConfig(polar_prior=(0.9, 0.0))
+
+
+def test_a_restarted_estimate_is_given_after_its_warm_up():
+    """warm_up_s: after a restart the scale given stays the one before until the new band's
+    samples span warm_up_s (at the first start: None, the caller's prior), then the new band's
+    own scale; a negative warm-up is refused."""
+    estimator = PolarEstimator(MODEL, time_constant_s=10.0, min_dynamic_pressure_pa=0.0,
+                               settle_time_s=0.0, reference="measured", restart=True,
+                               warm_up_s=1.0)
+    high = math.radians(20.0)
+    force = specific_force_body(*TRUTH.lift_drag_per_mass(200.0, high, 15000.0), high, 0.0)
+    for t in np.arange(0.0, 0.995, 0.01):
+        assert estimator.update(t, force, 200.0, high, 0.0, 15000.0, 5000.0, high) is None
+    for t in np.arange(1.0, 10.0, 0.01):
+        scale = estimator.update(t, force, 200.0, high, 0.0, 15000.0, 5000.0, high)
+    assert scale == pytest.approx(TRUTH_SCALE, rel=1e-12)
+    low, low_scale = math.radians(12.0), (0.9, 1.2)
+    force = specific_force_body(*MODEL.with_polar_scale(low_scale).lift_drag_per_mass(
+        150.0, low, 10000.0), low, 0.0)
+    for t in np.arange(10.0, 10.995, 0.01):        # the new band's first second: the old scale
+        assert estimator.update(t, force, 150.0, low, 0.0, 10000.0, 5000.0, low) == scale
+    assert estimator.update(11.0, force, 150.0, low, 0.0, 10000.0, 5000.0, low) == pytest.approx(
+        low_scale, rel=1e-12)
+    with pytest.raises(ValueError, match="warm_up_s"):
+        PolarEstimator(MODEL, warm_up_s=-1.0)
+
+
+def test_early_re_plans_wait_for_the_minimum_interval():
+    """replan_min_interval_s: a moved polar scale re-plans early only once that long has passed
+    since the last plan; the periodic re-plan is not held back."""
+    from wires_guidance.planner import GuidanceConfig, Planner
+    planner = Planner(GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0, seed=11,
+                                     replan_min_interval_s=2.0))
+    planner.replan(GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, 0.0), 0.0)
+    moved = (1.0, 1.04)
+    assert not planner.due(1.99, polar_scale=moved)
+    assert planner.due(2.0, polar_scale=moved)
+    assert not planner.due(2.0, polar_scale=(1.0, 1.0))
+    assert planner.due(20.0)

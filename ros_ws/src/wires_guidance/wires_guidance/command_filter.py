@@ -3,6 +3,8 @@
 tau y_dot + y = u, discretised exactly for an input held over the step (zero-order hold):
   y_{k+1} = u_k + (y_k - u_k) exp(-dt / tau).
 tau = 0 passes the command through. Filters any number of channels at once (alpha, bank).
+rate_limit [unit/s] per channel (inf: none) then bounds each output's change per step to
+rate_limit dt: the shaped command a rate-limited roll can follow (None: no limit at all).
 """
 import math
 
@@ -12,11 +14,16 @@ import numpy as np
 class CommandFilter:
     """Exact-discretisation first-order lag; `update(command, dt)` returns the filtered command."""
 
-    def __init__(self, time_constant_s=0.4, initial=None):
+    def __init__(self, time_constant_s=0.4, initial=None, rate_limit=None):
         tau = float(time_constant_s)
         if not (math.isfinite(tau) and tau >= 0.0):
             raise ValueError(f"time_constant_s must be finite and >= 0, got {time_constant_s}")
         self.time_constant_s = tau
+        self.rate_limit = None
+        if rate_limit is not None:
+            self.rate_limit = np.array(rate_limit, dtype=float, ndmin=1)
+            if not np.all(self.rate_limit > 0.0):
+                raise ValueError(f"rate_limit must be > 0 per channel, got {rate_limit}")
         self.state = None if initial is None else self._vector("initial", initial)
         self._dt = None
         self._decay = 0.0
@@ -48,5 +55,9 @@ class CommandFilter:
         if dt != self._dt:
             self._dt = dt
             self._decay = math.exp(-dt / self.time_constant_s) if self.time_constant_s > 0.0 else 0.0
-        self.state = command + (self.state - command) * self._decay
+        output = command + (self.state - command) * self._decay
+        if self.rate_limit is not None:
+            bound = self.rate_limit * dt
+            output = self.state + np.clip(output - self.state, -bound, bound)
+        self.state = output
         return self.state.copy()

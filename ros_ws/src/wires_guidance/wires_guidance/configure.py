@@ -87,6 +87,8 @@ def guidance_config(scenario) -> GuidanceConfig:
         "replan_polar_change": g.polar_estimate.replan_change,
         "polar_reference": g.polar_estimate.reference, "polar_restart": g.polar_estimate.restart,
         "polar_prior": (g.polar_estimate.prior.lift, g.polar_estimate.prior.drag),
+        "polar_warm_up_s": g.polar_estimate.warm_up_s,
+        "replan_min_interval_s": g.replan_min_interval_s,
         "energy_reserve_m": g.energy_reserve_m,
         "reserve_release_altitude_m": g.reserve_release_altitude_m,
         "reserve_spent_altitude_m": g.reserve_spent_altitude_m, "best_reach": g.best_reach,

@@ -12,7 +12,9 @@ command filter.
 guidance.replan_period_s (`replan` returns None and keeps the previous plan when the planner
 refuses the state, `replan_error` says why); law `hold`, and the time before the first plan,
 fly the alpha schedule with guidance.hold_bank_deg. The command goes through the first-order
-filter (guidance.filter_time_constant_s; engaged at the measured alpha and roll), and its bank
+filter (guidance.filter_time_constant_s; engaged at the measured alpha and roll; its bank
+rate-limited at guidance.bank_rate_limit_dps when given: a re-plan's new bank is rolled into,
+not stepped to), and its bank
 -- the velocity bank mu of (C-1) that the plan flies -- is converted to the Euler roll the
 controller tracks (5.2-1; frames.roll_for_velocity_bank). `replan` may run in another thread
 than `command` (real time): the plan is swapped under a lock. The guidance node
@@ -75,8 +77,11 @@ class GuidanceLoop:
                 self.polar_estimator = PolarEstimator(
                     self.planner.model, self.config.polar_time_constant_s,
                     self.config.polar_min_dynamic_pressure_pa,
-                    reference=self.config.polar_reference, restart=self.config.polar_restart)
-        self.filter = CommandFilter(self.config.filter_time_constant_s)
+                    reference=self.config.polar_reference, restart=self.config.polar_restart,
+                    warm_up_s=self.config.polar_warm_up_s)
+        rate = g.bank_rate_limit_dps
+        self.filter = CommandFilter(self.config.filter_time_constant_s, rate_limit=None if rate is None
+                                    else (math.inf, math.radians(rate)))
         self.plan = None
         self.replans = 0
         self.out_of_reach_s = []            # start times of the plans flagged out of reach

@@ -10,7 +10,9 @@ Robust options (issue 15; all off by default, so the thesis's GA stays as it was
 - wind bias: the prediction flies the modelled profile plus the estimated difference
   (wind_estimate.WindEstimator, given by the caller), vertical component included; a bias
   that has moved by more than replan_bias_change_mps since the plan makes it due at once, and
-  once more three filter time constants later, when the estimate has settled;
+  once more three filter time constants later, when the estimate has settled; such early
+  re-plans (and those of a moved polar scale) come no sooner than replan_min_interval_s after
+  the last plan;
 - energy reserve (energy_reserve_m > 0): the plan arrives over the target reserve_at(h) above
   the terminal altitude, the reserve held in full above reserve_release_altitude_m and released
   linearly down to reserve_spent_altitude_m, so it is burned off late, by the re-plans near the
@@ -121,6 +123,8 @@ class GuidanceConfig:
     polar_reference: str = "commanded"   # the alpha its model is taken at (polar_estimate.REFERENCES)
     polar_restart: bool = False          # each steady command restarts its filter
     polar_prior: tuple = (1.0, 1.0)      # (lift, drag) scale flown before its first sample
+    polar_warm_up_s: float = 0.0         # a (re)started estimate is given after this much of it
+    replan_min_interval_s: float = 0.0   # early re-plans (bias, polar moved) no sooner after a plan
     energy_reserve_m: float = 0.0        # arrival height over the target (0: none)
     reserve_release_altitude_m: float = 10000.0  # below it the reserve shrinks ...
     reserve_spent_altitude_m: float = 3000.0     # ... to 0 at this altitude
@@ -153,6 +157,7 @@ class GuidanceConfig:
             "wind_time_constant_s": (0.0, 1000.0, True), "replan_bias_change_mps": (0.0, 100.0),
             "polar_time_constant_s": (0.0, 1000.0, True),
             "polar_min_dynamic_pressure_pa": (0.0, 1e6), "replan_polar_change": (0.0, 1.0),
+            "polar_warm_up_s": (0.0, 1000.0), "replan_min_interval_s": (0.0, 1.0e4),
             "energy_reserve_m": (0.0, 10000.0),
             "reserve_release_altitude_m": (-1000.0, 86000.0),
             "reserve_spent_altitude_m": (-1000.0, 86000.0),
@@ -353,10 +358,14 @@ class Planner:
         the wind bias has moved (bias_moved): an early re-plan, which leaves the periodic
         schedule as it was and is followed by one more once the estimate has settled (three
         filter time constants later); or the polar scale has moved (polar_moved): an early
-        re-plan too."""
+        re-plan too. Early re-plans come no sooner than replan_min_interval_s after the last
+        plan (a plan a flight computer could not have computed yet, and a bank command that
+        jumps at every estimate's sample, are not flown)."""
         t = float(t)
         if self.plan is None or t >= self.periodic_due_s - 1e-9:
             return True
+        if t - self.plan.start_time_s < self.config.replan_min_interval_s - 1e-9:
+            return False
         if self.settled_due_s is not None and t >= self.settled_due_s - 1e-9:
             return True
         return self.bias_moved(wind_bias_ned) or self.polar_moved(polar_scale)

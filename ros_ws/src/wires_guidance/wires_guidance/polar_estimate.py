@@ -26,7 +26,11 @@ a better polar, which the prediction then carries into the low-alpha band, where
 (the campaign's runs 36, 50, 59 land 0.6-1.8 km short so); against the alpha flown it reads as
 the trim's lift loss and drag, a conservative scale for the band to come. restart: each steady
 command (the release's alpha, then the low alpha after the switch) starts the filter afresh,
-so the estimate of one alpha band is not carried by tau into the next.
+so the estimate of one alpha band is not carried by tau into the next. warm_up_s: after each
+(re)start the scale given stays the one before (None at the first: the caller's prior) until the
+samples span warm_up_s: the ratio of the first few samples of a band reads the transient that
+the command change started (campaign run 81: 0.5 to 1.6 in 2 s at the alpha switch), and each
+reading would otherwise re-plan.
 """
 import math
 
@@ -56,7 +60,7 @@ class PolarEstimator:
     """
 
     def __init__(self, model, time_constant_s=10.0, min_dynamic_pressure_pa=1000.0,
-                 settle_time_s=5.0, reference="commanded", restart=False):
+                 settle_time_s=5.0, reference="commanded", restart=False, warm_up_s=0.0):
         tau = float(time_constant_s)
         if not (math.isfinite(tau) and tau > 0.0):
             raise ValueError(f"time_constant_s must be finite and > 0, got {time_constant_s}")
@@ -67,15 +71,22 @@ class PolarEstimator:
         if reference not in REFERENCES:
             raise ValueError(f"reference must be one of {REFERENCES}, got {reference!r}")
         self.reference, self.restart = reference, bool(restart)
+        self.warm_up_s = float(warm_up_s)
+        if not (math.isfinite(self.warm_up_s) and self.warm_up_s >= 0.0):
+            raise ValueError(f"warm_up_s must be finite and >= 0, got {warm_up_s}")
         self._restart_due = False
+        self._held, self._started_s = None, None   # the scale given during a warm-up, its start
         self.time_s = self.call_s = None   # the last sample taken, the last update call
         self.command_rad = self.steady_since_s = None   # the commanded alpha and since when
 
     @property
     def scale(self):
-        """(k_L, k_D), held within SCALE_LIMITS; None before the first sample."""
+        """(k_L, k_D), held within SCALE_LIMITS; None before the first sample; during a
+        warm-up (warm_up_s) the scale before the restart."""
         if self.filter.state is None:
             return None
+        if self.time_s - self._started_s < self.warm_up_s:
+            return self._held
         lift, drag, lift_model, drag_model = self.filter.state
         return tuple(float(np.clip(value / model, *SCALE_LIMITS))
                      for value, model in ((lift, lift_model), (drag, drag_model)))
@@ -112,6 +123,7 @@ class PolarEstimator:
         if not (np.all(np.isfinite(sample)) and sample[2] > 0.0 and sample[3] > 0.0):
             raise ValueError("polar sample is not finite (or the model's lift or drag is not > 0)")
         if self.filter.state is None or self._restart_due:
+            self._held, self._started_s = self.scale, t
             self.filter.reset(np.zeros(sample.size))
             self._restart_due = False
             since = t - previous_call_s if previous_call_s is not None else 1.0

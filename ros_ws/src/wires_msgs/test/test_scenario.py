@@ -69,6 +69,10 @@ def _error(overrides=(), data=None) -> str:
     ("plant.navsat_rate_hz=30", "plant.navsat_rate_hz: rate 30 Hz does not divide the loop rate"),
     ("plant.wind_rate_hz=200", "plant.wind_rate_hz: rate 200 Hz must be > 0 and <= the loop"),
     ("plant.wind_rate_hz=0", "plant.wind_rate_hz: 0 outside (0, 10000] Hz"),
+    ("control.roll_reserve_deg=20", "control.roll_reserve_deg: 20 deg must be below "
+                                    "control.command_limit_deg (20 deg)"),
+    ("guidance.bank_rate_limit_dps=0", "guidance.bank_rate_limit_dps: 0 outside (0, 1000] deg/s"),
+    ("guidance.replan_min_interval_s=-1", "guidance.replan_min_interval_s: -1 outside"),
 ])
 def test_bad_values_are_rejected_naming_field_and_range(override, expected):
     assert expected in _error([override])

@@ -221,6 +221,7 @@ SCHEMA = {
         "feedback_omega_hz": _positive("Hz", 50.0, nullable=True),
         "feedback_zeta": _ZETA,
         "authority_error_deg": _deg(0.0, 90.0, open_low=True, nullable=True),
+        "roll_reserve_deg": _deg(0.0, 90.0),
     },
     "actuators": {
         "model": Choice(("second_order", "first_order")),
@@ -276,6 +277,7 @@ SCHEMA = {
         "warm_start_spread": Number("-", 0.0, 1.0),
         "bank_lag_s": Number("s", 0.0, 10.0),
         "filter_time_constant_s": Number("s", 0.0, 10.0),
+        "bank_rate_limit_dps": _positive("deg/s", 1000.0, nullable=True),
         "reach_tolerance_m": _positive("m", 1e7),
         "heading_tolerance_deg": _deg(0.0, 180.0, open_low=True),
         "heading_band": {
@@ -302,7 +304,9 @@ SCHEMA = {
             "reference": Choice(("commanded", "measured")),
             "restart": Flag(),
             "prior": {"lift": Number("-", 0.5, 2.0), "drag": Number("-", 0.5, 2.0)},
+            "warm_up_s": Number("s", 0.0, 1000.0),
         },
+        "replan_min_interval_s": Number("s", 0.0, 10_000.0),
         "energy_reserve_m": Number("m", 0.0, 10_000.0),
         "reserve_release_altitude_m": Number("m", -1000.0, 86_000.0),
         "reserve_spent_altitude_m": Number("m", -1000.0, 86_000.0),
@@ -518,6 +522,9 @@ def _check_consistency(scenario: Section):
         raise ScenarioError(f"control.authority_error_deg: {control.authority_error_deg:g} needs "
                             f"control.law hdi or indi with pseudo_input pd (got "
                             f"{control.law}, {control.pseudo_input}); set it null")
+    if not control.roll_reserve_deg < control.command_limit_deg:
+        raise ScenarioError(f"control.roll_reserve_deg: {control.roll_reserve_deg:g} deg must be "
+                            f"below control.command_limit_deg ({control.command_limit_deg:g} deg)")
     if scenario.actuators.initial_deflection == "trim" and scenario.plant.model != "sixdof":
         raise ScenarioError(f"actuators.initial_deflection: trim is the moment trim of the 6-DOF "
                             f"airframe at plant.initial; plant.model {scenario.plant.model} "
