@@ -95,8 +95,8 @@ control:
                                #   it does not; the feedback's with feedback_omega_hz. null = the
                                #   thesis law (docs/DESIGN.md "Start-up"), 0..90
   roll_reserve_deg: 0.0        # [deg] hdi/indi: differential elevon kept from the pitch command
-                               #   when both ask beyond command_limit_deg (an elevon held at its
-                               #   stop for pitch still rolls). 0 = pitch priority (5.4-1),
+                               #   where an elevon would pass command_limit_deg (an elevon held at
+                               #   its stop for pitch still rolls). 0 = pitch priority (5.4-1),
                                #   0..command_limit_deg
 
 actuators:

@@ -24,8 +24,9 @@ control:
 guidance:
   bank_rate_limit_dps: 10.0    # [deg/s] a re-plan's new bank is rolled into at 10 deg/s, not
                                #   stepped to: a 30 deg step in moderate turbulence saturates the
-                               #   rudder and the sideslip limit-cycles (campaign run 63: load
-                               #   factor 4.5 at 1.4 km; 20 deg/s: 1.9, 10 deg/s: 1.8 and 98 m)
+                               #   rudder and the sideslip limit-cycles (campaign run 63 with the
+                               #   roll reserve alone: load factor 4.5 at 1.4 km; 20 deg/s: 1.9
+                               #   and 367 m; 10 deg/s: 1.8 and 98 m; in the campaign: 2.12, 98 m)
   target: {heading_reference: ground}   # aim at the ground course at landing, which the
                                #   campaign's criterion measures (a 5 m/s crosswind crabs 3.4 deg)
   wind_estimate: {enabled: true}    # learns the wind: odometry ground velocity - air data

@@ -8,7 +8,7 @@ from scipy import linalg
 
 from wires_plant.aero_database import COEFFICIENT_NAMES, AeroDatabase
 from wires_plant.airframe import AirPoint, AirframeOptions, airframe_derivative
-from wires_plant.surfaces import unmix
+from wires_plant.surfaces import mix, unmix
 from wires_plant.vehicle import VehicleParameters
 from wires_control.hdi import (AttitudeController, AttitudeControllerConfig, limit_surfaces,
                                relative_degree_two_terms, solve_guarded)
@@ -294,22 +294,24 @@ def test_limits_pitch_priority_and_flags():
 
 
 def test_roll_reserve_keeps_roll_from_a_saturated_pitch():
-    """roll_reserve: pitch at the stop (-25 deg asked) and 8 deg of roll asked; with a 5 deg
-    reserve the roll keeps 5 deg and the pitch gets the remaining 15 deg, no elevon beyond
-    the limit; a roll smaller than the reserve costs the pitch only itself; without pitch
-    saturation nothing changes; reserve 0 is pitch priority to the last bit."""
+    """roll_reserve: where an elevon would pass its stop, up to the reserve of the roll command
+    is kept and the pitch gets the rest. Pitch at the stop (-25 deg asked) and 8 deg of roll:
+    a 5 deg reserve keeps 5 deg of roll and -15 deg of pitch; 2 deg of roll cost the pitch only
+    those 2 deg; pitch 18 deg and roll 8 deg (an elevon at 26 deg): pitch priority gives
+    (2, 18), a 2.5 deg reserve (2.5, 17.5); no elevon passes the limit; commands within the
+    travel are not touched; reserve 0 is pitch priority."""
     limit, reserve = 20 * DEG, 5 * DEG
-    surfaces, raw, _ = limit_surfaces([8 * DEG, -25 * DEG, 0.0], limit, reserve)
+    surfaces, _, _ = limit_surfaces([8 * DEG, -25 * DEG, 0.0], limit, reserve)
     delta_a, delta_e, _ = unmix(surfaces)
     assert (delta_a, delta_e) == pytest.approx((5 * DEG, -15 * DEG), abs=1e-15)
     assert np.all(np.abs(surfaces) <= limit)
     delta_a, delta_e, _ = unmix(limit_surfaces([2 * DEG, -25 * DEG, 0.0], limit, reserve)[0])
     assert (delta_a, delta_e) == pytest.approx((2 * DEG, -18 * DEG), abs=1e-15)
-    for command in ([3 * DEG, 10 * DEG, 4 * DEG], [8 * DEG, -25 * DEG, -30 * DEG]):
-        free = limit_surfaces(command, limit, 0.0)
-        assert np.array_equal(free[0], limit_surfaces(command, limit)[0])
-    assert np.array_equal(limit_surfaces([3 * DEG, 10 * DEG, 4 * DEG], limit, reserve)[0],
-                          limit_surfaces([3 * DEG, 10 * DEG, 4 * DEG], limit)[0])
+    for roll_reserve, expected in ((0.0, (2 * DEG, 18 * DEG)), (2.5 * DEG, (2.5 * DEG, 17.5 * DEG))):
+        delta_a, delta_e, _ = unmix(limit_surfaces([8 * DEG, 18 * DEG, 0.0], limit, roll_reserve)[0])
+        assert (delta_a, delta_e) == pytest.approx(expected, abs=1e-15)
+    within = [3 * DEG, 10 * DEG, 4 * DEG]
+    assert np.allclose(limit_surfaces(within, limit, reserve)[0], mix(*within), rtol=0.0, atol=1e-15)
     with pytest.raises(ValueError, match="roll_reserve_deg"):
         AttitudeControllerConfig.from_mapping({"roll_reserve_deg": 20.0})
 

@@ -160,19 +160,39 @@ def test_command_filter_step_response_is_exact():
 def test_command_filter_rate_limit_bounds_each_step():
     """rate_limit: a 30 deg bank step through the 0.4 s filter moves 10 deg/s at most, so it
     takes 3 s (the first-order response alone is at 90 % in 0.9 s); the alpha channel (inf)
-    is the unlimited filter's to the last bit, and the output settles on the command."""
+    is the unlimited filter's to rounding, and the output settles on the command; a limit of
+    another length than the command is refused."""
     tau, dt, rate = 0.4, 0.01, math.radians(10.0)
     limited = CommandFilter(tau, initial=[0.0, 0.0], rate_limit=[math.inf, rate])
     free = CommandFilter(tau, initial=[0.0, 0.0])
     command = [math.radians(12.0), math.radians(30.0)]
     outputs = np.array([limited.update(command, dt) for _ in range(800)])
     expected = np.array([free.update(command, dt) for _ in range(800)])
-    assert np.array_equal(outputs[:, 0], expected[:, 0])
+    assert np.allclose(outputs[:, 0], expected[:, 0], rtol=0.0, atol=1e-15)
     assert np.max(np.abs(np.diff(outputs[:, 1]))) <= rate * dt * (1.0 + 1e-12)
     assert outputs[298, 1] < math.radians(30.0) - 1e-3 and outputs[-1, 1] == pytest.approx(
         math.radians(30.0), abs=1e-6)
     with pytest.raises(ValueError, match="rate_limit"):
         CommandFilter(tau, rate_limit=[0.0])
+    with pytest.raises(ValueError, match="rate_limit"):
+        CommandFilter(tau, initial=[0.0, 0.0], rate_limit=[rate]).update(command, dt)
+
+
+def test_early_re_plans_wait_for_the_minimum_interval():
+    """replan_min_interval_s: a moved polar scale re-plans early only once that long has passed
+    since the last plan; the periodic re-plan (every 20 s) is not held back by a longer one."""
+    state = GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, 0.0)
+    planner = Planner(GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0, seed=11,
+                                     replan_min_interval_s=2.0))
+    planner.replan(state, 0.0)
+    moved = (1.0, 1.04)
+    assert not planner.due(1.99, polar_scale=moved)
+    assert planner.due(2.0, polar_scale=moved)
+    assert not planner.due(2.0, polar_scale=(1.0, 1.0))
+    slow = Planner(GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0, seed=11,
+                                  replan_min_interval_s=30.0))
+    slow.replan(state, 0.0)
+    assert not slow.due(19.99, polar_scale=moved) and slow.due(20.0)
 
 
 def test_benchmark_reports_every_replan():

@@ -183,16 +183,3 @@ def test_a_restarted_estimate_is_given_after_its_warm_up():
     with pytest.raises(ValueError, match="warm_up_s"):
         PolarEstimator(MODEL, warm_up_s=-1.0)
 
-
-def test_early_re_plans_wait_for_the_minimum_interval():
-    """replan_min_interval_s: a moved polar scale re-plans early only once that long has passed
-    since the last plan; the periodic re-plan is not held back."""
-    from wires_guidance.planner import GuidanceConfig, Planner
-    planner = Planner(GuidanceConfig(target_north_m=14000.0, target_east_m=3000.0, seed=11,
-                                     replan_min_interval_s=2.0))
-    planner.replan(GlideState(0.0, 0.0, 8000.0, 140.0, -0.1, 0.0), 0.0)
-    moved = (1.0, 1.04)
-    assert not planner.due(1.99, polar_scale=moved)
-    assert planner.due(2.0, polar_scale=moved)
-    assert not planner.due(2.0, polar_scale=(1.0, 1.0))
-    assert planner.due(20.0)

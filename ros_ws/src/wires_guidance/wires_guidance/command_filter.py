@@ -3,8 +3,8 @@
 tau y_dot + y = u, discretised exactly for an input held over the step (zero-order hold):
   y_{k+1} = u_k + (y_k - u_k) exp(-dt / tau).
 tau = 0 passes the command through. Filters any number of channels at once (alpha, bank).
-rate_limit [unit/s] per channel (inf: none) then bounds each output's change per step to
-rate_limit dt: the shaped command a rate-limited roll can follow (None: no limit at all).
+rate_limit [unit/s] per channel (inf: none, to rounding) then bounds each output's change per
+step to rate_limit dt: the shaped command a rate-limited roll can follow (None: no limit at all).
 """
 import math
 
@@ -52,6 +52,9 @@ class CommandFilter:
             return self.state.copy()
         if self.state.shape != command.shape:
             raise ValueError(f"command must have shape {self.state.shape}, got {command.shape}")
+        if self.rate_limit is not None and self.rate_limit.shape != command.shape:
+            raise ValueError(f"rate_limit must have one value per channel {command.shape}, "
+                             f"got {self.rate_limit.shape}")
         if dt != self._dt:
             self._dt = dt
             self._decay = math.exp(-dt / self.time_constant_s) if self.time_constant_s > 0.0 else 0.0

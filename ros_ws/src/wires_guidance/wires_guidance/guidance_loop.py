@@ -14,10 +14,10 @@ refuses the state, `replan_error` says why); law `hold`, and the time before the
 fly the alpha schedule with guidance.hold_bank_deg. The command goes through the first-order
 filter (guidance.filter_time_constant_s; engaged at the measured alpha and roll; its bank
 rate-limited at guidance.bank_rate_limit_dps when given: a re-plan's new bank is rolled into,
-not stepped to), and its bank
--- the velocity bank mu of (C-1) that the plan flies -- is converted to the Euler roll the
-controller tracks (5.2-1; frames.roll_for_velocity_bank). `replan` may run in another thread
-than `command` (real time): the plan is swapped under a lock. The guidance node
+not stepped to), and its bank -- the velocity bank mu of (C-1) that the plan flies -- is
+converted to the Euler roll the controller tracks (5.2-1; frames.roll_for_velocity_bank).
+`replan` may run in another thread than `command` (real time): the plan is swapped under a
+lock. The guidance node
 (wires_guidance.guidance_node) and the bare loop (wires_bringup.bare) both drive this class.
 
 guidance.wind_estimate.enabled (issue 15): `command` feeds each step's odometry and air data to
@@ -102,7 +102,8 @@ class GuidanceLoop:
     @property
     def polar_scale(self):
         """The (lift, drag) scale of the polar the plans fly: the estimate, before its first
-        sample guidance.polar_estimate.prior (None without the estimator)."""
+        sample and during its first warm-up guidance.polar_estimate.prior (None without the
+        estimator)."""
         if self.polar_estimator is None:
             return None
         scale = self.polar_estimator.scale

@@ -5,9 +5,9 @@ inversion_neglect: [CL_de, CD_de, CL_q]   # terms the inversion model drops (sec
 authority_error_deg: null        # PD only: control-power-aware bandwidth, the attitude error
                                  # [deg] that may ask the surfaces' full acceleration range
                                  # (wires_control.hdi AttitudeController.frequency_limit); null = off
-roll_reserve_deg: 0.0            # differential elevon kept from the pitch command when both ask
-                                 # beyond the limit [deg] (wires_control.hdi.limit_surfaces); 0 =
-                                 # pitch priority (thesis 5.4-1)
+roll_reserve_deg: 0.0            # differential elevon kept from the pitch command where an elevon
+                                 # would pass the limit [deg] (wires_control.hdi.limit_surfaces);
+                                 # 0 = pitch priority (thesis 5.4-1)
 pseudo_input:
   law: pd                        # pd (5.2-19) or pid (appendix D, anti-windup)
   omega_hz: [1.0, 1.0, 1.0]      # attitude natural frequency alpha, beta, bank [Hz] (table 5.4-1)
