@@ -27,6 +27,7 @@ class CommandFilter:
         self.state = None if initial is None else self._vector("initial", initial)
         self._dt = None
         self._decay = 0.0
+        self._bound = None          # rate_limit dt of the step length _dt
 
     @staticmethod
     def _vector(name, value):
@@ -58,9 +59,10 @@ class CommandFilter:
         if dt != self._dt:
             self._dt = dt
             self._decay = math.exp(-dt / self.time_constant_s) if self.time_constant_s > 0.0 else 0.0
+            if self.rate_limit is not None:
+                self._bound = self.rate_limit * dt
         output = command + (self.state - command) * self._decay
         if self.rate_limit is not None:
-            bound = self.rate_limit * dt
-            output = self.state + np.clip(output - self.state, -bound, bound)
+            output = self.state + np.clip(output - self.state, -self._bound, self._bound)
         self.state = output
         return self.state.copy()

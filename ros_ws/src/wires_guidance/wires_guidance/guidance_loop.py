@@ -17,8 +17,8 @@ rate-limited at guidance.bank_rate_limit_dps when given: a re-plan's new bank is
 not stepped to), and its bank -- the velocity bank mu of (C-1) that the plan flies -- is
 converted to the Euler roll the controller tracks (5.2-1; frames.roll_for_velocity_bank).
 `replan` may run in another thread than `command` (real time): the plan is swapped under a
-lock. The guidance node
-(wires_guidance.guidance_node) and the bare loop (wires_bringup.bare) both drive this class.
+lock. The guidance node (wires_guidance.guidance_node) and the bare loop (wires_bringup.bare)
+both drive this class.
 
 guidance.wind_estimate.enabled (issue 15): `command` feeds each step's odometry and air data to
 the wind estimator (wires_guidance.wind_estimate: ground velocity minus the air-relative
