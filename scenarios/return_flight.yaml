@@ -127,6 +127,11 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
   population: 50               # [-] individuals (table C-1), 2..10000
   generations: 200             # [-] generations per plan (table C-1)
   warm_start_generations: 0    # [-] generations of a warm-started re-plan (0 = generations)
+  fitness_limit: null          # [-] >= 0: the GA stops once its best fitness (C-3-a) is at or
+                               #   below it (null: table C-1's fixed generations). With the
+                               #   default weights the fitness is the miss in metres plus
+                               #   1000 x P_azi plus P_dis (>= 1): 10 stops a plan landing within
+                               #   about 9 m and 0.2 deg (./scripts/bench guidance: 3x faster)
   mutation_rate: 0.3           # [-] uniform mutation probability (table C-1)
   blend_alpha: 0.5             # [-] BLX-alpha extent of the blend crossover
   harmonics: 3                 # [-] Fourier harmonics of the bank series (C-2-b), 8 genes
@@ -150,6 +155,10 @@ guidance:                      # thesis appendix C (table C-1); the defaults of 
     high_alpha_deg: 20.0       # [deg] at and above switch_altitude_m
     low_alpha_deg: 12.0        # [deg] below
     switch_altitude_m: 12000.0 # [m]
+    range_alpha_deg: null      # [deg] (0, 45]: a plan out of reach is re-planned with the low
+                               #   band at this alpha, kept from then on when it reaches or
+                               #   lands nearer (wires_guidance.planner; null: the schedule
+                               #   above throughout, appendix C)
   warm_start_fraction: 0.2     # [-] share of the population seeded from the previous plan
   warm_start_spread: 0.05      # [-] gene noise of the seeded copies, fraction of the gene range
   bank_lag_s: 0.4              # [s] bank transient in the prediction (= command filter)

@@ -22,6 +22,10 @@ control:
                                #   run 81, 20-50 s: beta RMS 7.9 -> 0.04 deg); 5 deg kept
                                #   rate_limit_60's release limit cycle 10 s longer
 guidance:
+  alpha_schedule:
+    range_alpha_deg: 9.0       # [deg] out of reach at 12 deg: the low band at 9 deg, near the
+                               #   trimmed polar's best glide ratio (2.46 against 2.25 at Mach
+                               #   0.3, +9 %; the best, 2.51, at 8 deg), kept from then on
   bank_rate_limit_dps: 10.0    # [deg/s] a re-plan's new bank is rolled into at 10 deg/s, not
                                #   stepped to: a 30 deg step in moderate turbulence saturates the
                                #   rudder and the sideslip limit-cycles (campaign run 63 with the

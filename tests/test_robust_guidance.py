@@ -7,8 +7,9 @@ robustness table, `./scripts/fly --engine bare --scenario scenarios/robust/<name
   learned, then spend it and still reach the target with its heading (none flagged out of
   reach);
 - updraft (10 m/s from 60 s): the guidance learns the updraft and plans to burn the energy;
-- downdraft_out_of_reach (10 m/s from 60 s): flagged out of reach within 20 s of the onset,
-  and the nearest plan found is flown;
+- downdraft_out_of_reach (10 m/s from 60 s): out of reach at the schedule's 12 deg within 20 s
+  of the onset, reached at the range alpha (9 deg); without the range alpha flagged out of
+  reach, and the nearest plan found is flown;
 - aero_error, cg_aft (truth vs model): the guidance learns the truth's lift and drag per mass
   from the accelerometers (polar estimate), as the plant's own aerodynamics give them.
 """
@@ -25,9 +26,9 @@ from wires_plant.configure import model_aero_database, model_vehicle, true_aero_
 TOLERANCE = {"miss_m": 500.0, "heading_deg": 5.0}
 
 
-def _fly(name, duration_s):
+def _fly(name, duration_s, overrides=()):
     scenario = load_scenario(SCENARIO_DIR / "robust" / f"{name}.yaml",
-                             [f"simulation.duration_s={duration_s}"])
+                             [f"simulation.duration_s={duration_s}", *overrides])
     result = run_bare(scenario)
     assert result.terminated_reason == "duration", result.terminated_reason
     return scenario, run_summary(scenario, result), result.recording
@@ -75,12 +76,26 @@ def test_updraft_is_learned_and_the_plans_burn_its_energy():
     assert summary["guidance"]["best_reach_plans"] == 0
 
 
-def test_out_of_reach_is_flagged_within_20_s_and_the_nearest_plan_flown():
-    """The plans after the flag are out of reach and land within 3 km (predicted): neither the
-    node fallback nor the heading-free best-reach plan reaches; the nearest one found is flown
-    (the node program when nearer on the heading: node_fallback.nearest; the heading-free plan
-    only where it lands nearer by more than the reach tolerance: planner.py)."""
+def test_out_of_reach_at_12_deg_is_found_within_20_s_and_reached_at_the_range_alpha():
+    """The first plan at the range alpha (the 12 deg plan out of reach) comes within 20 s of the
+    onset; from then on the plans fly the low band at 9 deg and reach the target (predicted)."""
     scenario, summary, recording = _fly("downdraft_out_of_reach", 81.0)
+    onset = scenario.environment.gusts[0].start_s
+    assert onset < summary["guidance"]["range_alpha_from_s"] <= onset + 20.0, summary["guidance"]
+    plans = _plans(recording.diagnostics["guidance"])
+    last = plans[max(plans)]
+    assert last["plan_message"].startswith("range alpha: ") and last["plan_status"] == "ok", \
+        last["plan_message"]
+
+
+def test_out_of_reach_is_flagged_within_20_s_and_the_nearest_plan_flown():
+    """Without the range alpha: the plans after the flag are out of reach and land within 3 km
+    (predicted): neither the node fallback nor the heading-free best-reach plan reaches; the
+    nearest one found is flown (the node program when nearer on the heading:
+    node_fallback.nearest; the heading-free plan only where it lands nearer by more than the
+    reach tolerance: planner.py)."""
+    scenario, summary, recording = _fly("downdraft_out_of_reach", 81.0,
+                                        ["guidance.alpha_schedule.range_alpha_deg=null"])
     onset = scenario.environment.gusts[0].start_s
     diagnostics = recording.diagnostics["guidance"]
     flagged = [t for t in summary["guidance"]["out_of_reach_times_s"] if t > onset]

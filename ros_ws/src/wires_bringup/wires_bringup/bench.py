@@ -43,12 +43,22 @@ def bench_plant(args) -> dict:
 
 def bench_guidance(args) -> dict:
     """Re-plan wall time with the scenario's GA settings (default: the thesis's) and the
-    predicted miss per plan."""
+    predicted miss per plan; then the same re-plans with the GA stopped at --fitness-limit
+    (guidance.fitness_limit), its figures under "fitness_limit" with the median's speed-up."""
+    import dataclasses
     from wires_guidance.bench import run_benchmark
     from wires_guidance.configure import guidance_config
     from wires_msgs.scenario import load_scenario
     config = guidance_config(load_scenario(args.scenario, args.overrides))
-    return run_benchmark(n_replans=args.replans, config=config)
+    result = run_benchmark(n_replans=args.replans, config=config)
+    limited = run_benchmark(n_replans=args.replans,
+                            config=dataclasses.replace(config, fitness_limit=args.fitness_limit))
+    limited = {key: limited[key] for key in ("replan_s", "predicted_miss_m", "heading_error_deg",
+                                              "replan_each_s")}
+    limited["value"] = args.fitness_limit
+    limited["speedup"] = result["replan_s"]["median"] / limited["replan_s"]["median"]
+    result["fitness_limit"] = limited
+    return result
 
 
 def _run_figures(run) -> dict:
@@ -169,6 +179,8 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=5000, help="plant: steps per repeat")
     parser.add_argument("--repeats", type=int, default=3, help="plant: repeats (median)")
     parser.add_argument("--replans", type=int, default=10, help="guidance: re-plans")
+    parser.add_argument("--fitness-limit", type=float, default=10.0,
+                        help="guidance: the GA's fitness limit of the second measurement")
     parser.add_argument("--duration-s", type=float, default=None,
                         help="fly: shorten the flight to this simulated time; campaign: the "
                         "flights' simulated time (default 60 s)")

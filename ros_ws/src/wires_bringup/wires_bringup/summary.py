@@ -103,8 +103,8 @@ def terminal_errors(recording, goal: FlightGoal):
 
 def guidance_figures(recording):
     """Re-plan count and re-plan wall times from the guidance diagnostics; the plans flagged
-    out of reach (count and start times), the best-reach plans and the learned polar scale, as
-    the node last counted."""
+    out of reach (count and start times), the best-reach plans, the time of the first plan at
+    the range alpha (None: never) and the learned polar scale, as the node last counted."""
     entries = recording.diagnostics.get("guidance", [])
     walls = {}                                  # plan start time -> its wall time
     counts = {}
@@ -123,6 +123,8 @@ def guidance_figures(recording):
             "best_reach_plans": int(counts["best_reach_plans"]) if counts else None,
             "node_fallback_plans": (int(counts["node_fallback_plans"])
                                     if "node_fallback_plans" in counts else None),
+            "range_alpha_from_s": (float(counts["range_alpha_from_s"])
+                                   if "range_alpha_from_s" in counts else None),
             "polar_scale": ({"lift": float(counts["polar_scale_lift"]),
                              "drag": float(counts["polar_scale_drag"])}
                             if "polar_scale_lift" in counts else None)}

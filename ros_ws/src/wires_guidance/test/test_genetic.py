@@ -85,6 +85,25 @@ def test_simple_ga_converges_keeps_the_best_and_is_deterministic():
     assert np.all(np.diff(first.fitness) >= 0.0)
 
 
+def test_fitness_limit_stops_the_evolution_at_the_first_generation_meeting_it():
+    """The limited run is the fixed-count run cut at the first best fitness <= the limit."""
+    lower, upper = -np.ones(4), np.ones(4)
+    full = evolve(_sphere, lower, upper, GeneticSettings(population=20, generations=60),
+                  np.random.default_rng(5))
+    limit = 1e-2
+    first = int(np.argmax(full.best_history <= limit))
+    assert 0 < first < 60
+    limited = evolve(_sphere, lower, upper,
+                     GeneticSettings(population=20, generations=60, fitness_limit=limit),
+                     np.random.default_rng(5))
+    assert np.array_equal(limited.best_history, full.best_history[:first + 1])
+    assert limited.fitness[0] <= limit < full.best_history[first - 1]
+    met = evolve(_sphere, lower, upper, GeneticSettings(population=10, generations=60,
+                                                        fitness_limit=0.0),
+                 np.random.default_rng(1), seeds=np.full((1, 4), 0.3))
+    assert met.best_history.tolist() == [0.0]          # met by the seeds: no generation
+
+
 def test_seeds_enter_the_initial_population():
     lower, upper = -np.ones(4), np.ones(4)
     seed = np.full((1, 4), 0.3)

@@ -96,6 +96,10 @@ def test_same_seed_same_plan_and_warm_start():
     short = Planner(dataclasses.replace(config, warm_start_generations=3))
     short.replan(START, 0.0)
     assert len(short.replan(later, t).best_history) == 4
+    limited = Planner(dataclasses.replace(config, generations=200, fitness_limit=20.0))
+    plan = limited.replan(START, 0.0)
+    assert plan.fitness <= 20.0 and plan.predicted_miss_m < 20.0
+    assert len(plan.best_history) < 201 and plan.best_history[-2] > 20.0
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="one numba thread on this machine")

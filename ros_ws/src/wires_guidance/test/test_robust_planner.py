@@ -103,3 +103,25 @@ def test_a_moved_bias_brings_the_replan_forward_without_moving_the_schedule():
     off = Planner(dataclasses.replace(config, replan_bias_change_mps=0.0))
     off.replan(START, 0.0)
     assert not off.due(5.0, np.array([0.0, 0.0, 50.0]))
+
+
+def test_range_alpha_reaches_what_the_schedule_cannot_and_is_kept():
+    """A target 20.6 km dead ahead of the 8 km glide: wings level, the 12 deg low band glides
+    19.7 km and 9 deg 21.1 km (measured). Without range_alpha the plan is out of reach; with it
+    the re-plan at 9 deg reaches, and the next re-plan stays at 9 deg. A target in reach at
+    12 deg is planned at 12 deg."""
+    config = dataclasses.replace(CONFIG, target_north_m=20600.0, target_east_m=0.0,
+                                 target_heading_rad=0.0)
+    assert not Planner(config).replan(START, 0.0).reachable
+    ranged = dataclasses.replace(config, range_alpha_rad=math.radians(9.0))
+    planner = Planner(ranged)
+    plan = planner.replan(START, 0.0)
+    assert plan.reachable and plan.message.startswith("range alpha: "), plan.message
+    assert plan.alpha_schedule == ranged.range_schedule
+    assert plan.alpha_schedule.low_alpha_rad == math.radians(9.0)
+    later = GlideState(float(plan.north_m[2]), float(plan.east_m[2]), float(plan.altitude_m[2]),
+                       130.0, -0.1, float(plan.heading_rad[2]))
+    assert planner.replan(later, float(plan.times_s[2])).alpha_schedule == ranged.range_schedule
+    near = Planner(dataclasses.replace(ranged, target_north_m=14000.0, target_east_m=3000.0,
+                                       target_heading_rad=math.radians(90.0))).replan(START, 0.0)
+    assert near.reachable and near.alpha_schedule == ranged.alpha_schedule

@@ -147,16 +147,20 @@ def fitness_value(terms, weights, prediction):
 
 @dataclasses.dataclass(frozen=True)
 class GeneticSettings:
-    """Table C-1 values by default."""
+    """Table C-1 values by default. fitness_limit (an option; None: table C-1's fixed count):
+    the evolution stops once its best fitness is at or below it, at most `generations` on
+    (MATLAB ga's FitnessLimit)."""
     population: int = 50
     generations: int = 200
     mutation_rate: float = 0.3
     blend_alpha: float = 0.5
+    fitness_limit: float = None
 
 
 @dataclasses.dataclass
 class Evolution:
-    """Result of `evolve`: final population sorted best first, with the best fitness per generation."""
+    """Result of `evolve`: final population sorted best first, with the best fitness per
+    generation evolved (fewer than `generations` when the fitness limit stopped it)."""
     genes: np.ndarray          # (population, n_genes)
     fitness: np.ndarray        # (population,)
     best_history: np.ndarray   # (generations + 1,)
@@ -195,7 +199,10 @@ def evolve(fitness, lower, upper, settings, rng, seeds=None):
         genes[:seeds.shape[0]] = seeds
     values = np.asarray(fitness(genes), dtype=float)
     history = [values.min()]
+    limit = settings.fitness_limit
     for _ in range(settings.generations):
+        if limit is not None and history[-1] <= limit:
+            break
         children = _offspring(genes, rng, settings, lower, upper)
         genes, values = kernels.select(genes, values, children,   # SGA: best of parents + children
                                        np.asarray(fitness(children), dtype=float))

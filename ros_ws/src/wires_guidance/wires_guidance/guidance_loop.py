@@ -86,6 +86,7 @@ class GuidanceLoop:
         self.replans = 0
         self.out_of_reach_s = []            # start times of the plans flagged out of reach
         self.best_reach_plans = self.node_fallback_plans = 0
+        self.range_alpha_from_s = None      # the first plan flown at the range alpha
         self.replan_error = ""
         self._lock = threading.Lock()
 
@@ -136,6 +137,8 @@ class GuidanceLoop:
                 self.out_of_reach_s.append(t)
             self.best_reach_plans += plan.best_reach
             self.node_fallback_plans += plan.node_fallback
+            if self.range_alpha_from_s is None and plan.alpha_schedule == self.config.range_schedule:
+                self.range_alpha_from_s = t
         return plan
 
     def _estimate_wind(self, stamp_ns, odometry, air):
@@ -193,13 +196,15 @@ class GuidanceLoop:
         with self._lock:
             plan, replans = self.plan, self.replans
             out_of_reach, best_reach = list(self.out_of_reach_s), self.best_reach_plans
-            node_fallback = self.node_fallback_plans
+            node_fallback, range_alpha_from = self.node_fallback_plans, self.range_alpha_from_s
         values = {"law": self.law, "replans": replans,
                   "target_north_m": self.config.target_north_m,
                   "target_east_m": self.config.target_east_m,
                   "out_of_reach_plans": len(out_of_reach),
                   "out_of_reach_times_s": ",".join(f"{t:.2f}" for t in out_of_reach),
                   "best_reach_plans": best_reach, "node_fallback_plans": node_fallback}
+        if range_alpha_from is not None:
+            values["range_alpha_from_s"] = range_alpha_from
         if self.estimator is not None:
             values["wind_bias_ned_mps"] = ",".join(f"{v:.3f}" for v in self.estimator.bias_ned)
         if self.polar_scale is not None:

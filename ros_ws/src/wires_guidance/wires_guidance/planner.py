@@ -39,7 +39,13 @@ Robust options (issue 15; all off by default, so the thesis's GA stays as it was
   tries the GA first again (not warm-started from a node program);
 - heading band (heading_band_rad > 0): P_azi counts the heading error inside the band
   heading_band_weight times (genetic.fitness_terms), so the GA trades heading inside it for
-  miss where the exact heading costs kilometres.
+  miss where the exact heading costs kilometres;
+- range alpha (range_alpha_rad): a plan out of reach is re-planned with the schedule's low band
+  at range_alpha_rad (near the trimmed polar's best glide ratio: 8-9 deg against the 12 deg of
+  appendix C, +9 % of glide ratio at 9 deg); flown when it reaches or lands nearer by
+  reach_tolerance_m, and from then on every re-plan keeps that schedule (the GA spends the
+  extra range by bank, as it spends the energy reserve): the alpha command does not switch back
+  and forth, and the polar estimate learns the new band once.
 """
 import dataclasses
 import math
@@ -84,6 +90,8 @@ class GuidanceConfig:
     population: int = 50
     generations: int = 200
     warm_start_generations: int = 0      # generations of a warm-started re-plan; 0: `generations`
+    fitness_limit: float = None          # the GA stops at this best fitness (None: `generations`)
+    range_alpha_rad: float = None        # low band's alpha of an out-of-reach re-plan (None: none)
     mutation_rate: float = 0.3
     blend_alpha: float = 0.5
     harmonics: int = 3
@@ -164,6 +172,12 @@ class GuidanceConfig:
         }
         for name, limits in checks.items():
             object.__setattr__(self, name, _check(name, getattr(self, name), *limits))
+        if self.range_alpha_rad is not None:
+            object.__setattr__(self, "range_alpha_rad", _check(
+                "range_alpha_rad", self.range_alpha_rad, 0.0, math.radians(45.0), low_open=True))
+        if self.fitness_limit is not None:
+            object.__setattr__(self, "fitness_limit",
+                               _check("fitness_limit", self.fitness_limit, 0.0, big))
         for name, low, high in (("population", 2, 10000), ("generations", 0, 100000),
                                 ("warm_start_generations", 0, 100000),
                                 ("harmonics", 0, 20), ("seed", 0, 2 ** 32 - 1),
@@ -193,7 +207,7 @@ class GuidanceConfig:
     _DEGREE_FIELDS = {"target_heading_deg": "target_heading_rad", "bank_limit_deg": "bank_limit_rad",
                       "alpha_high_deg": "alpha_high_rad", "alpha_low_deg": "alpha_low_rad",
                       "heading_tolerance_deg": "heading_tolerance_rad",
-                      "heading_band_deg": "heading_band_rad"}
+                      "heading_band_deg": "heading_band_rad", "range_alpha_deg": "range_alpha_rad"}
 
     @classmethod
     def from_mapping(cls, mapping):
@@ -202,7 +216,7 @@ class GuidanceConfig:
         values = {}
         for key, value in mapping.items():
             if key in cls._DEGREE_FIELDS:
-                values[cls._DEGREE_FIELDS[key]] = math.radians(float(value))
+                values[cls._DEGREE_FIELDS[key]] = None if value is None else math.radians(float(value))
             elif key in fields:
                 values[key] = value
             else:
@@ -223,13 +237,20 @@ class GuidanceConfig:
         return AlphaSchedule(self.alpha_switch_altitude_m, self.alpha_high_rad, self.alpha_low_rad)
 
     @property
+    def range_schedule(self):
+        """The alpha schedule with the low band at range_alpha_rad (None without it)."""
+        if self.range_alpha_rad is None:
+            return None
+        return dataclasses.replace(self.alpha_schedule, low_alpha_rad=self.range_alpha_rad)
+
+    @property
     def weights(self):
         return FitnessWeights(self.weight_range, self.weight_distance, self.weight_azimuth)
 
     @property
     def genetic(self):
         return GeneticSettings(self.population, self.generations, self.mutation_rate,
-                               self.blend_alpha)
+                               self.blend_alpha, self.fitness_limit)
 
 
 @dataclasses.dataclass
@@ -305,12 +326,13 @@ FALLBACK_HEADING_MARGIN = 0.4   # its heading residual from 0.4 x the tolerance 
                                 # flight adds its tracking to the planned landing heading
 
 
-def landing_target(config, model):
+def landing_target(config, model, schedule=None):
     """The target the prediction aims at: config.target, or with heading_reference "ground"
     the air-relative heading chi* whose ground course at landing is the target's: the wind
     W at the terminal altitude (profile plus bias) blows the course off chi by the crab
     angle, V_h sin(chi* - c) + W_cross = 0, W_cross = -W_n sin c + W_e cos c, with V_h the
-    glide speed of the low alpha there (L = m g); chi = c in calm air. The summary's
+    glide speed of the low alpha there (L = m g; the low band of `schedule`, default the
+    config's); chi = c in calm air. The summary's
     heading error is the ground course's (wires_bringup.summary): a 5 m/s crosswind at
     85 m/s is 3.4 deg of it."""
     c = config
@@ -324,7 +346,8 @@ def landing_target(config, model):
     cross = -wind[0] * math.sin(target.heading_rad) + wind[1] * math.cos(target.heading_rad)
     speed = LANDING_SPEED_GUESS_MPS
     for _ in range(3):          # L/m = g at the low alpha (Mach from the speed: iterated)
-        lift = model.lift_drag_per_mass(speed, c.alpha_schedule.low_alpha_rad, terminal)[0]
+        lift = model.lift_drag_per_mass(speed, (schedule or c.alpha_schedule).low_alpha_rad,
+                                        terminal)[0]
         speed *= math.sqrt(model.gravity / lift)
     crab = math.asin(max(-1.0, min(1.0, cross / speed)))
     return dataclasses.replace(target, heading_rad=target.heading_rad - crab)
@@ -427,11 +450,38 @@ class Planner:
         if state.altitude_m <= c.terminal_altitude_m:
             return self._keep_plan("altitude at or below the terminal altitude: plan kept")
         model = self.model.with_wind_bias(wind_bias_ned).with_polar_scale(polar_scale)
-        self.target = landing_target(c, model)
         seeds = self._seeds(t)
         reserve = self.reserve_at(state.altitude_m)
         if reserve >= state.altitude_m - c.terminal_altitude_m:
             reserve = 0.0
+        plan = self._decide(state, t, model, seeds, reserve)
+        if c.range_schedule is not None and not plan.reachable and self.schedule != c.range_schedule:
+            nominal = self.schedule
+            self.schedule = c.range_schedule
+            ranged = self._decide(state, t, model, seeds, reserve)
+            if ranged.reachable or (ranged.predicted_miss_m
+                                    < plan.predicted_miss_m - c.reach_tolerance_m):
+                plan = ranged
+            else:                       # no gain: the schedule and its target as they were
+                self.schedule = nominal
+                self.target = landing_target(c, model, nominal)
+        if self.schedule == c.range_schedule:
+            plan = dataclasses.replace(plan, message="range alpha: " + plan.message)
+        plan.compute_time_s = time.perf_counter() - clock
+        if self.plan is None or t >= self.periodic_due_s - 1e-9:
+            self.periodic_due_s, self.settled_due_s = t + c.replan_period_s, None
+        elif self.bias_moved(wind_bias_ned):
+            self.settled_due_s = t + 3.0 * c.wind_time_constant_s
+        else:
+            self.settled_due_s = None
+        self.plan = plan
+        return plan
+
+    def _decide(self, state, t, model, seeds, reserve):
+        """The plan of the current schedule: the GA's with the most of `reserve` it can keep,
+        else the node fallback's, else the best reach's (the module docstring)."""
+        c = self.config
+        self.target = landing_target(c, model, self.schedule)
         for share in RESERVE_SHARES if reserve > 0.0 else (0.0,):   # the most it can keep
             plan = self._evolve(state, t, model, seeds, c.weights, self.rng, share * reserve)
             if share == 0.0 or (plan.heading_met and plan.predicted_miss_m
@@ -450,14 +500,6 @@ class Planner:
                                         < plan.predicted_miss_m - c.reach_tolerance_m):
                 plan = dataclasses.replace(
                     reach, best_reach=True, message="best reach (no heading term): " + reach.message)
-        plan.compute_time_s = time.perf_counter() - clock
-        if self.plan is None or t >= self.periodic_due_s - 1e-9:
-            self.periodic_due_s, self.settled_due_s = t + c.replan_period_s, None
-        elif self.bias_moved(wind_bias_ned):
-            self.settled_due_s = t + 3.0 * c.wind_time_constant_s
-        else:
-            self.settled_due_s = None
-        self.plan = plan
         return plan
 
     def _evolve(self, state, t, model, seeds, weights, rng, reserve):

@@ -73,6 +73,9 @@ def _error(overrides=(), data=None) -> str:
                                     "control.command_limit_deg (20 deg)"),
     ("guidance.bank_rate_limit_dps=0", "guidance.bank_rate_limit_dps: 0 outside (0, 1000] deg/s"),
     ("guidance.replan_min_interval_s=-1", "guidance.replan_min_interval_s: -1 outside"),
+    ("guidance.alpha_schedule.range_alpha_deg=0",
+     "guidance.alpha_schedule.range_alpha_deg: 0 outside (0, 45] deg"),
+    ("guidance.fitness_limit=-1", "guidance.fitness_limit: -1 outside [0, 1e+07]"),
     ("guidance.polar_estimate.warm_up_s=-1", "guidance.polar_estimate.warm_up_s: -1 outside"),
 ])
 def test_bad_values_are_rejected_naming_field_and_range(override, expected):
