@@ -34,7 +34,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, types
 
-from wires_plant.aero_database import interpolate_coefficients
+from wires_plant.aero_database import COEFFICIENT_NAMES, interpolate_coefficients
 from wires_plant.aerodynamics import body_force_axes_kernel, body_moment_kernel, force_coefficients_kernel
 from wires_plant.atmosphere import (G0, clamp_altitude, clamp_altitude_kernel, us1976,
                                     us1976_kernel)
@@ -243,9 +243,9 @@ class SixDofPlant:
             self._limit_array = np.concatenate([low, high])
         self.time = 0.0
         self._t_k = 0.0
-        # compiled and per-stage paths: RK4 stages, extra (_OUTPUT_SIZE), the surface state
-        # (positions [3], rates [3]) valid at _t_k
-        self._work = np.zeros((_WORK_ROWS, _OUTPUT_SIZE))
+        # compiled and per-stage paths: RK4 stages, extra (_OUTPUT_SIZE, then the coefficient
+        # scratch of the rate kernels), the surface state (positions [3], rates [3]) valid at _t_k
+        self._work = np.zeros((_WORK_ROWS, _WORK_SIZE))
         self._extra = self._work[_EXTRA_ROW]
         self._pack = None                      # the compiled entries' last arguments
         self.reset(initial)
@@ -452,7 +452,8 @@ class SixDofPlant:
             db.add_clamps(clamps)
         if details:
             geodetic = (latitude, longitude) if self.round_earth else (0.0, 0.0)
-            extra[_EXTRA_SIZE:] = (*wind, atm.density_kgm3, -down, clamped, *surfaces, *geodetic)
+            extra[_EXTRA_SIZE:_OUTPUT_SIZE] = (*wind, atm.density_kgm3, -down, clamped,
+                                               *surfaces, *geodetic)
         return derivative
 
     # ------------------------------------------------------------------ outputs
@@ -519,6 +520,7 @@ _flight_path_and_course = njit(cache=True)(flight_path_and_course)
 _EXTRA_SIZE = 14   # v_ned[3], airspeed, alpha, beta, mach, dynamic pressure, force[3], moment[3]
 _OUTPUT_SIZE = _EXTRA_SIZE + 11  # + wind NED[3], density, height, clamped, surfaces[3], latitude
 #                                  and longitude (round Earth; flat: 0)
+_WORK_SIZE = _OUTPUT_SIZE + len(COEFFICIENT_NAMES)   # extra: then the rate kernels' coefficients
 _WORK_ROWS, _EXTRA_ROW, _SURFACES_ROW = 7, 5, 6   # SixDofPlant._work: k1..k4, stage, extra, surfaces
 _QUATERNION_AT_FLAT, _QUATERNION_AT_ROUND = 8, 6   # index of the quaternion in the state
 _QUATERNION_AT = {False: _QUATERNION_AT_FLAT, True: _QUATERNION_AT_ROUND}
@@ -543,7 +545,7 @@ _quat_to_euler = njit(cache=True)(quat_to_euler)
 ZERO_AIRSPEED_MPS = 1e-9   # below: no air-relative motion, zero aerodynamic force and moment
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _shifted(out, s, factor, k):
     """out = s + factor k (an RK4 stage's state); returns out."""
     for i in range(s.shape[0]):
@@ -551,7 +553,7 @@ def _shifted(out, s, factor, k):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _rk4_update(out, s, h, k1, k2, k3, k4, quaternion_at):
     """out = the RK4 step s + h/6 (k1 + 2 (k2 + k3) + k4), the quaternion out[quaternion_at:+4]
     re-normalised (out may be s); returns out."""
@@ -615,12 +617,13 @@ def _air_moments(c, airspeed, alpha, beta, dynamic_pressure, fx, fy, fz, da, de,
                               fx, fy, fz, dynamic_pressure, geometry)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, rate_d, density,
                      speed_of_sound, gravity, left, right, rudder, geometry, inertia, inverse,
                      alpha_grid, mach_grid, by_cell, wind_axes, derivative, extra, clamps):
     """Flat Earth (appendix A): d/dt of the 15-state vector s into derivative, the intermediate
-    quantities into extra (_EXTRA_SIZE); returns the number of table clamps.
+    quantities into extra (_EXTRA_SIZE; its entries from _OUTPUT_SIZE on hold the interpolated
+    coefficients); returns the number of table clamps.
     NED wind [m/s] and its rate at the state's position, atmosphere at its height, surfaces
     [eL, eR, rudder] given; tables of AeroDatabase.kernel_tables (clamps[4] counts their
     clamps) and its force axes (wind_axes), vehicle arrays of VehicleParameters. The compiled single source of the plant's
@@ -635,7 +638,7 @@ def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, r
     wind_body = (r00 * wn + r10 * we + r20 * wd, r01 * wn + r11 * we + r21 * wd,
                  r02 * wn + r12 * we + r22 * wd)
     ua, va, wa = u - wind_body[0], v - wind_body[1], w - wind_body[2]
-    c = np.empty(by_cell.shape[2])
+    c = extra[_OUTPUT_SIZE:_OUTPUT_SIZE + by_cell.shape[2]]      # coefficient scratch
     airspeed, alpha, beta, mach, dynamic_pressure, fx, fy, fz, da, de, dr, clamped = _air_loads(
         ua, va, wa, density, speed_of_sound, left, right, rudder, p, q, r, geometry,
         alpha_grid, mach_grid, by_cell, wind_axes, c, clamps)
@@ -660,7 +663,7 @@ def rigid_body_rates(s, wind_n, wind_e, wind_d, has_wind_rate, rate_n, rate_e, r
     return clamped
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def round_earth_rates(s, latitude, longitude, wind_n, wind_e, wind_d, has_wind_rate, rate_n,
                       rate_e, rate_d, density, speed_of_sound, left, right, rudder, earth,
                       geometry, inertia, inverse, alpha_grid, mach_grid, by_cell, wind_axes,
@@ -694,7 +697,7 @@ def round_earth_rates(s, latitude, longitude, wind_n, wind_e, wind_d, has_wind_r
     wind_body = (c00 * ex + c10 * ey + c20 * ez, c01 * ex + c11 * ey + c21 * ez,
                  c02 * ex + c12 * ey + c22 * ez)
     ua, va, wa = u - wind_body[0], v - wind_body[1], w - wind_body[2]
-    c = np.empty(by_cell.shape[2])
+    c = extra[_OUTPUT_SIZE:_OUTPUT_SIZE + by_cell.shape[2]]      # coefficient scratch
     airspeed, alpha, beta, mach, dynamic_pressure, fx, fy, fz, da, de, dr, clamped = _air_loads(
         ua, va, wa, density, speed_of_sound, left, right, rudder, p, q, r, geometry,
         alpha_grid, mach_grid, by_cell, wind_axes, c, clamps)
@@ -777,7 +780,7 @@ def _evaluate(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_r
     return CLAMPED if status else 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _fill_outputs(round_earth, s, derivative, extra, earth, origin_rows, origin_ecef, mass,
                   gravity, o):
     """PlantOutputs.values into o from a state, its derivative and extra: the vectors
@@ -871,7 +874,7 @@ def _round_outputs(s, derivative, extra, earth, origin_rows, origin_ecef, mass, 
     return latitude, longitude
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _unpack(pack, layout):
     """The constant arguments of _evaluate after the heading, then the origin's rows and ECEF
     position, from SixDofPlant._packed_arguments' (pack, layout): views, no copies."""
