@@ -80,6 +80,25 @@ def test_cli_sources_and_json(tmp_path, capsys):
     assert result["wind"] == "truth" and result["wind_bias_ned_mps"] == [0.0, 0.0, 0.0]
     assert set(result["best"]) >= {"miss_m", "heading_error_deg", "bank_program_deg", "path"}
     assert (tmp_path / "reach.png").stat().st_size > 10000
+    assert result["low_alpha_deg"] == pytest.approx(12.0)
+
+
+def test_cli_reaches_farther_at_the_range_alpha(capsys):
+    """With guidance.alpha_schedule.range_alpha_deg the reach is the range schedule's (9 deg:
+    the better glide ratio, a farther footprint); --schedule nominal keeps the 12 deg band."""
+    from wires_control.analysis.cli import main
+    ranges = {}
+    for flag in ([], ["--schedule", "nominal"]):
+        assert main(["reach", "--set", "plant.initial.altitude_m=5000", "--set",
+                     "guidance.alpha_schedule.range_alpha_deg=9", "--nodes", "6", "--starts", "1",
+                     "--json", *flag]) == 0
+        result = json.loads(capsys.readouterr().out)
+        ranges[round(result["low_alpha_deg"], 9)] = result["footprint"]["max_range_m"]
+    assert sorted(ranges) == [9.0, 12.0]
+    nine, twelve = ranges[9.0], ranges[12.0]
+    # glide ratio 2.46 against 2.25 (+9 %); from 80 m/s at 5 km the dive to the faster 9 deg
+    # glide spends part of it: +4.1 % measured
+    assert 1.02 * twelve < nine < 1.09 * twelve
 
 
 class _Series:

@@ -7,7 +7,10 @@ model: the guidance's forecast instead) plus a constant wind:
 --bias, or else the scenario's gusts that have started by the state's time, at their full
 amplitude (the 1-cosine gust rises over length_m and stays: wires_plant.gusts). The heading
 aimed at is the guidance's (planner.landing_target: the ground course's with
-guidance.target.heading_reference ground).
+guidance.target.heading_reference ground). The alpha schedule is the guidance's; with
+guidance.alpha_schedule.range_alpha_deg its range schedule (the low band at the range alpha:
+the farthest the flight software's alpha commands reach), or with --schedule nominal the
+schedule's own low band.
 """
 import math
 from pathlib import Path
@@ -39,6 +42,9 @@ def register(subparsers):
     parser.add_argument("--bias", metavar="N,E,D",
                         help="constant wind NED [m/s] added to the profile (down > 0: downdraft); "
                              "default: the gusts started by the state's time")
+    parser.add_argument("--schedule", choices=("flown", "nominal"), default="flown",
+                        help="alpha schedule: the range schedule when the guidance has a range "
+                             "alpha (flown), or the schedule's own low band (nominal)")
     parser.add_argument("--nodes", type=int, default=12, help="bank program nodes")
     parser.add_argument("--starts", type=int, default=3, help="local searches per objective")
     parser.add_argument("--step-s", type=float, help="RK4 step [s] (default guidance.prediction_step_s)")
@@ -97,15 +103,19 @@ def run(args):
         bias = gust_bias(scenario, time_s)
     config = guidance_config(scenario)
     model = point_mass_model(scenario, truth=args.wind == "truth")
+    schedule = config.alpha_schedule
+    if args.schedule == "flown" and config.range_schedule is not None:
+        schedule = config.range_schedule
     problem = ReachProblem(
-        model, config.alpha_schedule, state,
-        landing_target(config, model.with_wind_bias(bias)), config.bank_limit_rad,
+        model, schedule, state,
+        landing_target(config, model.with_wind_bias(bias), schedule), config.bank_limit_rad,
         config.heading_tolerance_rad,
         reach_tolerance_m=config.reach_tolerance_m, wind_bias_ned=tuple(bias),
         terminal_altitude_m=config.terminal_altitude_m,
         step_s=args.step_s or config.prediction_step_s, bank_lag_s=config.bank_lag_s,
         max_time_s=config.max_prediction_time_s, nodes=args.nodes, starts=args.starts)
     result = {"time_s": time_s, "wind": args.wind, "wind_bias_ned_mps": bias.tolist(),
+              "low_alpha_deg": math.degrees(schedule.low_alpha_rad),
               "state": {"north_m": state.north_m, "east_m": state.east_m,
                         "altitude_m": state.altitude_m, "airspeed_mps": state.airspeed_mps,
                         "flight_path_angle_deg": math.degrees(state.flight_path_angle_rad),
