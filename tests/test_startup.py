@@ -25,7 +25,8 @@ ON = ("actuators.initial_deflection=trim", "control.authority_error_deg=6")
 THESIS_GUIDANCE = ("guidance.wind_estimate.enabled=false", "guidance.polar_estimate.enabled=false",
                    "guidance.energy_reserve_m=0", "guidance.best_reach=false",
                    "guidance.heading_band.band_deg=0", "guidance.node_fallback.enabled=false",
-                   "guidance.target.heading_reference=air", "guidance.bank_rate_limit_dps=null")
+                   "guidance.target.heading_reference=air", "guidance.bank_rate_limit_dps=null",
+                   "guidance.alpha_schedule.range_alpha_deg=null")
 WINDOW_S = 15.0
 ELEVONS = ("elevon_left", "elevon_right")
 SATURATION_BOUND = 0.10       # elevon commands at the 20 deg limit in the first 15 s (thesis: 0.84)
