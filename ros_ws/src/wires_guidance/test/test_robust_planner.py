@@ -112,9 +112,15 @@ def test_range_alpha_reaches_what_the_schedule_cannot_and_is_kept():
     12 deg is planned at 12 deg."""
     config = dataclasses.replace(CONFIG, target_north_m=20600.0, target_east_m=0.0,
                                  target_heading_rad=0.0)
-    assert not Planner(config).replan(START, 0.0).reachable
+    nominal = Planner(config)
+    assert not nominal.replan(START, 0.0).reachable
     ranged = dataclasses.replace(config, range_alpha_rad=math.radians(9.0))
     planner = Planner(ranged)
+    wings_level = np.zeros((1, len(nominal.plan.genes)))
+    twelve = nominal.predict(START, wings_level).landing_state[NORTH, 0]
+    nine = planner.model.predict_series(START, wings_level, planner.series, ranged.range_schedule,
+                                        ranged.prediction_step_s).landing_state[NORTH, 0]
+    assert (twelve, nine) == pytest.approx((19678.0, 21142.0), rel=0.005)
     plan = planner.replan(START, 0.0)
     assert plan.reachable and plan.message.startswith("range alpha: "), plan.message
     assert plan.alpha_schedule == ranged.range_schedule
