@@ -4,7 +4,8 @@ One embedded local Ray with 2 workers (the command's default, here held by the t
 shared by its campaigns) flies a 4-run campaign; a Ray head started here (`ray start --head`)
 is joined with --address by a campaign process that is killed mid-way; the campaign resumed
 gives the same rows as the uninterrupted one; a re-flown run matches its row; failing and
-timed-out runs are recorded while the campaign completes; the bare engine gives the graph's rows.
+timed-out runs are recorded while the campaign completes; the bare engine gives the graph's rows
+and flies a failed run again for its bag.
 """
 import csv
 import json
@@ -23,6 +24,7 @@ import yaml
 from wires_bringup.campaign.orchestrate import ray_session, run_campaign
 from wires_bringup.campaign.results import WALL_CLOCK_COLUMNS, flatten
 from wires_bringup.campaign.spec import load_campaign
+from wires_bringup.campaign.task import bag_flight_difference
 from wires_bringup.fly import main as fly_main
 from wires_msgs.scenario import DEFAULT_SCENARIO
 
@@ -191,12 +193,33 @@ def test_the_bare_engine_gives_the_rows_of_the_graph(local_ray, local_run, campa
     assert _deterministic(_rows(out)) == _deterministic(_rows(local_run))
 
 
+FAILING = {**CAMPAIGN, "runs": 2, "dispersions": {
+    "plant.initial.alpha_deg": {"dist": "list", "values": [5.0, 85.0]}}}
+
+
+def test_the_bare_engine_flies_a_failed_run_again_for_its_bag(local_ray, tmp_path):
+    path = _write(tmp_path / "failing.yaml", FAILING)
+    kept, none = tmp_path / "kept", tmp_path / "none"
+    _run(local_ray, path, kept, engine="bare")
+    _run(local_ray, path, none, engine="bare", keep_bags="none")
+    assert _deterministic(_rows(kept)) == _deterministic(_rows(none))
+    assert [r["success"] for r in _rows(kept)] == ["True", "False"]
+    assert (kept / "runs" / "1" / "bag" / "metadata.yaml").exists()
+    assert "flown again for its bag" in (kept / "runs" / "1" / "log.txt").read_text()
+    assert not (kept / "runs" / "0" / "bag").exists() and not list(none.glob("runs/*/bag"))
+
+
+def test_a_second_flight_for_the_bag_must_repeat_the_first():
+    first = {"miss_distance_m": 12.5, "wall_time_s": 3.0, "real_time_factor": 10.0}
+    assert bag_flight_difference(first, {**first, "wall_time_s": 4.0, "real_time_factor": 7.5}, "") == ""
+    assert "differs" in bag_flight_difference(first, {**first, "miss_distance_m": 12.6}, "")
+    assert "differs" in bag_flight_difference(first, None, "Traceback ...")
+
+
 def test_failing_and_timed_out_runs_are_recorded_and_the_campaign_completes(local_ray,
                                                                             tmp_path):
-    failing = {**CAMPAIGN, "runs": 2, "dispersions": {
-        "plant.initial.alpha_deg": {"dist": "list", "values": [5.0, 85.0]}}}
     out = tmp_path / "failing"
-    summary = _run(local_ray, _write(tmp_path / "failing.yaml", failing), out)
+    summary = _run(local_ray, _write(tmp_path / "failing.yaml", FAILING), out)
     rows = _rows(out)
     assert rows[0]["success"] == "True" and rows[1]["success"] == "False"
     assert rows[1]["terminated_reason"] == "diverged" and "no_divergence" in rows[1]["failed"]

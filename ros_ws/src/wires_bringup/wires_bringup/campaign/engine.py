@@ -14,7 +14,9 @@ __all__ = ["ENGINES", "DEFAULT_ENGINE", "fly_run"]
 DEFAULT_ENGINE = "graph"
 
 
-def fly_run(scenario, run_dir: Path, engine: str = DEFAULT_ENGINE) -> dict:
-    """Fly `scenario` with `engine` into `run_dir`; the run's summary (summary.json)."""
+def fly_run(scenario, run_dir: Path, engine: str = DEFAULT_ENGINE, bag: bool = True) -> dict:
+    """Fly `scenario` with `engine` into `run_dir`; the run's summary (summary.json).
+    bag=False: the bare loop writes no bag (the graph always records one: its summary is read
+    from it)."""
     from wires_bringup.fly import fly
-    return fly(scenario, run_dir, progress=False, report=False, engine=engine)
+    return fly(scenario, run_dir, progress=False, report=False, engine=engine, bag=bag)

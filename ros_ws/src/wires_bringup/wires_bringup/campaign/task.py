@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import json
 import os
 from pathlib import Path
 import socket
@@ -44,28 +45,60 @@ def _bag_files(bag_dir: Path) -> dict:
 
 
 def fly_task(index: int, scenario_text: str, engine: str, criteria: dict, keep_bags: str) -> dict:
-    """Fly run `index` (its scenario file's text) and return its result for the driver."""
-    from wires_msgs.scenario import load_scenario
+    """Fly run `index` (its scenario file's text) and return its result for the driver.
+
+    The bare loop writes a bag only for a run whose bag is kept: with keep_bags "failed" a
+    failed run is flown a second time with its bag (the loop is deterministic; a second flight
+    that differs from the first is an error)."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     started, cpu_started = time.perf_counter(), time.process_time()
-    summary, error = None, ""
     with tempfile.TemporaryDirectory(prefix="wires_campaign_") as scratch:
         scratch = Path(scratch)
         (scratch / "scenario.yaml").write_text(scenario_text)
         with _captured_output(scratch / "log.txt"):
-            try:
-                summary = fly_run(load_scenario(scratch / "scenario.yaml"), scratch / "run", engine)
-            except Exception:       # a crashed run is a result: recorded as error
-                error = traceback.format_exc()
-                print(error, file=sys.stderr)
-            finally:
-                gc.unfreeze()       # the graph froze its set-up objects: let them go
-        failed = Criteria(**criteria).failures(None if error else summary)
-        keep = keep_bags == "all" or (keep_bags == "failed" and failed)
-        bag_dir = scratch / "run" / "bag"
+            bagged = engine != "bare" or keep_bags == "all"
+            summary, error = _fly(scratch, "run", engine, bagged)
+            failed = Criteria(**criteria).failures(None if error else summary)
+            keep = keep_bags == "all" or (keep_bags == "failed" and failed)
+            run_dir = scratch / "run"
+            if keep and not bagged:
+                print(f"campaign: run {index} failed: flown again for its bag", file=sys.stderr)
+                again, error_again = _fly(scratch, "run_with_bag", engine, True)
+                error = error or bag_flight_difference(summary, again, error_again)
+                run_dir = scratch / "run_with_bag"
+        bag_dir = run_dir / "bag"
         log = (scratch / "log.txt").read_bytes()[-LOG_TAIL_BYTES:].decode(errors="replace")
         return {"index": index, "summary": summary, "error": error.strip().splitlines()[-1]
                 if error else "", "log": log, "run_wall_time_s": time.perf_counter() - started,
                 "run_cpu_time_s": time.process_time() - cpu_started,
                 "worker_host": socket.gethostname(),
                 "bag": _bag_files(bag_dir) if keep and bag_dir.is_dir() else {}}
+
+
+def _fly(scratch: Path, name: str, engine: str, bag: bool) -> tuple:
+    """(summary or None, error traceback or "") of the scenario in `scratch` flown into
+    scratch/name."""
+    from wires_msgs.scenario import load_scenario
+    try:
+        return fly_run(load_scenario(scratch / "scenario.yaml"), scratch / name, engine, bag), ""
+    except Exception:       # a crashed run is a result: recorded as error
+        error = traceback.format_exc()
+        print(error, file=sys.stderr)
+        return None, error
+    finally:
+        gc.unfreeze()       # the graph froze its set-up objects: let them go
+
+
+def bag_flight_difference(first, second, second_error: str) -> str:
+    """"" when a second flight (for the bag) repeats the first, else the error to record."""
+    clock = ("wall_time_s", "real_time_factor")
+    if second_error or first is None or second is None:
+        same = (first is None) == (second is None)
+    else:
+        same = json.dumps({k: v for k, v in first.items() if k not in clock}, sort_keys=True) \
+            == json.dumps({k: v for k, v in second.items() if k not in clock}, sort_keys=True)
+    if same:
+        return ""
+    message = "error: the run flown again for its bag differs from its first flight"
+    print(message, file=sys.stderr)
+    return message
