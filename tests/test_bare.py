@@ -23,12 +23,15 @@ from wires_msgs.scenario import load_scenario
 
 RATE_LIMIT_DPS = 40.0
 # to the ground (a terminal altitude reached after about 40 s: the end the return flights have),
-# re-planning at 0, 20 (and 40) s
+# re-planning at 0 and 20 s and early, when the estimates move, at most every 2 s (without the
+# minimum interval the severe turbulence moves the wind estimate enough for a re-plan about
+# every 0.3 s: some 140 plans, most of the test's time)
 FLIGHT = ["simulation.duration_s=60", "simulation.terminal_altitude_m=14500",
           "environment.turbulence.enabled=true", "environment.turbulence.intensity=severe",
           f"actuators.rate_limit_dps={RATE_LIMIT_DPS}",
           # the guidance's estimates: wind from odometry and air data, polar from accel
-          "guidance.wind_estimate.enabled=true", "guidance.polar_estimate.enabled=true"]
+          "guidance.wind_estimate.enabled=true", "guidance.polar_estimate.enabled=true",
+          "guidance.replan_min_interval_s=2.0"]
 DATA_TOPICS = {t.name for k, t in TOPICS.items() if not k.startswith("diagnostics_")}
 # summary fields that are measured on the wall clock or count the engine's own messages
 ENGINE_FIELDS = ("wall_time_s", "real_time_factor", "guidance.replan_wall_s.median",

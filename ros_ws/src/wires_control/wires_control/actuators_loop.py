@@ -58,7 +58,7 @@ class ActuatorsLoop:
         state = self.servos.state
         self._command, self.command_ns, self.holding = command, stamp_ns, False
         self.steps += 1
-        self.at_stop_steps += int(np.any(np.abs(state.position) >= self._travel))
+        self.at_stop_steps += int((np.abs(state.position) >= self._travel).any())
         return state
 
     def diagnostic_values(self) -> dict:

@@ -109,14 +109,14 @@ class ControllerLoop:
             surfaces, diag = self.controller.compute(
                 x1, point, self.attitude_command(command, command_stale), self.dt, terms=terms,
                 angular_accel=accel.angular_accel_body if self.law == "indi" else None)
-            self.counts["saturated_steps"] += int(np.any(diag["saturated"]))
+            self.counts["saturated_steps"] += int(diag["saturated"].any())
             self.counts["singular_steps"] += int(diag["fallback_used"])
             self._last_diag = diag
         else:
             q, q_dot = odometry.rates_body[1], accel.angular_accel_body[1]
             surfaces, _, saturated = limit_surfaces((0.0, self.sas.command(q, q_dot), 0.0),
                                                     self.limit)
-            self.counts["saturated_steps"] += int(np.any(saturated))
+            self.counts["saturated_steps"] += int(saturated.any())
         self.counts["steps"] += 1
         return surfaces
 

@@ -29,6 +29,7 @@ from wires_plant.vehicle import VehicleParameters
 from wires_control.pseudo_inputs import ModelFollowingPseudoInput, PDPseudoInput, PIDPseudoInput
 
 OUTPUT_INDICES = (1, 2, 6)          # y1 = [alpha, beta, Phi] in x1 (5.2-1-b)
+_OUTPUT_INDEX = np.array(OUTPUT_INDICES)
 # State scale of x1 for the difference steps: [m/s, rad, rad, rad/s x3, rad x2]
 STATE_SCALE = np.array([100.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
 DIFFERENCE_STEP = 1.0e-5            # scaled step of the central differences (~eps^(1/3))
@@ -196,14 +197,15 @@ def limit_surfaces(delta_ade, limit, roll_reserve=0.0):
     the pitch loses a little of its trim (0: the thesis's policy). Returns (limited [3], raw [3],
     saturated [3] bool: the raw physical command of that surface was beyond the limit).
     """
-    delta_a, delta_e, delta_r = (float(d) for d in delta_ade)
+    delta_a, delta_e, delta_r = map(float, delta_ade)
     raw = mix(delta_a, delta_e, delta_r)
     pitch_room = limit - min(abs(delta_a), roll_reserve)
     delta_e = min(max(delta_e, -pitch_room), pitch_room)
     aileron_room = limit - abs(delta_e)
     delta_a = min(max(delta_a, -aileron_room), aileron_room)
     delta_r = min(max(delta_r, -limit), limit)
-    limited = np.clip(mix(delta_a, delta_e, delta_r), -limit, limit)   # clip: rounding only
+    # clip (rounding only), as np.clip but without its per-call checks (one step's hot path)
+    limited = np.minimum(np.maximum(mix(delta_a, delta_e, delta_r), -limit), limit)
     return limited, raw, np.abs(raw) > limit
 
 
@@ -339,7 +341,7 @@ class AttitudeController:
             db.add_clamps(clamps)
         if status < 0:
             raise ValueError(f"x1: the inversion model is not finite at this state ({x1.tolist()})")
-        return InversionTerms(y=x1[list(OUTPUT_INDICES)], y_dot=y_dot, drift=drift,
+        return InversionTerms(y=x1[_OUTPUT_INDEX], y_dot=y_dot, drift=drift,
                               decoupling=decoupling, feedthrough=feedthrough,
                               state_rate=state_rate, input_matrix=input_matrix)
 
@@ -419,6 +421,6 @@ class AttitudeController:
 
 def _checked_vector(name, value, size):
     array = np.asarray(value, dtype=float)
-    if array.shape != (size,) or not np.all(np.isfinite(array)):
+    if array.shape != (size,) or not np.isfinite(array).all():
         raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
     return array

@@ -56,7 +56,7 @@ class IncrementalCorrection:
         """The bracket above [rad], from the inversion terms (their f(x) and G(x)) and the
         measured body angular acceleration [rad/s^2]."""
         accel = np.asarray(angular_accel, dtype=float)
-        if accel.shape != (3,) or not np.all(np.isfinite(accel)):
+        if accel.shape != (3,) or not np.isfinite(accel).all():
             raise ValueError(f"angular_accel must be 3 finite values [rad/s^2], got {angular_accel!r}")
         implied, _, _ = solve_guarded(terms.input_matrix[RATE_ROWS],
                                       accel - terms.state_rate[RATE_ROWS],

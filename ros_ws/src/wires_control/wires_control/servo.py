@@ -264,7 +264,7 @@ class ServoBank:
     def _command_values(self, command):
         """The command as floats clipped to +-command_limit (validated as _vector)."""
         try:
-            values = [float(v) for v in command]
+            values = list(map(float, command))
         except (TypeError, ValueError):
             values = None
         if values is None or len(values) != len(self.configs) or not all(map(math.isfinite, values)):

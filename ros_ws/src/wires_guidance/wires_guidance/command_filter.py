@@ -32,7 +32,7 @@ class CommandFilter:
     @staticmethod
     def _vector(name, value):
         value = np.array(value, dtype=float, ndmin=1)
-        if not np.all(np.isfinite(value)):
+        if not np.isfinite(value).all():
             raise ValueError(f"{name} must be finite")
         return value
 

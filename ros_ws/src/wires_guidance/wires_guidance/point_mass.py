@@ -120,6 +120,9 @@ class AlphaSchedule:
 
     def alpha(self, altitude_m):
         """Commanded alpha [rad] at altitude [m] (array in -> array out)."""
+        if isinstance(altitude_m, float):       # one step's command: no array round trip
+            return self.high_alpha_rad if altitude_m >= self.switch_altitude_m \
+                else self.low_alpha_rad
         return np.where(np.asarray(altitude_m) >= self.switch_altitude_m,
                         self.high_alpha_rad, self.low_alpha_rad)
 

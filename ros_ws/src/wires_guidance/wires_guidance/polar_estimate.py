@@ -120,7 +120,7 @@ class PolarEstimator:
             return self.scale
         sample = np.array(lift_drag_per_mass(specific_force_body, alpha_rad, beta_rad)
                           + self.model.lift_drag_per_mass(airspeed_mps, reference, altitude_m))
-        if not (np.all(np.isfinite(sample)) and sample[2] > 0.0 and sample[3] > 0.0):
+        if not (np.isfinite(sample).all() and sample[2] > 0.0 and sample[3] > 0.0):
             raise ValueError("polar sample is not finite (or the model's lift or drag is not > 0)")
         if self.filter.state is None or self._restart_due:
             self._held, self._started_s = self.scale, t

@@ -55,7 +55,7 @@ class WindEstimator:
             raise ValueError(f"wind sample time {time_s} s must be finite and after {self.time_s} s")
         wind = measured_wind_ned(quaternion_wxyz, velocity_body, airspeed_mps, alpha_rad, beta_rad)
         difference = wind - np.asarray(self.profile_wind_ned(altitude_m), dtype=float)
-        if not np.all(np.isfinite(difference)):
+        if not np.isfinite(difference).all():
             raise ValueError("wind sample is not finite")
         if self.filter.state is None:
             self.filter.reset(difference)
