@@ -22,7 +22,7 @@ The Cm_alphadot term uses alpha_dot of the air-relative acceleration; the wind's
 derivative enters only if `wind_rate_ned` is given (else the wind is frozen in that term).
 The equations are the compiled (numba) `rigid_body_rates` / `round_earth_rates`. With an
 `environment` (wires_plant.environment.Environment) and the US76 atmosphere the whole step is
-one compiled call (`_step`: RK4, surfaces, steady wind, gusts, Dryden turbulence and atmosphere
+one compiled call (`_entry`: RK4, surfaces, steady wind, gusts, Dryden turbulence and atmosphere
 inside), and `advance` is the step and its outputs in one call; otherwise wind and atmosphere
 are Python callables evaluated per stage.
 """
@@ -314,10 +314,11 @@ class SixDofPlant:
         positions, rates = _surface_arrays(dt, surface_state)
         if self._compiled:
             new, environment = np.empty(self._state.shape[0]), self.environment
-            status = _direct(_step_entry)(
-                self._state, new, positions, rates, self.time, dt, environment.airspeed_mps,
-                environment.cos_heading, environment.sin_heading,
-                environment.turbulence_state(dt), *(self._pack or self._packed_arguments()))
+            status = _direct()(
+                True, False, self._state, new, positions, rates, self.time, dt, self.time,
+                environment.airspeed_mps, environment.cos_heading, environment.sin_heading,
+                environment.turbulence_state(dt), _UNUSED,
+                *(self._pack or self._packed_arguments()))
             if status:
                 self._check_status(status, new, dt)
             self._state, self._t_k = new, self.time
@@ -348,10 +349,10 @@ class SixDofPlant:
             return self.outputs()
         positions, rates = _surface_arrays(dt, surface_state)
         new, o, environment = np.empty(self._state.shape[0]), np.empty(_OUTPUTS), self.environment
-        status = _direct(_advance_entry)(
-            self._state, new, positions, rates, self.time, dt, environment.airspeed_mps,
-            environment.cos_heading, environment.sin_heading, environment.turbulence_state(dt), o,
-            *(self._pack or self._packed_arguments()))
+        status = _direct()(
+            True, True, self._state, new, positions, rates, self.time, dt, self.time,
+            environment.airspeed_mps, environment.cos_heading, environment.sin_heading,
+            environment.turbulence_state(dt), o, *(self._pack or self._packed_arguments()))
         if status:
             self._check_status(status, new, dt)
         self._state, self._t_k = new, self.time
@@ -462,13 +463,7 @@ class SixDofPlant:
         a new object over a new array each call (outputs held from before keep their values)."""
         o = np.empty(_OUTPUTS)
         if self._compiled:
-            environment = self.environment
-            status = _direct(_outputs_entry)(
-                self._state, self.time, self._t_k, environment.airspeed_mps,
-                environment.cos_heading, environment.sin_heading,
-                environment.turbulence_state(0.0), o, *(self._pack or self._packed_arguments()))
-            if status:
-                self._check_status(status)
+            self._compiled_outputs(o)
         else:
             origin_rows, origin_ecef = ((self._origin_rows, self._origin_ecef) if self.round_earth
                                         else (_NO_ORIGIN_ROWS, _NO_ORIGIN))
@@ -486,15 +481,18 @@ class SixDofPlant:
             self._t_k = self.time
         if not self._compiled:
             return self._derivative(self.time, self._state)
-        derivative = np.empty(self._state.shape[0])
+        self._compiled_outputs(np.empty(_OUTPUTS))
+        return self._work[0, :self._state.shape[0]].copy()      # the outputs' derivative (_entry)
+
+    def _compiled_outputs(self, o):
+        """The compiled outputs at the current state and time into o (_entry's outputs mode)."""
         environment = self.environment
-        status = _direct(_evaluate_entry)(
-            self._state, self.time, self._t_k, environment.airspeed_mps,
-            environment.cos_heading, environment.sin_heading, environment.turbulence_state(0.0),
-            derivative, *(self._pack or self._packed_arguments()))
+        status = _direct()(
+            False, True, self._state, _UNUSED, _UNUSED, _UNUSED, self.time, 0.0, self._t_k,
+            environment.airspeed_mps, environment.cos_heading, environment.sin_heading,
+            environment.turbulence_state(0.0), o, *(self._pack or self._packed_arguments()))
         if status:
             self._check_status(status)
-        return derivative
 
 
 def _surface_arrays(dt, surface_state):
@@ -896,137 +894,84 @@ def _unpack(pack, layout):
 
 
 @njit(cache=True)
-def _evaluate_entry(s, t, t_k, airspeed, cos_heading, sin_heading, turbulence, derivative, pack,
-                    layout, grid, work):
-    """_evaluate with the packed constant arguments and the surface state of work
-    (SixDofPlant.state_derivative); returns STATUS bits."""
-    left0, right0, rudder0, left_rate, right_rate, rudder_rate = _surface_state(work)
-    return _evaluate(layout[0] != 0, s, t, t_k, left0, right0, rudder0, left_rate, right_rate,
-                     rudder_rate, airspeed, cos_heading, sin_heading, _unpack(pack, layout),
-                     derivative, work[_EXTRA_ROW], layout[_CLAMPS:], grid, turbulence)
-
-
-@njit(cache=True, inline='always')
-def _surface_state(work):
-    """(positions [3], rates [3]) of the surface state valid at t_k, from SixDofPlant._work."""
-    v = work[_SURFACES_ROW]
-    return v[0], v[1], v[2], v[3], v[4], v[5]
-
-
-@njit(cache=True)
-def _outputs_entry(s, t, t_k, airspeed, cos_heading, sin_heading, turbulence, o, pack, layout,
-                   grid, work):
-    """The compiled SixDofPlant.outputs (_outputs)."""
-    return _outputs(s, t, t_k, airspeed, cos_heading, sin_heading, _unpack(pack, layout),
-                    layout, grid, turbulence, work, o)
-
-
-@njit(cache=True)
-def _step_entry(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading, turbulence,
-                pack, layout, grid, work):
-    """The compiled SixDofPlant.step (_step)."""
-    return _step(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading,
-                 _unpack(pack, layout), layout, grid, turbulence, work)
-
-
-@njit(cache=True)
-def _advance_entry(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading,
-                   turbulence, o, pack, layout, grid, work):
-    """The compiled SixDofPlant.advance: _step, then _outputs at the new state and time t + dt
-    (o not filled if the step failed)."""
+def _entry(stepping, with_outputs, s, new, positions, rates, t, dt, t_k, airspeed, cos_heading,
+           sin_heading, turbulence, o, pack, layout, grid, work):
+    """The compiled SixDofPlant.step (stepping), outputs (with_outputs) and advance (both);
+    returns STATUS bits. The step: the surface state (positions, rates [3]) into work, new =
+    the state dt [s] after s at t, layout[1] RK4 sub-steps of _evaluate (the same stages, times
+    and quaternion normalisation as the per-stage path); new is not filled on bad surfaces or a
+    turbulence error. The outputs: one more _evaluate (into k1's row), then _fill_outputs into
+    o, at the step's end (new, t + dt) or else at (s, t) with work's surface state, valid at
+    t_k; o is not filled if the step failed or on a turbulence error.
+    One entry with one call site of the inlined _evaluate, for every mode: numba's IR inlining
+    costs compile time for each inlined copy (an entry per mode and two sites in advance's, four
+    copies, made the plant's cold compile about three times longer)."""
     arguments = _unpack(pack, layout)
-    status = _step(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading,
-                   arguments, layout, grid, turbulence, work)
-    if status & (BAD_SURFACES | NOT_FINITE | _TURBULENCE_ERRORS):
-        return status
-    return status | _outputs(new, t + dt, t, airspeed, cos_heading, sin_heading, arguments,
-                             layout, grid, turbulence, work, o)
-
-
-@njit(cache=True, inline='always')
-def _outputs(s, t, t_k, airspeed, cos_heading, sin_heading, arguments, layout, grid, turbulence,
-             work, o):
-    """_evaluate at the state, then _fill_outputs into o; returns STATUS bits (o is not filled
-    on a turbulence error)."""
-    round_earth = layout[0] != 0
-    left0, right0, rudder0, left_rate, right_rate, rudder_rate = _surface_state(work)
-    derivative, extra = work[0, :s.shape[0]], work[_EXTRA_ROW]
-    status = _evaluate(round_earth, s, t, t_k, left0, right0, rudder0, left_rate, right_rate,
-                       rudder_rate, airspeed, cos_heading, sin_heading, arguments, derivative,
-                       extra, layout[_CLAMPS:], grid, turbulence)
-    if status & _TURBULENCE_ERRORS:
-        return status
-    _fill_outputs(round_earth, s, derivative, extra, arguments[11], arguments[-2], arguments[-1],
-                  arguments[12][MASS], arguments[10], o)
-    return status
-
-
-@njit(cache=True, inline='always')
-def _step(s, new, positions, rates, t, dt, airspeed, cos_heading, sin_heading, arguments, layout,
-          grid, turbulence, work):
-    """One plant step: the surface state (positions, rates [3]) into work, new = the state dt
-    [s] after s, layout[1] RK4 sub-steps of _evaluate (the same stages, times and quaternion
-    normalisation as the per-stage path); returns STATUS bits (new is not filled on bad
-    surfaces or a turbulence error)."""
-    left0, right0, rudder0 = positions[0], positions[1], positions[2]
-    left_rate, right_rate, rudder_rate = rates[0], rates[1], rates[2]
-    if not math.isfinite(left0 + right0 + rudder0 + left_rate + right_rate + rudder_rate):
-        return BAD_SURFACES
+    round_earth, n = layout[0] != 0, s.shape[0]
     surfaces = work[_SURFACES_ROW]
-    surfaces[0], surfaces[1], surfaces[2] = left0, right0, rudder0
-    surfaces[3], surfaces[4], surfaces[5] = left_rate, right_rate, rudder_rate
-    round_earth, substeps = layout[0] != 0, layout[1]
-    n = s.shape[0]
+    substeps = 0
+    if stepping:
+        if not math.isfinite(positions[0] + positions[1] + positions[2]
+                             + rates[0] + rates[1] + rates[2]):
+            return BAD_SURFACES
+        for i in range(3):
+            surfaces[i], surfaces[3 + i] = positions[i], rates[i]
+        substeps, t_k = layout[1], t
+    left0, right0, rudder0, left_rate, right_rate, rudder_rate = (
+        surfaces[0], surfaces[1], surfaces[2], surfaces[3], surfaces[4], surfaces[5])
     quaternion_at = _QUATERNION_AT_ROUND if round_earth else _QUATERNION_AT_FLAT
     k1, k2, k3, k4, stage = work[0, :n], work[1, :n], work[2, :n], work[3, :n], work[4, :n]
     extra = work[_EXTRA_ROW]
     clamps = layout[_CLAMPS:]
-    h = dt / substeps
+    h = dt / substeps if stepping else 0.0
     status = 0
-    state, t_k = s, t
-    for _ in range(substeps):
-        for i in range(4):     # the RK4 stages: one call site of the inlined _evaluate
+    state, time = s, t
+    for sub in range(substeps + 1 if with_outputs else substeps):
+        last = sub == substeps          # the outputs' evaluation: one stage
+        for i in range(1 if last else 4):
             if i == 0:
-                at, at_time = state, t
+                at, at_time = state, (t + dt if stepping else t) if last else time
             else:
                 factor = 1.0 if i == 3 else 0.5
                 at = _shifted(stage, state, factor * h, work[i - 1, :n])
-                at_time = t + factor * h
-            status |= _evaluate(round_earth, at, at_time, t_k, left0, right0, rudder0, left_rate,
-                                right_rate, rudder_rate, airspeed, cos_heading, sin_heading,
-                                arguments, work[i, :n], extra, clamps, grid, turbulence)
+                at_time = time + factor * h
+            status |= _evaluate(round_earth, at, at_time, t_k, left0, right0, rudder0,
+                                left_rate, right_rate, rudder_rate, airspeed, cos_heading,
+                                sin_heading, arguments, work[i, :n], extra, clamps, grid,
+                                turbulence)
         if status & _TURBULENCE_ERRORS:
             return status
-        _rk4_update(new, state, h, k1, k2, k3, k4, quaternion_at)
-        state = new
-        t += h
-    for i in range(n):
-        if not math.isfinite(new[i]):
-            return status | NOT_FINITE
+        if not last:
+            _rk4_update(new, state, h, k1, k2, k3, k4, quaternion_at)
+            state = new
+            time += h
+            if sub == substeps - 1:
+                for m in range(n):
+                    if not math.isfinite(new[m]):
+                        return status | NOT_FINITE
+    if with_outputs:
+        _fill_outputs(round_earth, state, k1, extra, arguments[11], arguments[-2], arguments[-1],
+                      arguments[12][MASS], arguments[10], o)
     return status
 
 
-_VECTOR, _FLOAT64 = types.float64[::1], types.float64
-# the argument types of the compiled entries, as SixDofPlant passes them: its state and the
-# arrays it makes (float64, C order), the surface arrays of _surface_arrays, floats, then
-# _packed_arguments' (pack, layout (int64), turbulence grid, work (2-D))
-_PACKED_TYPES = (_VECTOR, types.int64[::1], _VECTOR, types.float64[:, ::1])
-_AIR_PATH_TYPES = (_FLOAT64,) * 3                       # airspeed, cos and sin of the heading
-_STEP_TYPES = (_VECTOR,) * 4 + (_FLOAT64,) * 2 + _AIR_PATH_TYPES + (_VECTOR,)
-_AT_STATE_TYPES = (_VECTOR,) + (_FLOAT64,) * 2 + _AIR_PATH_TYPES + (_VECTOR,) * 2
-_ENTRY_TYPES = {_step_entry: _STEP_TYPES + _PACKED_TYPES,
-                _advance_entry: _STEP_TYPES + (_VECTOR,) + _PACKED_TYPES,
-                _outputs_entry: _AT_STATE_TYPES + _PACKED_TYPES,
-                _evaluate_entry: _AT_STATE_TYPES + _PACKED_TYPES}
+_VECTOR = types.float64[::1]
+# the argument types of _entry as SixDofPlant passes them: the modes, its state and the arrays
+# it makes (float64, C order; _UNUSED for those a mode does not use), the surface arrays of
+# _surface_arrays, floats, then _packed_arguments' (pack, layout (int64), turbulence grid,
+# work (2-D))
+_ENTRY_TYPES = ((types.boolean,) * 2 + (_VECTOR,) * 4 + (types.float64,) * 6
+                + (_VECTOR,) * 2 + (_VECTOR, types.int64[::1], _VECTOR, types.float64[:, ::1]))
+_UNUSED = np.empty(0)
 
 
 @functools.cache
-def _direct(entry):
-    """The machine code of a compiled entry for _ENTRY_TYPES (compiled or loaded from the cache
-    at the first call), called without numba's type dispatch per call (about a third of a call's
-    overhead with 15 arguments). It does not check the types: SixDofPlant passes only arrays it
-    made or checked."""
-    return entry.compile(_ENTRY_TYPES[entry])
+def _direct():
+    """The machine code of _entry for _ENTRY_TYPES (compiled or loaded from the cache at the
+    first call), called without numba's type dispatch per call (about a third of a call's
+    overhead with 15 arguments). It does not check the types: SixDofPlant passes only arrays
+    it made or checked."""
+    return _entry.compile(_ENTRY_TYPES)
 
 
 STATE_NAMES = ("north", "east", "down", "latitude", "longitude", "u", "v", "w",
