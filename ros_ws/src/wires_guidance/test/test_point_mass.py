@@ -226,3 +226,14 @@ def test_compiled_kernel_equals_numpy_reference(wind, max_time_s, bias):
     assert compiled.states.shape == reference.states.shape
     assert np.allclose(compiled.times, reference.times, rtol=1e-12)
     assert np.allclose(compiled.states / scale[None], reference.states / scale[None], rtol=0.0, atol=1e-9)
+
+
+def test_the_alpha_schedule_of_one_altitude_is_the_array_path_s_value():
+    schedule = AlphaSchedule()
+    for altitude in (0.0, schedule.switch_altitude_m - 1e-9, schedule.switch_altitude_m, 3.0e4):
+        value = schedule.alpha(altitude)
+        assert isinstance(value, float)
+        assert value == float(schedule.alpha(np.array(altitude))) == \
+            schedule.alpha(np.array([altitude]))[0]
+    assert schedule.alpha(0.0) == schedule.low_alpha_rad
+    assert schedule.alpha(3.0e4) == schedule.high_alpha_rad
