@@ -155,7 +155,7 @@ def _derivative(y, cos_bank, sin_bank, band, tables):
 
 @njit(cache=True)
 def _slope(y, cos_bank, sin_bank, band, tables):
-    """_derivative as a call, for the rare sites (inlining it everywhere slows the compile)."""
+    """_derivative as a call, for the rare sites (each inlined copy costs compile time)."""
     return _derivative(y, cos_bank, sin_bank, band, tables)
 
 
@@ -173,6 +173,12 @@ def _rk4(y, k1, step, bank_mid, bank_end, band, tables):
     k2 = _derivative(_along(y, half, k1), bank_mid[0], bank_mid[1], band, tables)
     k3 = _derivative(_along(y, half, k2), bank_mid[0], bank_mid[1], band, tables)
     k4 = _derivative(_along(y, step, k3), bank_end[0], bank_end[1], band, tables)
+    return _rk4_sum(y, k1, k2, k3, k4, step)
+
+
+@njit(cache=True, inline="always")
+def _rk4_sum(y, k1, k2, k3, k4, step):
+    """The RK4 update y + step/6 (k1 + 2 (k2 + k3) + k4) for 6-tuples."""
     sixth = step / 6.0
     return (y[0] + sixth * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
             y[1] + sixth * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
@@ -184,8 +190,13 @@ def _rk4(y, k1, step, bank_mid, bank_end, band, tables):
 
 @njit(cache=True)
 def _rk4_call(y, k1, step, bank_mid, bank_end, band, tables):
-    """_rk4 as a call, for the rare sites (first step, alpha switch)."""
-    return _rk4(y, k1, step, bank_mid, bank_end, band, tables)
+    """_rk4 for the alpha switch, once per glide: its stages are _slope's calls, as _rk4
+    inlined here (three more copies of _derivative) cost about 7 s of cold compile."""
+    half = 0.5 * step
+    k2 = _slope(_along(y, half, k1), bank_mid[0], bank_mid[1], band, tables)
+    k3 = _slope(_along(y, half, k2), bank_mid[0], bank_mid[1], band, tables)
+    k4 = _slope(_along(y, step, k3), bank_end[0], bank_end[1], band, tables)
+    return _rk4_sum(y, k1, k2, k3, k4, step)
 
 
 @njit(cache=True)
@@ -245,22 +256,25 @@ def _glide(i, initial, g, error, bank_limit, lag, transient, sub_bounds, step, n
         bank_mid = _bank(g, cos_t, sin_t, t + half, bank_limit, error, lag, settled)
         cos_t, sin_t = cos_t * cos_h - sin_t * sin_h, sin_t * cos_h + cos_t * sin_h
         bank_end = _bank(g, cos_t, sin_t, t + step, bank_limit, error, lag, settled)
-        if k == 0 and transient:   # geometric sub-steps through the exponential transient
-            y_mid, f_mid = y, k1
-            count = sub_bounds.shape[0] - 1
-            for s in range(count):
-                a, b = sub_bounds[s], sub_bounds[s + 1]
-                at_b = _bank_at(g, b, bank_limit, error, lag, settled)
-                y_mid = _rk4_call(y_mid, f_mid, b - a,
-                                  _bank_at(g, 0.5 * (a + b), bank_limit, error, lag, settled),
-                                  at_b, band, tables)
-                if s + 1 < count:
-                    f_mid = _slope(y_mid, at_b[0], at_b[1], band, tables)
-            y_new = y_mid
-        else:
-            y_new = _rk4(y, k1, step, bank_mid, bank_end, band, tables)
-        new_band = 1 if y_new[_H] >= switch_altitude else 0
-        k1_new = _derivative(y_new, bank_end[0], bank_end[1], new_band, tables)
+        # the step: RK4 of the whole step, or of the geometric sub-steps through the exponential
+        # transient (the first step), then the slope at its end: one call site each of the
+        # inlined _rk4 and _derivative (numba's IR inlining compiles every copy anew)
+        sub_stepped = k == 0 and transient
+        count = sub_bounds.shape[0] - 1 if sub_stepped else 1
+        y_new, k1_new, new_band = y, k1, band
+        for sub in range(count):
+            last = sub + 1 == count
+            if sub_stepped:
+                a, b = sub_bounds[sub], sub_bounds[sub + 1]
+                h, at_end = b - a, _bank_at(g, b, bank_limit, error, lag, settled)
+                mid = _bank_at(g, 0.5 * (a + b), bank_limit, error, lag, settled)
+                end = bank_end if last else at_end   # the last slope at the grid's bank
+            else:
+                h, mid, at_end, end = step, bank_mid, bank_end, bank_end
+            y_new = _rk4(y_new, k1_new, h, mid, at_end, band, tables)
+            if last:
+                new_band = 1 if y_new[_H] >= switch_altitude else 0
+            k1_new = _derivative(y_new, end[0], end[1], new_band, tables)
         if new_band != band:   # alpha switch inside the step: split it at the crossing
             first = _crossing(y, k1, y_new, k1_new, step, switch_altitude) * step
             at_first = _bank_at(g, t + first, bank_limit, error, lag, settled)
@@ -340,9 +354,11 @@ def integrate_population(initial, initial_bank, genes, bank_limit, lag, sub_boun
     states = np.empty((n_steps + 1 if record else 0, 6, n))
     rows = np.zeros(n, dtype=np.int64)
     for i in prange(n):
-        _glide(i, initial, genes[i], errors[i], bank_limit, lag, transient, sub_bounds, step,
-               n_steps, terminal, switch_altitude, tables, record, landing_time, landing_state,
-               path_length, landed, valid, states, rows)
+        # the index as int64, as the function's typing sees it: the parallel loop's own is
+        # unsigned, and _glide (most of the kernel's cold compile) was compiled for both
+        _glide(np.int64(i), initial, genes[i], errors[i], bank_limit, lag, transient,
+               sub_bounds, step, n_steps, terminal, switch_altitude, tables, record,
+               landing_time, landing_state, path_length, landed, valid, states, rows)
     return landing_time, landing_state, path_length, landed, valid, states, rows
 
 
