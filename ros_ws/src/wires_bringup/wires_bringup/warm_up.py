@@ -38,9 +38,12 @@ def warm_up(parts=PARTS) -> float:
         x1 = np.array([600.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1])
         controller.compute(x1, AirPoint(0.088, 295.0, 9.80665), (0.2, 0.0, 0.0), 0.01)
     if "guidance" in parts:
+        from wires_guidance.bench import START
         from wires_guidance.configure import default_guidance_config
         from wires_guidance.planner import Planner
-        Planner(default_guidance_config())
+        # the construction compiles the population glide; one re-plan the GA's own kernels
+        # (fitness, selection, offspring: about 4 s cold)
+        Planner(default_guidance_config()).replan(START, 0.0)
     return time.perf_counter() - started
 
 
