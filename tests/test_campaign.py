@@ -210,10 +210,16 @@ def test_the_bare_engine_flies_a_failed_run_again_for_its_bag(local_ray, tmp_pat
 
 
 def test_a_second_flight_for_the_bag_must_repeat_the_first():
-    first = {"miss_distance_m": 12.5, "wall_time_s": 3.0, "real_time_factor": 10.0}
-    assert bag_flight_difference(first, {**first, "wall_time_s": 4.0, "real_time_factor": 7.5}, "") == ""
-    assert "differs" in bag_flight_difference(first, {**first, "miss_distance_m": 12.6}, "")
-    assert "differs" in bag_flight_difference(first, None, "Traceback ...")
+    first = {"miss_distance_m": 12.5, "wall_time_s": 3.0, "real_time_factor": 10.0,
+             "guidance": {"replans": 17, "replan_wall_s": {"median": 0.15, "max": 0.4}}}
+    clock_only = {**first, "wall_time_s": 4.0, "real_time_factor": 7.5,
+                  "guidance": {"replans": 17, "replan_wall_s": {"median": 0.2, "max": 0.5}}}
+    assert bag_flight_difference(first, clock_only) == ""
+    assert "differs" in bag_flight_difference(first, {**first, "miss_distance_m": 12.5000001})
+    assert "differs" in bag_flight_difference(
+        first, {**first, "guidance": {**first["guidance"], "replans": 18}})
+    assert "differs" in bag_flight_difference(first, None)
+    assert bag_flight_difference(None, None) == ""
 
 
 def test_failing_and_timed_out_runs_are_recorded_and_the_campaign_completes(local_ray,

@@ -14,6 +14,7 @@ import time
 import traceback
 
 from wires_bringup.campaign.engine import fly_run
+from wires_bringup.campaign.results import WALL_CLOCK_COLUMNS, flatten
 from wires_bringup.campaign.spec import Criteria
 
 LOG_TAIL_BYTES = 200_000        # a run's log sent back at most (its end)
@@ -63,8 +64,8 @@ def fly_task(index: int, scenario_text: str, engine: str, criteria: dict, keep_b
             run_dir = scratch / "run"
             if keep and not bagged:
                 print(f"campaign: run {index} failed: flown again for its bag", file=sys.stderr)
-                again, error_again = _fly(scratch, "run_with_bag", engine, True)
-                error = error or bag_flight_difference(summary, again, error_again)
+                again, _ = _fly(scratch, "run_with_bag", engine, True)
+                error = error or bag_flight_difference(summary, again)
                 run_dir = scratch / "run_with_bag"
         bag_dir = run_dir / "bag"
         log = (scratch / "log.txt").read_bytes()[-LOG_TAIL_BYTES:].decode(errors="replace")
@@ -89,14 +90,16 @@ def _fly(scratch: Path, name: str, engine: str, bag: bool) -> tuple:
         gc.unfreeze()       # the graph froze its set-up objects: let them go
 
 
-def bag_flight_difference(first, second, second_error: str) -> str:
-    """"" when a second flight (for the bag) repeats the first, else the error to record."""
-    clock = ("wall_time_s", "real_time_factor")
-    if second_error or first is None or second is None:
-        same = (first is None) == (second is None)
+def bag_flight_difference(first, second) -> str:
+    """"" when a second flight (for the bag) repeats the first (its summary, None if it
+    crashed) in every runs.csv figure but the wall-clock ones, else the error to record."""
+    def figures(summary):
+        return json.dumps({k: v for k, v in flatten(summary).items()
+                           if k not in WALL_CLOCK_COLUMNS}, sort_keys=True)
+    if first is None or second is None:
+        same = first is None and second is None
     else:
-        same = json.dumps({k: v for k, v in first.items() if k not in clock}, sort_keys=True) \
-            == json.dumps({k: v for k, v in second.items() if k not in clock}, sort_keys=True)
+        same = figures(first) == figures(second)
     if same:
         return ""
     message = "error: the run flown again for its bag differs from its first flight"
