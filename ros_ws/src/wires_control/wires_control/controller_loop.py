@@ -29,9 +29,12 @@ at control.safe_alpha_deg (counted in `safe_command_steps`).
 import math
 
 import numpy as np
+from numba import njit, typeof
 
 from wires_control.configure import THREE_AXIS_LAWS, attitude_controller, longitudinal_hdi
-from wires_control.hdi import limit_surfaces
+from wires_control.hdi import (AIR_POINT, DECOUPLING, DRIFT, FEEDTHROUGH, INPUT_MATRIX,
+                               STATE_RATE, STATE_SIZE, X1, Y, Y_DOT, _airframe_terms_kernel,
+                               limit_surfaces)
 from wires_control.sas import PitchSAS
 from wires_msgs.contract import SURFACE_NAMES
 from wires_msgs.timebase import step_ns
@@ -40,9 +43,58 @@ from wires_plant.atmosphere import G0
 from wires_plant.frames import quat_to_euler
 from wires_plant.surfaces import mix
 
+_quat_to_euler = njit(cache=True)(quat_to_euler)    # compiled from the one Python source
 ACCEL_LAWS = ("sas", "indi")              # control.law values that read the accel topic
 # air-data value indices (contract AIR_DATA_NAMES)
 AIRSPEED, ALPHA, BETA, MACH, _, DENSITY = range(6)
+
+
+@njit(cache=True)
+def _state_kernel(quaternion, rates, air, gravity, geometry, inertia, inverse, alpha_grid,
+                  mach_grid, by_cell, use_cl_de, use_cd_de, use_cl_q, state_scale, step, state,
+                  clamps):
+    """The state's part of a step in one compiled call: x1 (5.2-1) from the odometry's
+    attitude and rates and the air data, the air point and the inversion terms
+    (_airframe_terms_kernel) into `state` (wires_control.hdi's prepared-state layout, STATE_SIZE
+    floats); returns the kernel's status (table clamps, -1 if the terms are not finite)."""
+    roll, pitch, _ = _quat_to_euler(quaternion)
+    x1 = state[X1:X1 + 8]
+    x1[0], x1[1], x1[2] = air[AIRSPEED], air[ALPHA], air[BETA]
+    x1[3], x1[4], x1[5] = rates[0], rates[1], rates[2]
+    x1[6], x1[7] = roll, pitch
+    speed_of_sound = air[AIRSPEED] / air[MACH] if air[MACH] > 0.0 else 0.0
+    state[AIR_POINT], state[AIR_POINT + 1], state[AIR_POINT + 2] = (
+        air[DENSITY], speed_of_sound, gravity)
+    state[Y], state[Y + 1], state[Y + 2] = x1[1], x1[2], x1[6]
+    return _airframe_terms_kernel(
+        x1, air[DENSITY], speed_of_sound, gravity, geometry, inertia, inverse, alpha_grid,
+        mach_grid, by_cell, use_cl_de, use_cd_de, use_cl_q, state_scale, step,
+        state[Y_DOT:Y_DOT + 3], state[DRIFT:DRIFT + 3],
+        state[DECOUPLING:DECOUPLING + 9].reshape((3, 3)),
+        state[FEEDTHROUGH:FEEDTHROUGH + 9].reshape((3, 3)), state[STATE_RATE:STATE_RATE + 8],
+        state[INPUT_MATRIX:INPUT_MATRIX + 24].reshape((8, 3)), clamps)
+
+
+_STATE_ENTRIES = {}
+
+
+def _state_entry(arguments):
+    """_state_kernel by its machine code for these argument types (compiled or loaded from the
+    cache once per process), called without numba's type dispatch."""
+    signature = tuple(typeof(a) for a in arguments)
+    entry = _STATE_ENTRIES.get(signature)
+    if entry is None:
+        entry = _STATE_ENTRIES[signature] = _state_kernel.compile(signature)
+    return entry
+
+
+def _float_vector(value, size):
+    """value as a C-ordered float64 array of `size`, or None."""
+    try:
+        array = np.ascontiguousarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    return array if array.shape == (size,) else None
 
 
 class ControllerLoop:
@@ -59,12 +111,13 @@ class ControllerLoop:
             [math.radians(c.alpha_command_deg), 0.0, math.radians(c.safe_bank_deg)]))
         if self.law in THREE_AXIS_LAWS:
             self.controller = attitude_controller(scenario)
+            self._state_call = None         # (_state_kernel's entry, its model arguments)
         elif self.law == "hdi_longitudinal":
             self.longitudinal = longitudinal_hdi(scenario)
             self._surfaces = np.zeros(len(SURFACE_NAMES))
         else:
             self.sas = PitchSAS(c.sas.gain_kq, c.sas.lead_tq_s)
-        self._prepared = (None, None)        # (stamp, (x1, AirPoint, inversion terms)) of hdi
+        self._prepared = (None, None)        # (stamp, prepared state) of hdi, indi
         self.counts = {"steps": 0, "safe_command_steps": 0, "saturated_steps": 0,
                        "singular_steps": 0}
         self._last_diag = {}
@@ -90,14 +143,53 @@ class ControllerLoop:
         return command
 
     def prepare(self, stamp_ns: int, odometry, air):
-        """x1 (5.2-1), the air point and the inversion terms at the state of `stamp_ns`."""
+        """x1 (5.2-1), the air point and the inversion terms at the state of `stamp_ns`: the
+        prepared state (wires_control.hdi's layout at STATE_SIZE), in one compiled call."""
         if self._prepared[0] == stamp_ns:
             return
+        quaternion = _float_vector(odometry.quaternion_wxyz, 4)
+        rates = _float_vector(odometry.rates_body, 3)
+        values = _float_vector(air, len(air)) if hasattr(air, "__len__") else None
+        if quaternion is None or rates is None or values is None or values.size <= DENSITY:
+            self._prepared = (stamp_ns, self._state_of(*self._x1_and_air(odometry, air)))
+            return
+        controller = self.controller
+        if self._state_call is None:
+            model = controller.terms_arguments()
+            sample = (quaternion, rates, values, G0, *model, np.empty(STATE_SIZE),
+                      controller.db._clamps)
+            self._state_call = (_state_entry(sample), model)
+        entry, model = self._state_call
+        state = np.empty(STATE_SIZE)
+        db = controller.db
+        clamps = db._clamps
+        status = entry(quaternion, rates, values, G0, *model, state, clamps)
+        if status:
+            db.add_clamps(clamps)
+        if status < 0:
+            raise ValueError("x1: the inversion model is not finite at this state "
+                             f"({state[X1:X1 + 8].tolist()})")
+        self._prepared = (stamp_ns, state)
+
+    @staticmethod
+    def _x1_and_air(odometry, air):
+        """x1 and the AirPoint as Python builds them (the generic path and compute's messages)."""
         roll, pitch, _ = quat_to_euler(odometry.quaternion_wxyz)
         x1 = np.array([air[AIRSPEED], air[ALPHA], air[BETA], *odometry.rates_body, roll, pitch])
         speed_of_sound = air[AIRSPEED] / air[MACH] if air[MACH] > 0.0 else 0.0
-        point = AirPoint(air[DENSITY], speed_of_sound, G0)
-        self._prepared = (stamp_ns, (x1, point, self.controller.inversion_terms(x1, point)))
+        return x1, AirPoint(air[DENSITY], speed_of_sound, G0)
+
+    def _state_of(self, x1, point):
+        """The prepared state of x1 and an air point by AttitudeController.inversion_terms."""
+        terms = self.controller.inversion_terms(x1, point)
+        state = np.empty(STATE_SIZE)
+        state[X1:X1 + 8] = x1
+        for offset, part in ((Y, terms.y), (Y_DOT, terms.y_dot), (DRIFT, terms.drift),
+                             (DECOUPLING, terms.decoupling), (FEEDTHROUGH, terms.feedthrough),
+                             (STATE_RATE, terms.state_rate), (INPUT_MATRIX, terms.input_matrix)):
+            state[offset:offset + part.size] = part.ravel()
+        state[AIR_POINT:AIR_POINT + 3] = point
+        return state
 
     def compute(self, stamp_ns: int, odometry, air, accel, command, command_stale: bool):
         """The surface command [eL, eR, rudder] rad of step `stamp_ns`."""
@@ -105,10 +197,16 @@ class ControllerLoop:
             surfaces = self._longitudinal_surfaces(odometry, air, command, command_stale)
         elif self.law in THREE_AXIS_LAWS:
             self.prepare(stamp_ns, odometry, air)
-            x1, point, terms = self._prepared[1]
-            surfaces, diag = self.controller.compute(
-                x1, point, self.attitude_command(command, command_stale), self.dt, terms=terms,
-                angular_accel=accel.angular_accel_body if self.law == "indi" else None)
+            state = self._prepared[1]
+            command = self.attitude_command(command, command_stale)
+            angular_accel = accel.angular_accel_body if self.law == "indi" else None
+            result = self.controller.step(state, command, self.dt, angular_accel)
+            if result is None:              # compute's path: its pseudo-input, or its messages
+                x1, point = self._x1_and_air(odometry, air)
+                result = self.controller.compute(
+                    x1, point, command, self.dt,
+                    terms=self.controller.state_terms(state), angular_accel=angular_accel)
+            surfaces, diag = result
             self.counts["saturated_steps"] += int(diag["saturated"].any())
             self.counts["singular_steps"] += int(diag["fallback_used"])
             self._last_diag = diag

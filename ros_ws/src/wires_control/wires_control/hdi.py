@@ -20,11 +20,11 @@ import math
 
 import numpy as np
 import yaml
-from numba import njit
+from numba import njit, types
 
 from wires_plant.aero_database import AeroDatabase
 from wires_plant.airframe import AirframeOptions, airframe_rates
-from wires_plant.surfaces import mix, unmix
+from wires_plant.surfaces import mix_values, unmix, unmix_values
 from wires_plant.vehicle import VehicleParameters
 from wires_control.pseudo_inputs import ModelFollowingPseudoInput, PDPseudoInput, PIDPseudoInput
 
@@ -33,6 +33,8 @@ _OUTPUT_INDEX = np.array(OUTPUT_INDICES)
 # State scale of x1 for the difference steps: [m/s, rad, rad, rad/s x3, rad x2]
 STATE_SCALE = np.array([100.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
 DIFFERENCE_STEP = 1.0e-5            # scaled step of the central differences (~eps^(1/3))
+_mix_values = njit(cache=True)(mix_values)         # compiled from the one formula (5.4-1)
+_unmix_values = njit(cache=True)(unmix_values)
 
 
 @dataclass(frozen=True)
@@ -170,6 +172,98 @@ def _solve_guarded_kernel(matrix, rhs, max_condition_number, out):
     return condition, True
 
 
+# The prepared state of a step (ControllerLoop.prepare, AttitudeController.step): one float array,
+# these offsets: x1 [8], y [3], y_dot [3], drift [3], decoupling [3x3], feedthrough [3x3],
+# state_rate [8], input_matrix [8x3], the air point (density, speed_of_sound, gravity)
+X1, Y, Y_DOT, DRIFT, DECOUPLING, FEEDTHROUGH, STATE_RATE, INPUT_MATRIX, AIR_POINT, STATE_SIZE = (
+    0, 8, 11, 14, 17, 26, 35, 43, 67, 70)
+# the step's outputs (_step_kernel): one float array, these offsets
+SURFACES, RAW, Y2_COMMAND, CORRECTION, V, CONDITION, FALLBACK, STEP_SIZE = (
+    0, 3, 6, 9, 12, 15, 16, 17)
+PD_LAW, MODEL_FOLLOWING_LAW = 0, 1          # the pseudo-inputs _step_kernel computes
+_RATE_ROWS = 3                              # P, Q, R in x1: rows 3..5 of the input matrix
+
+
+@njit(cache=True)
+def _step_kernel(state, command, law, kp, kd, feedback_kp, feedback_kd, reference, has_reference,
+                 max_condition_number, indi, accel, indi_condition_number, servo_position,
+                 limit, roll_reserve, out, saturated):
+    """AttitudeController.compute's law on a prepared state, compiled: the checks of compute
+    (returns 1 if one fails, out then not filled), the PD (4.2-23) or model-following
+    pseudo-input at the held reference ([r, r_dot] per axis; the measured output and rate when
+    has_reference is false), the guarded solve (5.2-16), INDI's correction (indi:
+    IncrementalCorrection.correction with the measured accel and the servo model's position) and
+    limit_surfaces: the same operations in the same order as the numpy code, element by element
+    (out: STEP_SIZE floats at the offsets above; saturated: bool [3])."""
+    for i in range(8):
+        if not math.isfinite(state[X1 + i]):
+            return 1
+    for i in range(3):
+        if not math.isfinite(command[i]):
+            return 1
+    density, speed_of_sound, gravity = state[AIR_POINT], state[AIR_POINT + 1], state[AIR_POINT + 2]
+    if not (state[X1] > 0.0 and density >= 0.0 and speed_of_sound > 0.0
+            and math.isfinite(gravity) and math.isfinite(density) and math.isfinite(speed_of_sound)):
+        return 1
+    if indi:
+        for i in range(3):
+            if not math.isfinite(accel[i]):
+                return 1
+    rhs = np.empty(3)
+    for i in range(3):
+        y, y_dot = state[Y + i], state[Y_DOT + i]
+        if law == PD_LAW:
+            v = -kp[i] * (y - command[i]) - kd[i] * y_dot
+        else:
+            r = reference[i, 0] if has_reference else y
+            r_dot = reference[i, 1] if has_reference else y_dot
+            r_ddot = kp[i] * (command[i] - r) - kd[i] * r_dot
+            v = r_ddot + (-feedback_kp[i] * (y - r) - feedback_kd[i] * (y_dot - r_dot))
+        out[V + i] = v
+        rhs[i] = v - state[DRIFT + i]
+    y2 = np.empty(3)
+    condition, fallback = _solve_guarded_kernel(
+        state[DECOUPLING:DECOUPLING + 9].reshape((3, 3)), rhs, max_condition_number, y2)
+    out[CONDITION] = condition
+    out[FALLBACK] = 1.0 if fallback else 0.0
+    if indi:
+        rows = INPUT_MATRIX + 3 * _RATE_ROWS
+        for i in range(3):
+            rhs[i] = accel[i] - state[STATE_RATE + _RATE_ROWS + i]
+        implied = np.empty(3)
+        _solve_guarded_kernel(state[rows:rows + 9].reshape((3, 3)), rhs, indi_condition_number,
+                              implied)
+        deflection = _unmix_values(servo_position[0], servo_position[1], servo_position[2])
+        for i in range(3):
+            out[CORRECTION + i] = deflection[i] - implied[i]
+            y2[i] = y2[i] + out[CORRECTION + i]
+    else:
+        for i in range(3):
+            out[CORRECTION + i] = 0.0
+    for i in range(3):
+        out[Y2_COMMAND + i] = y2[i]
+    _limit_surfaces_kernel(y2[0], y2[1], y2[2], limit, roll_reserve, out[SURFACES:SURFACES + 3],
+                           out[RAW:RAW + 3], saturated)
+    return 0
+
+
+_VECTOR = types.float64[::1]
+_STEP_TYPES = (_VECTOR, _VECTOR, types.int64, _VECTOR, _VECTOR, _VECTOR, _VECTOR,
+               types.float64[:, ::1], types.boolean, types.float64, types.boolean, _VECTOR,
+               types.float64, _VECTOR, types.float64, types.float64, _VECTOR, types.boolean[::1])
+_NO_VECTOR = np.zeros(3)
+_NO_REFERENCE = np.zeros((3, 2))
+
+
+def _step_entry(*arguments):
+    """_step_kernel by the machine code of _STEP_TYPES (compiled or loaded from the cache at the
+    first call), without numba's type dispatch per call; it does not check the types:
+    AttitudeController.step passes only arrays it made or checked."""
+    global _step_entry
+    _step_entry = _step_kernel.compile(_STEP_TYPES)
+    return _step_entry(*arguments)
+
+
 def solve_guarded(matrix, rhs, max_condition_number):
     """x with matrix @ x = rhs; damped least squares where cond(matrix) > max_condition_number.
 
@@ -185,6 +279,40 @@ def solve_guarded(matrix, rhs, max_condition_number):
     return out, float(condition), bool(fallback)
 
 
+@njit(cache=True)
+def _limit_surfaces_kernel(delta_a, delta_e, delta_r, limit, roll_reserve, limited, raw, saturated):
+    """limit_surfaces into limited, raw (float [3]) and saturated (bool [3]): min and max as
+    Python's builtins (the first argument kept on a tie), the final clip as numpy's."""
+    raw[0], raw[1], raw[2] = _mix_values(delta_a, delta_e, delta_r)
+    reserve = abs(delta_a)
+    if roll_reserve < reserve:
+        reserve = roll_reserve
+    pitch_room = limit - reserve
+    if -pitch_room > delta_e:
+        delta_e = -pitch_room
+    if pitch_room < delta_e:
+        delta_e = pitch_room
+    aileron_room = limit - abs(delta_e)
+    if -aileron_room > delta_a:
+        delta_a = -aileron_room
+    if aileron_room < delta_a:
+        delta_a = aileron_room
+    if -limit > delta_r:
+        delta_r = -limit
+    if limit < delta_r:
+        delta_r = limit
+    limited[0], limited[1], limited[2] = _mix_values(delta_a, delta_e, delta_r)
+    for i in range(3):
+        # np.minimum(np.maximum(value, -limit), limit): NaN kept, rounding only otherwise
+        value = limited[i]
+        if not (value >= -limit or value != value):
+            value = -limit
+        if not (value <= limit or value != value):
+            value = limit
+        limited[i] = value
+        saturated[i] = abs(raw[i]) > limit
+
+
 def limit_surfaces(delta_ade, limit, roll_reserve=0.0):
     """Physical surface commands [eL, eR, rudder] within +-limit, pitch priority.
 
@@ -196,17 +324,13 @@ def limit_surfaces(delta_ade, limit, roll_reserve=0.0):
     hardly trim) still rolls the vehicle, and the roll and sideslip loops are not opened while
     the pitch loses a little of its trim (0: the thesis's policy). Returns (limited [3], raw [3],
     saturated [3] bool: the raw physical command of that surface was beyond the limit).
+    Compiled (_limit_surfaces_kernel), as in the controller's step.
     """
     delta_a, delta_e, delta_r = map(float, delta_ade)
-    raw = mix(delta_a, delta_e, delta_r)
-    pitch_room = limit - min(abs(delta_a), roll_reserve)
-    delta_e = min(max(delta_e, -pitch_room), pitch_room)
-    aileron_room = limit - abs(delta_e)
-    delta_a = min(max(delta_a, -aileron_room), aileron_room)
-    delta_r = min(max(delta_r, -limit), limit)
-    # clip (rounding only), as np.clip but without its per-call checks (one step's hot path)
-    limited = np.minimum(np.maximum(mix(delta_a, delta_e, delta_r), -limit), limit)
-    return limited, raw, np.abs(raw) > limit
+    limited, raw, saturated = np.empty(3), np.empty(3), np.empty(3, dtype=np.bool_)
+    _limit_surfaces_kernel(delta_a, delta_e, delta_r, float(limit), float(roll_reserve), limited,
+                           raw, saturated)
+    return limited, raw, saturated
 
 
 @dataclass(frozen=True)
@@ -315,7 +439,26 @@ class AttitudeController:
         self.options = AirframeOptions(neglect=config.inversion_neglect)
         self.pseudo_input = config.make_pseudo_input()
         self.incremental = incremental
+        self._flags = self.options.flags
+        self._step_law = self._compiled_law()
         self.reset()
+
+    def _compiled_law(self):
+        """(law, K_P, K_D, feedback K_P, K_D) of the pseudo-input _step_kernel computes (PD,
+        model following; not with the frequency limit), None for the others (PID): `step` then
+        takes compute's path."""
+        p = self.pseudo_input
+        if self.config.authority_error is not None:
+            return None
+        if type(p) is PDPseudoInput:
+            gains = (PD_LAW, p.kp, p.kd, p.kp, p.kd)
+        elif type(p) is ModelFollowingPseudoInput:
+            gains = (MODEL_FOLLOWING_LAW, p.kp, p.kd, p.feedback.kp, p.feedback.kd)
+        else:
+            return None
+        if not all(g.shape == (3,) and g.dtype == np.float64 for g in gains[1:]):
+            return None
+        return (gains[0],) + tuple(np.ascontiguousarray(g) for g in gains[1:])
 
     def reset(self):
         """Forget the pseudo-input state (PID integrator, reference model) and the servo model."""
@@ -335,7 +478,7 @@ class AttitudeController:
         status = _airframe_terms_kernel(
             x1, float(air.density), float(air.speed_of_sound), float(air.gravity),
             vehicle.kernel_geometry, vehicle.inertia_kgm2, vehicle.inertia_inverse,
-            *db.kernel_tables, *self.options.flags, STATE_SCALE, DIFFERENCE_STEP, y_dot, drift,
+            *db.kernel_tables, *self._flags, STATE_SCALE, DIFFERENCE_STEP, y_dot, drift,
             decoupling, feedthrough, state_rate, input_matrix, clamps)
         if status:
             db.add_clamps(clamps)
@@ -344,6 +487,79 @@ class AttitudeController:
         return InversionTerms(y=x1[_OUTPUT_INDEX], y_dot=y_dot, drift=drift,
                               decoupling=decoupling, feedthrough=feedthrough,
                               state_rate=state_rate, input_matrix=input_matrix)
+
+    def terms_arguments(self):
+        """The model's arguments of _airframe_terms_kernel after the air point: vehicle, tables,
+        flags, state scale and difference step (for a compiled caller)."""
+        vehicle = self.vehicle
+        return (vehicle.kernel_geometry, vehicle.inertia_kgm2, vehicle.inertia_inverse,
+                *self.db.kernel_tables, *self._flags, STATE_SCALE, DIFFERENCE_STEP)
+
+    @staticmethod
+    def state_terms(state):
+        """InversionTerms of a prepared state (views of its array, layout at STATE_SIZE)."""
+        return InversionTerms(
+            y=state[Y:Y + 3], y_dot=state[Y_DOT:Y_DOT + 3], drift=state[DRIFT:DRIFT + 3],
+            decoupling=state[DECOUPLING:DECOUPLING + 9].reshape(3, 3),
+            feedthrough=state[FEEDTHROUGH:FEEDTHROUGH + 9].reshape(3, 3),
+            state_rate=state[STATE_RATE:STATE_RATE + 8],
+            input_matrix=state[INPUT_MATRIX:INPUT_MATRIX + 24].reshape(8, 3))
+
+    def step(self, state, command, dt, angular_accel=None):
+        """compute on a prepared state (a float array of STATE_SIZE: x1, the inversion terms and
+        the air point at the offsets X1 ... AIR_POINT) with the PD or model-following
+        pseudo-input, in one compiled call (_step_kernel): (surfaces, diagnostics) with the
+        diagnostics ControllerLoop reads (condition_number, fallback_used, saturated,
+        surface_command_raw, incremental_correction, y2_command, v; not v_achieved, which
+        only the PID's back-calculation needs). None when compute must take the step instead:
+        another pseudo-input, inputs it would reject (it raises then), with nothing advanced."""
+        compiled = self._step_law
+        if compiled is None or type(command) is not np.ndarray or command.shape != (3,) \
+                or command.dtype != np.float64 or not (math.isfinite(dt) and dt > 0.0):
+            return None
+        law, kp, kd, feedback_kp, feedback_kd = compiled
+        incremental = self.incremental
+        if incremental is None:
+            accel = position = _NO_VECTOR
+            indi_condition = 0.0
+        else:
+            if angular_accel is None:
+                return None
+            accel = np.ascontiguousarray(angular_accel, dtype=float)
+            position = np.ascontiguousarray(incremental.servos.state.position, dtype=float)
+            if accel.shape != (3,) or position.shape != (3,):
+                return None
+            indi_condition = incremental.max_condition_number
+        pseudo = self.pseudo_input
+        if law == MODEL_FOLLOWING_LAW and pseudo.reference is not None:
+            reference, has_reference = pseudo.reference_rows(), True
+        else:
+            reference, has_reference = _NO_REFERENCE, False
+        out, saturated = np.empty(STEP_SIZE), np.empty(3, dtype=np.bool_)
+        config = self.config
+        if _step_entry(state, np.ascontiguousarray(command), law, kp, kd, feedback_kp,
+                       feedback_kd, reference, has_reference, config.max_condition_number,
+                       incremental is not None, accel, indi_condition, position,
+                       config.surface_limit, config.roll_reserve, out, saturated):
+            return None
+        surfaces = out[SURFACES:SURFACES + 3]
+        if law == MODEL_FOLLOWING_LAW:
+            if not has_reference:
+                pseudo.reference = (state[Y:Y + 3].copy(), state[Y_DOT:Y_DOT + 3].copy())
+            pseudo._scale = None
+            pseudo.advance(dt, command)
+        if incremental is not None:
+            incremental.advance(dt, surfaces)
+        diagnostics = {
+            "condition_number": float(out[CONDITION]),
+            "fallback_used": bool(out[FALLBACK]),
+            "saturated": saturated,
+            "v": out[V:V + 3],
+            "y2_command": out[Y2_COMMAND:Y2_COMMAND + 3],
+            "incremental_correction": out[CORRECTION:CORRECTION + 3],
+            "surface_command_raw": out[RAW:RAW + 3],
+        }
+        return surfaces, diagnostics
 
     def law(self, x1, air, command, integral=None, terms=None):
         """Unlimited y2_com = [da, de, dr] of (5.2-16); the pseudo-input at the current (or the

@@ -176,6 +176,9 @@ class ModelFollowingPseudoInput:
         """Forget the reference model; it restarts at the next measured output."""
         self.reference = None               # (r, r_dot) per axis
         self._scale = None                  # s of the reference in the last compute (or None)
+        self._rows = None                   # [r, r_dot] per axis (C order) of the reference
+                                            # that advance made (the tuple in _rows_of)
+        self._rows_of = None
 
     def compute(self, y, y_dot, y_com, omega_max=None):
         """v = r_ddot + K_Pe (r - y) + K_De (r_dot - y_dot) at the held reference state; with
@@ -200,24 +203,42 @@ class ModelFollowingPseudoInput:
             raise ValueError(f"dt must be > 0 s, got {dt}")
         if self.reference is None:
             raise ValueError("advance before compute: the reference model starts at a measurement")
-        r, r_dot = (np.atleast_1d(a) for a in self.reference)
-        y_com = np.broadcast_to(np.asarray(y_com, dtype=float), r.shape)
-        new = np.array([phi @ (r[i], r_dot[i]) + gamma * y_com[i]
-                        for i, (phi, gamma) in enumerate(self._transition(dt))])
+        rows = self.reference_rows()
+        y_com = np.asarray(y_com, dtype=float)
+        if y_com.shape != (rows.shape[0],):
+            y_com = np.broadcast_to(y_com, (rows.shape[0],))
+        transition, gammas = self._transition(dt)
+        # per axis Phi @ [r, r_dot] (numpy's matrix-vector product, as one call per axis) +
+        # Gamma y_com
+        product = np.empty(rows.shape)
+        for i, (phi, _) in enumerate(transition):
+            np.matmul(phi, rows[i], out=product[i])
+        new = product + gammas * y_com[:, None]
         self.reference = (new[:, 0].reshape(self.kp.shape), new[:, 1].reshape(self.kp.shape))
+        self._rows, self._rows_of = new, self.reference
+
+    def reference_rows(self):
+        """The reference as [r, r_dot] per axis (an array of shape (axes, 2), C order)."""
+        if self._rows_of is not self.reference:
+            r, r_dot = (np.atleast_1d(np.asarray(a, dtype=float)) for a in self.reference)
+            self._rows = np.ascontiguousarray(np.column_stack((r, r_dot)))
+            self._rows_of = self.reference
+        return self._rows
 
     def _transition(self, dt):
-        """(Phi, Gamma) per axis of [r, r_dot] over dt: cached per dt at the nominal frequency,
-        computed afresh for an axis the last compute slowed down."""
+        """([(Phi, Gamma) per axis], the Gammas as rows) of [r, r_dot] over dt: cached per dt at
+        the nominal frequency, computed afresh for an axis the last compute slowed down."""
         key = round(dt * 1e12)
         if key not in self._discrete:
-            self._discrete[key] = [_reference_transition(kp, kd, dt) for kp, kd in
-                                   zip(np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
+            nominal = [_reference_transition(kp, kd, dt) for kp, kd in
+                       zip(np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
+            self._discrete[key] = nominal, np.array([gamma for _, gamma in nominal])
         if self._scale is None:
             return self._discrete[key]
-        return [nominal if s == 1.0 else _reference_transition(s * s * kp, s * kd, dt)
-                for nominal, s, kp, kd in zip(self._discrete[key], np.atleast_1d(self._scale),
-                                              np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
+        slowed = [nominal if s == 1.0 else _reference_transition(s * s * kp, s * kd, dt)
+                  for nominal, s, kp, kd in zip(self._discrete[key][0], np.atleast_1d(self._scale),
+                                                np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
+        return slowed, np.array([gamma for _, gamma in slowed])
 
     def polynomials(self):
         """(n_com, n_fb, d) per axis: n_com = K_P (s^2 + K_De s + K_Pe), n_fb = (K_De s + K_Pe) d,
