@@ -37,6 +37,8 @@ def warm_up(parts=PARTS) -> float:
         # x1 = [V, alpha, beta, p, q, r, roll, pitch] of a glide at 20 km (any flyable state)
         x1 = np.array([600.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1])
         controller.compute(x1, AirPoint(0.088, 295.0, 9.80665), (0.2, 0.0, 0.0), 0.01)
+        from wires_control.servo import ServoBank
+        ServoBank.default().step(0.01, np.zeros(3))     # the servo kernel (actuators, servo model)
     if "guidance" in parts:
         from wires_guidance.bench import START
         from wires_guidance.configure import default_guidance_config

@@ -13,6 +13,7 @@ that position; counted as `hold_steps`) until a new command arrives. The actuato
 (wires_control.actuators_node) and the bare loop (wires_bringup.bare) both drive this class.
 """
 import math
+import operator
 
 import numpy as np
 
@@ -29,7 +30,7 @@ class ActuatorsLoop:
         self.step_ns = step_ns(scenario.simulation.loop_rate_hz)
         self.dt = self.step_ns * 1e-9
         self.stale_after_ns = seconds_to_ns(scenario.simulation.stale_after_s)
-        self._travel = np.array([c.travel_limit_rad for c in self.servos.configs])
+        self._travel = [c.travel_limit_rad for c in self.servos.configs]
         self._command = np.zeros(len(SURFACE_NAMES))
         self.command_ns = None               # stamp of the command the servos follow
         self.holding = False                 # command stale: servos hold their position
@@ -45,7 +46,7 @@ class ActuatorsLoop:
                 self.holding = True
                 self._command = self.servos.state.position.copy()
             self.hold_steps += int(self.holding)
-            self.servos.step(self.dt, self._command)
+            self.servos.advance(self.dt, self._command)
             self._servo_ns += self.step_ns
 
     def answer(self, stamp_ns: int, command):
@@ -58,7 +59,7 @@ class ActuatorsLoop:
         state = self.servos.state
         self._command, self.command_ns, self.holding = command, stamp_ns, False
         self.steps += 1
-        self.at_stop_steps += int((np.abs(state.position) >= self._travel).any())
+        self.at_stop_steps += any(map(operator.le, self._travel, map(abs, state.position.tolist())))
         return state
 
     def diagnostic_values(self) -> dict:

@@ -16,11 +16,14 @@ Failures (as JSBSim actuators offer), active from the first step that starts at 
 start time: "stuck" (position frozen, rate 0), "hard_over" (command replaced by the travel stop
 on the given side; the servo runs there at its own dynamics and rate limit), "zero" (command
 replaced by 0).
+
+One step of all surfaces (linear step, limits, failures) is one compiled kernel, `_bank_step`.
 """
 from dataclasses import dataclass
 import math
 
 import numpy as np
+from numba import njit
 from scipy import linalg
 
 DEG = math.pi / 180.0
@@ -112,18 +115,67 @@ def exact_discretization(a, b, dt):
     return expm[:n, :n], expm[:n, n]
 
 
+STUCK, HARD_OVER = 1.0, 2.0     # failure mode codes in the kernel's rows (FAILURE_MODES index + 1)
+
+
+@njit(cache=True)
+def _bank_step(params, state, command, dt, time):
+    """One step of every servo under the held command, in place on state (rows position,
+    rate, stuck-at); params rows: Phi00, Phi01, Phi10, Phi11, Gamma0, Gamma1, command limit,
+    travel, rate limit, first order, time constant, failure mode, start, direction. Returns
+    False (state untouched) when a command is not finite."""
+    n = command.shape[0]
+    for i in range(n):
+        if not math.isfinite(command[i]):
+            return False
+    for i in range(n):
+        phi00, phi01, phi10, phi11, gamma0, gamma1 = params[i, 0], params[i, 1], params[i, 2], \
+            params[i, 3], params[i, 4], params[i, 5]
+        command_limit, travel, rate_limit = params[i, 6], params[i, 7], params[i, 8]
+        u = command[i]
+        u = -command_limit if -command_limit > u else u                  # clipped command
+        u = command_limit if command_limit < u else u
+        old, old_rate = state[0, i], state[1, i]
+        stuck = False
+        mode = params[i, 11]
+        if mode != 0.0 and not time < params[i, 12] - 1e-12:                # failure active
+            if mode == STUCK:
+                if math.isnan(state[2, i]):
+                    state[2, i] = old
+                stuck = True
+            elif mode == HARD_OVER:
+                u = params[i, 13] * travel
+            else:                                                           # zero
+                u = 0.0
+        position = phi00 * old + phi01 * old_rate + gamma0 * u              # exact linear step
+        if params[i, 9] != 0.0:                                             # TM-600 (2.4)
+            rate = (u - position) / params[i, 10]
+        else:                                                               # (A-83-a)
+            rate = phi10 * old + phi11 * old_rate + gamma1 * u
+        # limits after the exact linear step
+        step_limit = rate_limit * dt
+        change = position - old
+        change = -step_limit if -step_limit > change else change
+        change = step_limit if step_limit < change else change
+        position = old + change
+        rate = -rate_limit if -rate_limit > rate else rate
+        rate = rate_limit if rate_limit < rate else rate
+        at_stop = abs(position) >= travel
+        position = -travel if -travel > position else position
+        position = travel if travel < position else position
+        if at_stop and rate * position > 0.0:
+            rate = 0.0
+        if stuck:
+            position, rate = state[2, i], 0.0
+        state[0, i], state[1, i] = position, rate
+    return True
+
+
 @dataclass(frozen=True)
 class ServoState:
     time: float
     position: np.ndarray
     rate: np.ndarray
-
-
-@dataclass(frozen=True)
-class _Failure:
-    mode: str
-    start_time_s: float
-    direction: float
 
 
 class ServoBank:
@@ -136,14 +188,14 @@ class ServoBank:
         self.names = tuple(c.name for c in self.configs)
         if len(set(self.names)) != len(self.names):
             raise ValueError(f"configs: surface names must be unique, got {self.names}")
-        n = len(self.configs)
         self._travel = np.array([c.travel_limit_rad for c in self.configs])
-        self._surface_limits = tuple((c.command_limit_rad, c.travel_limit_rad, c.rate_limit_rps,
-                                      c.order == 1, c.time_constant_s) for c in self.configs)
-        self._command_limits = tuple(c.command_limit_rad for c in self.configs)
+        # per surface: command limit, travel, rate limit, first order (1/0), time constant,
+        # failure mode (0 none, else FAILURE_MODES index + 1), failure start, direction
+        self._limits = np.array([(c.command_limit_rad, c.travel_limit_rad, c.rate_limit_rps,
+                                  float(c.order == 1), c.time_constant_s, 0.0, 0.0, 1.0)
+                                 for c in self.configs])
         self._discrete = {}
-        self._failures = [None] * n
-        self._stuck_at = np.full(n, np.nan)
+        self._params_dt, self._params = None, None    # the kernel's (n, 14) rows of one dt
         self.rest_position = np.clip(self._vector(
             "initial_position", 0.0 if initial_position is None else initial_position),
             -self._travel, self._travel)
@@ -169,26 +221,26 @@ class ServoBank:
 
     @property
     def state(self):
-        return ServoState(self._time, self._position.copy(), self._rate.copy())
+        return ServoState(self._time, self._state[0].copy(), self._state[1].copy())
 
     def reset(self, position=None, time=0.0):
         """Rest at the given positions [rad] (default: the bank's initial_position, 0 unless
         given), failures kept."""
-        n = len(self.configs)
-        self._position = (self.rest_position.copy() if position is None
-                          else self._vector("position", position))
-        self._position = np.clip(self._position, -self._travel, self._travel)
-        self._rate = np.zeros(n)
+        position = (self.rest_position if position is None
+                    else self._vector("position", position))
+        # rows: position, rate, stuck-at position (NaN until a stuck failure freezes it)
+        self._state = np.array([np.clip(position, -self._travel, self._travel),
+                                np.zeros(len(self.configs)), np.full(len(self.configs), np.nan)])
         self._time = float(time)
-        self._stuck_at[:] = np.nan
 
     def set_failure(self, surface, mode, start_time_s=0.0, direction=1.0):
         """Schedule a failure of a surface (index or name); mode None clears it.
         direction (+1 / -1) picks the travel stop of "hard_over"."""
         index = self._index(surface)
+        self._params_dt = None
         if mode is None:
-            self._failures[index] = None
-            self._stuck_at[index] = np.nan
+            self._limits[index, 5:] = 0.0, 0.0, 1.0
+            self._state[2, index] = np.nan
             return
         if mode not in FAILURE_MODES:
             raise ValueError(f"failure mode must be one of {FAILURE_MODES} or None, got {mode!r}")
@@ -196,58 +248,33 @@ class ServoBank:
             raise ValueError(f"start_time_s must be finite, got {start_time_s}")
         if direction not in (1, -1, 1.0, -1.0):
             raise ValueError(f"direction must be +1 or -1, got {direction!r}")
-        self._failures[index] = _Failure(mode, float(start_time_s), float(direction))
-        self._stuck_at[index] = np.nan
+        self._limits[index, 5:] = FAILURE_MODES.index(mode) + 1, start_time_s, direction
+        self._state[2, index] = np.nan
 
     def step(self, dt, command):
         """Advance by dt under the held command [rad]; returns (position, rate) at t + dt."""
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"dt must be finite and > 0 s, got {dt}")
-        u = self._command_values(command)
-        stuck = self._apply_failures(u)
-        positions, rates = [], []
-        for i, (phi00, phi01, phi10, phi11, gamma0, gamma1) in enumerate(self._matrices(dt)):
-            command_limit, travel, rate_limit, first_order, time_constant = self._surface_limits[i]
-            ui = u[i]
-            old, old_rate = float(self._position[i]), float(self._rate[i])
-            position = phi00 * old + phi01 * old_rate + gamma0 * ui          # exact linear step
-            rate = (ui - position) / time_constant if first_order else \
-                phi10 * old + phi11 * old_rate + gamma1 * ui
-            # limits after the exact linear step
-            step_limit = rate_limit * dt
-            position = old + min(max(position - old, -step_limit), step_limit)
-            rate = min(max(rate, -rate_limit), rate_limit)
-            at_stop = abs(position) >= travel
-            position = min(max(position, -travel), travel)
-            if at_stop and rate * position > 0.0:
-                rate = 0.0
-            if stuck[i]:
-                position, rate = float(self._stuck_at[i]), 0.0
-            positions.append(position)
-            rates.append(rate)
-        self._position, self._rate = np.array(positions), np.array(rates)
+        self.advance(dt, command)
+        return self._state[0].copy(), self._state[1].copy()
+
+    def advance(self, dt, command):
+        """step without its return value (the bank's state is `state`)."""
+        if dt != self._params_dt:
+            if not (math.isfinite(dt) and dt > 0.0):
+                raise ValueError(f"dt must be finite and > 0 s, got {dt}")
+            self._params = np.hstack([self._matrices(dt), self._limits])
+            self._params_dt = dt
+        try:
+            u = np.ascontiguousarray(command, dtype=float)
+        except (TypeError, ValueError):
+            u = None
+        if u is None or u.shape != self._travel.shape or not _bank_step(
+                self._params, self._state, u, dt, self._time):
+            _bank_step(self._params, self._state, self._vector("command", command), dt, self._time)
         self._time += dt
-        return self._position.copy(), self._rate.copy()
 
     # --- internals ----------------------------------------------------------------------
-    def _apply_failures(self, u):
-        """Modify u (list) in place for active failures; returns the stuck flags (list)."""
-        stuck = [False] * len(self.configs)
-        for i, failure in enumerate(self._failures):
-            if failure is None or self._time < failure.start_time_s - 1e-12:
-                continue
-            if failure.mode == "stuck":
-                if math.isnan(self._stuck_at[i]):
-                    self._stuck_at[i] = self._position[i]
-                stuck[i] = True
-            elif failure.mode == "hard_over":
-                u[i] = failure.direction * float(self._travel[i])
-            else:
-                u[i] = 0.0
-        return stuck
-
     def _matrices(self, dt):
-        """Per surface (Phi00, Phi01, Phi10, Phi11, Gamma0, Gamma1) floats (first order padded
+        """Per surface (Phi00, Phi01, Phi10, Phi11, Gamma0, Gamma1) (n, 6) (first order padded
         with zeros), cached per dt."""
         key = round(dt * 1e12)
         if key not in self._discrete:
@@ -257,19 +284,9 @@ class ServoBank:
                 phi, gamma = np.zeros((2, 2)), np.zeros(2)
                 size = p.shape[0]
                 phi[:size, :size], gamma[:size] = p, g
-                rows.append(tuple(phi.ravel().tolist()) + tuple(gamma.tolist()))
-            self._discrete[key] = tuple(rows)
+                rows.append(np.concatenate([phi.ravel(), gamma]))
+            self._discrete[key] = np.array(rows)
         return self._discrete[key]
-
-    def _command_values(self, command):
-        """The command as floats clipped to +-command_limit (validated as _vector)."""
-        try:
-            values = list(map(float, command))
-        except (TypeError, ValueError):
-            values = None
-        if values is None or len(values) != len(self.configs) or not all(map(math.isfinite, values)):
-            values = self._vector("command", command).tolist()
-        return [min(max(v, -limit), limit) for v, limit in zip(values, self._command_limits)]
 
     def _vector(self, name, value):
         array = np.broadcast_to(np.asarray(value, dtype=float), (len(self.configs),)).copy() \

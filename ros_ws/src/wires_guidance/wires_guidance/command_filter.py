@@ -32,7 +32,7 @@ class CommandFilter:
     @staticmethod
     def _vector(name, value):
         value = np.array(value, dtype=float, ndmin=1)
-        if not np.isfinite(value).all():
+        if not all(map(math.isfinite, value.ravel().tolist())):
             raise ValueError(f"{name} must be finite")
         return value
 
@@ -60,9 +60,12 @@ class CommandFilter:
             self._dt = dt
             self._decay = math.exp(-dt / self.time_constant_s) if self.time_constant_s > 0.0 else 0.0
             if self.rate_limit is not None:
-                self._bound = self.rate_limit * dt
-        output = command + (self.state - command) * self._decay
-        if self.rate_limit is not None:
-            output = self.state + np.clip(output - self.state, -self._bound, self._bound)
-        self.state = output
+                self._bound = (self.rate_limit * dt).ravel().tolist()
+        # per channel in floats (the same IEEE operations as on the arrays)
+        decay, state = self._decay, self.state.ravel().tolist()
+        output = [u + (y - u) * decay for u, y in zip(command.ravel().tolist(), state)]
+        if self._bound is not None:
+            output = [y + min(max(x - y, -bound), bound)
+                      for x, y, bound in zip(output, state, self._bound)]
+        self.state = np.array(output).reshape(command.shape)
         return self.state.copy()

@@ -187,7 +187,7 @@ class GuidanceLoop:
         if self.filter.state is None:                      # engage at the measured attitude
             roll = quat_to_euler(odometry.quaternion_wxyz)[0]
             self.filter.reset([air[ALPHA], roll])
-        alpha_f, bank_f = self.filter.state                # y_k; the filter then holds u_k
+        alpha_f, bank_f = self.filter.state.tolist()       # y_k; the filter then holds u_k
         self.filter.update([alpha, bank], self.dt)
         # the plan banks the velocity (mu of C-1); the controller tracks the Euler roll (5.2-1)
         return alpha_f, 0.0, roll_for_velocity_bank(alpha_f, 0.0, flight_path, bank_f)

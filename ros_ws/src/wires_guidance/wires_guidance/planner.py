@@ -299,7 +299,8 @@ class Plan:
         tau = self._relative(t)
         if altitude_m is None:
             altitude_m = np.interp(tau + self.start_time_s, self.times_s, self.altitude_m)
-        return float(self.alpha_schedule.alpha(altitude_m)), self.bank(t)
+        return (float(self.alpha_schedule.alpha(altitude_m)),
+                self.bank_series.bank_at(self.genes, tau))
 
     @property
     def status(self):

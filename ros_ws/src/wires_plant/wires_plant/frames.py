@@ -5,6 +5,7 @@ vectors into NED, v_ned = R(q) v_body, i.e. R(q) = (B_H R)^T of (A-6). Frame-rot
 (A-1) map a vector's components into the rotated frame.
 """
 import math
+import threading
 
 import numpy as np
 
@@ -176,13 +177,42 @@ def local_north_east(latitude, longitude, origin_latitude, origin_longitude):
     return (latitude - origin_latitude) / lat_rate, (longitude - origin_longitude) / lon_rate
 
 
+class _RollWork(threading.local):
+    """roll_for_velocity_bank's per-thread arrays: factors [rot_x(bank), rot_z(beta),
+    rot_y(flight_path), rot_y(-alpha)] (their constant entries set once), the products
+    [ned -> wind, body -> wind] and ned -> body."""
+    # flat indices of the factors' cos, sin, -sin, cos entries (A-1-a, A-1-c, A-1-b, A-1-b)
+    ENTRIES = np.array([4, 5, 7, 8, 9, 10, 12, 13, 18, 20, 24, 26, 27, 29, 33, 35])
+
+    def __init__(self):
+        self.factors = np.zeros((4, 3, 3))
+        self.factors[0, 0, 0] = self.factors[1, 2, 2] = self.factors[2:, 1, 1] = 1.0
+        self.flat = self.factors.reshape(-1)
+        self.products = np.empty((2, 3, 3))
+        self.ned_to_body = np.empty((3, 3))
+
+
+_ROLL_WORK = _RollWork()
+
+
 def roll_for_velocity_bank(alpha, beta, flight_path, bank):
     """ZYX Euler roll of the body whose air-relative velocity has flight-path angle, course 0
     and velocity bank angle `bank` (mu, the bank of the point-mass model, about the velocity),
-    at angle of attack alpha and sideslip beta: body <- wind (A-13) after NED -> wind."""
-    ned_to_wind = rot_x(bank) @ rot_y(flight_path)
-    ned_to_body = dcm_body_to_wind(alpha, beta).T @ ned_to_wind
-    return math.atan2(ned_to_body[1, 2], ned_to_body[2, 2])
+    at angle of attack alpha and sideslip beta: body <- wind (A-13) after NED -> wind.
+
+    The products of rot_x(bank) rot_y(flight_path) and dcm_body_to_wind(alpha, beta).T with it,
+    as numpy's matmul of the same 3 x 3 layouts computes them, into per-thread arrays."""
+    work = _ROLL_WORK
+    cb, sb = math.cos(bank), math.sin(bank)
+    cz, sz = math.cos(beta), math.sin(beta)
+    cf, sf = math.cos(flight_path), math.sin(flight_path)
+    minus_alpha = -alpha
+    ca, sa = math.cos(minus_alpha), math.sin(minus_alpha)
+    work.flat[_RollWork.ENTRIES] = (cb, sb, -sb, cb, cz, sz, -sz, cz,
+                                    cf, -sf, sf, cf, ca, -sa, sa, ca)
+    np.matmul(work.factors[:2], work.factors[2:], out=work.products)
+    np.matmul(work.products[1].T, work.products[0], out=work.ned_to_body)
+    return math.atan2(work.ned_to_body[1, 2], work.ned_to_body[2, 2])
 
 
 def geodetic_to_ecef(latitude, longitude, height):
