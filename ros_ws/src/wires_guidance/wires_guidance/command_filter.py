@@ -24,27 +24,29 @@ class CommandFilter:
             self.rate_limit = np.array(rate_limit, dtype=float, ndmin=1)
             if not np.all(self.rate_limit > 0.0):
                 raise ValueError(f"rate_limit must be > 0 per channel, got {rate_limit}")
-        self.state = None if initial is None else self._vector("initial", initial)
+        self.state = None if initial is None else self._values("initial", initial)[0]
         self._dt = None
         self._decay = 0.0
         self._bound = None          # rate_limit dt of the step length _dt
 
     @staticmethod
-    def _vector(name, value):
+    def _values(name, value):
+        """(array, its items as floats) of a finite value."""
         value = np.array(value, dtype=float, ndmin=1)
-        if not all(map(math.isfinite, value.ravel().tolist())):
+        items = value.ravel().tolist()
+        if not all(map(math.isfinite, items)):
             raise ValueError(f"{name} must be finite")
-        return value
+        return value, items
 
     def reset(self, value):
         """Set the output (e.g. to the measured attitude at engagement)."""
-        self.state = self._vector("value", value)
+        self.state = self._values("value", value)[0]
 
     def update(self, command, dt):
         """Advance by dt [s] > 0 under `command` held over the step; returns the new output.
 
         The first call without an initial state starts at the command."""
-        command = self._vector("command", command)
+        command, items = self._values("command", command)
         dt = float(dt)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be finite and > 0, got {dt}")
@@ -63,7 +65,7 @@ class CommandFilter:
                 self._bound = (self.rate_limit * dt).ravel().tolist()
         # per channel in floats (the same IEEE operations as on the arrays)
         decay, state = self._decay, self.state.ravel().tolist()
-        output = [u + (y - u) * decay for u, y in zip(command.ravel().tolist(), state)]
+        output = [u + (y - u) * decay for u, y in zip(items, state)]
         if self._bound is not None:
             output = [y + min(max(x - y, -bound), bound)
                       for x, y, bound in zip(output, state, self._bound)]

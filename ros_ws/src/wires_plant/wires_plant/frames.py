@@ -178,18 +178,19 @@ def local_north_east(latitude, longitude, origin_latitude, origin_longitude):
 
 
 class _RollWork(threading.local):
-    """roll_for_velocity_bank's per-thread arrays: factors [rot_x(bank), rot_z(beta),
-    rot_y(flight_path), rot_y(-alpha)] (their constant entries set once), the products
-    [ned -> wind, body -> wind] and ned -> body."""
+    """roll_for_velocity_bank's per-thread arrays: the factors rot_x(bank), rot_z(beta),
+    rot_y(flight_path), rot_y(-alpha) (views of one array; their constant entries set once)
+    and the products ned -> wind, body -> wind (its transpose a view) and ned -> body."""
     # flat indices of the factors' cos, sin, -sin, cos entries (A-1-a, A-1-c, A-1-b, A-1-b)
     ENTRIES = np.array([4, 5, 7, 8, 9, 10, 12, 13, 18, 20, 24, 26, 27, 29, 33, 35])
 
     def __init__(self):
-        self.factors = np.zeros((4, 3, 3))
-        self.factors[0, 0, 0] = self.factors[1, 2, 2] = self.factors[2:, 1, 1] = 1.0
-        self.flat = self.factors.reshape(-1)
-        self.products = np.empty((2, 3, 3))
-        self.ned_to_body = np.empty((3, 3))
+        factors = np.zeros((4, 3, 3))
+        factors[0, 0, 0] = factors[1, 2, 2] = factors[2:, 1, 1] = 1.0
+        self.flat = factors.reshape(-1)
+        self.bank, self.sideslip, self.path, self.attack = factors
+        self.ned_to_wind, self.body_to_wind, self.ned_to_body = np.empty((3, 3, 3))
+        self.wind_to_body = self.body_to_wind.T
 
 
 _ROLL_WORK = _RollWork()
@@ -200,8 +201,9 @@ def roll_for_velocity_bank(alpha, beta, flight_path, bank):
     and velocity bank angle `bank` (mu, the bank of the point-mass model, about the velocity),
     at angle of attack alpha and sideslip beta: body <- wind (A-13) after NED -> wind.
 
-    The products of rot_x(bank) rot_y(flight_path) and dcm_body_to_wind(alpha, beta).T with it,
-    as numpy's matmul of the same 3 x 3 layouts computes them, into per-thread arrays."""
+    rot_x(bank) rot_y(flight_path), dcm_body_to_wind(alpha, beta) and the transpose's product
+    with the first, by np.dot into per-thread arrays: the same BLAS products of the same 3 x 3
+    layouts as the `@` of freshly built matrices, bit for bit."""
     work = _ROLL_WORK
     cb, sb = math.cos(bank), math.sin(bank)
     cz, sz = math.cos(beta), math.sin(beta)
@@ -210,8 +212,9 @@ def roll_for_velocity_bank(alpha, beta, flight_path, bank):
     ca, sa = math.cos(minus_alpha), math.sin(minus_alpha)
     work.flat[_RollWork.ENTRIES] = (cb, sb, -sb, cb, cz, sz, -sz, cz,
                                     cf, -sf, sf, cf, ca, -sa, sa, ca)
-    np.matmul(work.factors[:2], work.factors[2:], out=work.products)
-    np.matmul(work.products[1].T, work.products[0], out=work.ned_to_body)
+    np.dot(work.bank, work.path, out=work.ned_to_wind)
+    np.dot(work.sideslip, work.attack, out=work.body_to_wind)
+    np.dot(work.wind_to_body, work.ned_to_wind, out=work.ned_to_body)
     return math.atan2(work.ned_to_body[1, 2], work.ned_to_body[2, 2])
 
 
