@@ -15,22 +15,33 @@ from wires_plant.exact_math import hypot
 _WGS84 = EarthModel.load("wgs84")
 
 
-def rot_x(angle):
-    """Frame rotation about x (A-1-a)."""
+# flat (row-major 3 x 3) indices of the cos, cos, sin, -sin entries of the frame rotations
+# about x, y, z (A-1-a..c); the third diagonal entry is 1, the others 0
+ROTATION_ENTRIES = {"x": np.array([4, 8, 5, 7]), "y": np.array([0, 8, 6, 2]),
+                    "z": np.array([0, 4, 1, 3])}
+_IDENTITY = np.eye(3)
+
+
+def _rotation(axis, angle):
     c, s = math.cos(angle), math.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
+    matrix = _IDENTITY.copy()
+    matrix.reshape(-1)[ROTATION_ENTRIES[axis]] = c, c, s, -s
+    return matrix
+
+
+def rot_x(angle):
+    """Frame rotation about x (A-1-a): [[1, 0, 0], [0, c, s], [0, -s, c]]."""
+    return _rotation("x", angle)
 
 
 def rot_y(angle):
-    """Frame rotation about y (A-1-b)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+    """Frame rotation about y (A-1-b): [[c, 0, -s], [0, 1, 0], [s, 0, c]]."""
+    return _rotation("y", angle)
 
 
 def rot_z(angle):
-    """Frame rotation about z (A-1-c)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    """Frame rotation about z (A-1-c): [[c, s, 0], [-s, c, 0], [0, 0, 1]]."""
+    return _rotation("z", angle)
 
 
 def dcm_ned_to_body(roll, pitch, yaw):
@@ -179,14 +190,13 @@ def local_north_east(latitude, longitude, origin_latitude, origin_longitude):
 
 class _RollWork(threading.local):
     """roll_for_velocity_bank's per-thread arrays: the factors rot_x(bank), rot_z(beta),
-    rot_y(flight_path), rot_y(-alpha) (views of one array; their constant entries set once)
+    rot_y(flight_path), rot_y(-alpha) (views of one array, their constant entries set once)
     and the products ned -> wind, body -> wind (its transpose a view) and ned -> body."""
-    # flat indices of the factors' cos, sin, -sin, cos entries (A-1-a, A-1-c, A-1-b, A-1-b)
-    ENTRIES = np.array([4, 5, 7, 8, 9, 10, 12, 13, 18, 20, 24, 26, 27, 29, 33, 35])
+    # the factors' cos, cos, sin, -sin entries in the flat array
+    ENTRIES = np.concatenate([9 * k + ROTATION_ENTRIES[axis] for k, axis in enumerate("xzyy")])
 
     def __init__(self):
-        factors = np.zeros((4, 3, 3))
-        factors[0, 0, 0] = factors[1, 2, 2] = factors[2:, 1, 1] = 1.0
+        factors = np.tile(_IDENTITY, (4, 1, 1))
         self.flat = factors.reshape(-1)
         self.bank, self.sideslip, self.path, self.attack = factors
         self.ned_to_wind, self.body_to_wind, self.ned_to_body = np.empty((3, 3, 3))
@@ -210,8 +220,8 @@ def roll_for_velocity_bank(alpha, beta, flight_path, bank):
     cf, sf = math.cos(flight_path), math.sin(flight_path)
     minus_alpha = -alpha
     ca, sa = math.cos(minus_alpha), math.sin(minus_alpha)
-    work.flat[_RollWork.ENTRIES] = (cb, sb, -sb, cb, cz, sz, -sz, cz,
-                                    cf, -sf, sf, cf, ca, -sa, sa, ca)
+    work.flat[_RollWork.ENTRIES] = (cb, cb, sb, -sb, cz, cz, sz, -sz,
+                                    cf, cf, sf, -sf, ca, ca, sa, -sa)
     np.dot(work.bank, work.path, out=work.ned_to_wind)
     np.dot(work.sideslip, work.attack, out=work.body_to_wind)
     np.dot(work.wind_to_body, work.ned_to_wind, out=work.ned_to_body)
