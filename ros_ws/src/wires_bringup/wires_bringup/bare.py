@@ -33,7 +33,7 @@ from wires_control.controller_loop import ControllerLoop
 from wires_guidance.guidance_loop import GuidanceLoop
 from wires_msgs.contract import (TOPICS, ContractError, NamedValues, PlanData, deliver,
                                  encode_diagnostics, encode_plan, encode_wire, format_value,
-                                 from_wire, wire)
+                                 from_wire, named_wire, wire)
 from wires_msgs.recording import RecordingBuilder
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns
@@ -111,9 +111,12 @@ def _deliver(key: str, values: tuple):
         raise _Stop(f"error: {key} rejected: {error}") from None
 
 
-def _send(recorder: _Recorder, key: str, value):
-    """Send a core's value on `key`: recorded, and delivered to the topic's subscribers."""
-    values = _wire(key, value)
+def _send(recorder: _Recorder, key: str, stamp_ns: int, position, velocity=()):
+    """Send a core's named values (NamedValues' fields) on `key`: recorded, and delivered to
+    the topic's subscribers."""
+    floats = named_wire(key, position, velocity)
+    values = ((stamp_ns, floats) if floats is not None
+              else _wire(key, NamedValues(stamp_ns, position, velocity)))
     recorder.send(key, *values)
     return _deliver(key, values)
 
@@ -154,7 +157,7 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
         while plant.sent:
             stamp = plant.stamp_ns
             for key in plant.due_outputs():
-                values = _wire(key, plant.output(key))
+                values = plant.output_wire(key)
                 recorder.send(key, *values)
                 if key in subscribed:
                     held[key] = _deliver(key, values)
@@ -176,19 +179,18 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
                 command = guidance.command(stamp, odometry, air, held.get("accel"))
             except Exception as error:
                 raise _Stop(f"error: guidance: {error!r}") from None
-            command = _send(recorder, "attitude_command", NamedValues(stamp, command))
+            command = _send(recorder, "attitude_command", stamp, command)
             try:
                 surfaces = controller.compute(stamp, odometry, air, held.get("accel"),
                                               command.position, False)
             except Exception as error:
                 raise _Stop(f"error: controller: {error!r}") from None
-            surfaces = _send(recorder, "surface_command", NamedValues(stamp, surfaces))
+            surfaces = _send(recorder, "surface_command", stamp, surfaces)
             try:
                 servo = actuators.answer(stamp, surfaces.position)
             except Exception as error:
                 raise _Stop(f"error: actuators: {error!r}") from None
-            state = _send(recorder, "surface_state", NamedValues(stamp, servo.position,
-                                                                 servo.rate))
+            state = _send(recorder, "surface_state", stamp, servo.position, servo.rate)
             if due or stamp >= next_diagnostics_ns:
                 next_diagnostics_ns = (stamp // period_ns + 1) * period_ns
                 for node in ("guidance", "controller", "actuators"):

@@ -15,11 +15,15 @@ period) and at the final step; the others at every step (docs/DESIGN.md section 
 node (wires_plant.plant_node) and the bare loop (wires_bringup.bare) both step this class.
 """
 import math
+import operator
 
-from wires_msgs.contract import AccelData, NamedValues, NavSatData, OdometryData
+import numpy as np
+
+from wires_msgs.contract import AccelData, NamedValues, NavSatData, OdometryData, wire
 from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import seconds_to_ns, step_ns
 from wires_plant.configure import build_plant
+from wires_plant.sixdof import OUTPUT_SIZE, PlantOutputs
 
 # Output topic keys in publishing order: what the guidance and the controller wait for first,
 # the clock last.
@@ -37,6 +41,25 @@ OUTPUT_VALUES = {
     "accel": lambda stamp, out: AccelData(stamp, out.specific_force_body, out.angular_accel_body),
     "clock": lambda stamp, out: stamp,
 }
+
+
+
+def _wire_items(key: str):
+    """An itemgetter of the wire floats of output `key` out of PlantOutputs.values when
+    contract.wire sends values of the array unchanged (found by sending two probes whose values
+    are their own indices, and those plus one half); None when it converts them (navsat's
+    degrees) or sends none (the clock)."""
+    sent = [wire(key, OUTPUT_VALUES[key](0, PlantOutputs.over(
+        0.0, np.arange(OUTPUT_SIZE) + offset)))[1] for offset in (0.0, 0.5)]
+    indices = [int(value) for value in sent[0]]
+    if len(indices) > 1 and sent == [tuple(map(float, indices)),
+                                     tuple(index + 0.5 for index in indices)]:
+        return operator.itemgetter(*indices)
+    return None
+
+
+# output key -> itemgetter of its wire floats in PlantOutputs.values (None: through the value)
+WIRE_ITEMS = {key: _wire_items(key) for key in OUTPUT_KEYS}
 
 
 def advance_of(model):
@@ -65,10 +88,16 @@ class PlantLoop:
         self.end_ns = seconds_to_ns(sim.duration_s)
         self.terminal_altitude = sim.terminal_altitude_m
         self.divergence_angle = math.radians(sim.divergence_angle_deg)
-        self.sample_every = sample_steps(scenario)
+        sample_every = sample_steps(scenario)
+        # the due outputs of each step k by k modulo the sample periods' common multiple
+        self._cycle = math.lcm(1, *sample_every.values())
+        self._due = tuple(tuple(key for key in OUTPUT_KEYS
+                                if (every := sample_every.get(key)) is None
+                                or phase % every == 0) for phase in range(self._cycle))
         self.end_reason = ""
         self.sent = False           # the outputs of step k go out
         self.outputs = None         # PlantOutputs of the last step sent
+        self._items = None          # its values as floats (output_wire)
         # step + outputs in one call where the model has it (SixDofPlant: one compiled call)
         self._advance = advance_of(self.model)
 
@@ -101,7 +130,7 @@ class PlantLoop:
         divergence = self.divergence(out)
         if divergence:
             return self._end(f"diverged: {divergence}")
-        self.outputs = out
+        self.outputs, self._items = out, None
         self.environment.set_air_path(out.airspeed, out.course)   # frozen-field gusts/turbulence
         if out.altitude <= self.terminal_altitude:
             self.end_reason = "terminal_altitude"
@@ -129,14 +158,22 @@ class PlantLoop:
     def due_outputs(self) -> tuple:
         """The output keys that go out at step k, in OUTPUT_KEYS order (sampled topics on their
         sample steps and at the final step)."""
-        final = bool(self.end_reason)
-        return tuple(key for key in OUTPUT_KEYS
-                     if (every := self.sample_every.get(key)) is None or final
-                     or self.k % every == 0)
+        return OUTPUT_KEYS if self.end_reason else self._due[self.k % self._cycle]
 
     def output(self, key: str):
         """The contract value of output `key` at step k (wires_msgs.contract.encode)."""
         return OUTPUT_VALUES[key](self.stamp_ns, self.outputs)
+
+    def output_wire(self, key: str) -> tuple:
+        """(stamp_ns, wire floats) of output `key` at step k: wires_msgs.contract.wire of
+        `output(key)`, read straight out of the outputs' array where the wire sends its values
+        unchanged (WIRE_ITEMS)."""
+        items = WIRE_ITEMS[key]
+        if items is None:
+            return wire(key, self.output(key))
+        if self._items is None:
+            self._items = self.outputs.values.tolist()
+        return self.stamp_ns, items(self._items)
 
     def diagnostic_values(self) -> dict:
         """Time, step and the flight state of the last outputs (diagnostics and progress)."""

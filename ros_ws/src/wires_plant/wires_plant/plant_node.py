@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from wires_msgs.contract import DECODERS, TOPICS, encode
+from wires_msgs.contract import DECODERS, TOPICS, encode_wire
 from wires_msgs.node_base import WiresNode, run_standalone
 from wires_plant.plant_loop import OUTPUT_KEYS, PlantLoop
 
@@ -173,7 +173,7 @@ class PlantNode(WiresNode):
         (navsat and wind on their sample steps and at the end)."""
         loop = self.loop
         for key in loop.due_outputs():
-            self.publish(key, encode(key, loop.output(key)))
+            self.publish(key, encode_wire(key, *loop.output_wire(key)))
         self._sent_wall = time.monotonic()
 
     def advance(self, now_ns):

@@ -147,6 +147,7 @@ SCALAR_FIELDS = ("height_m", "airspeed", "alpha", "beta", "mach", "dynamic_press
                  "latitude_rad", "longitude_rad", "flight_path_angle", "course",
                  "atmosphere_clamped")
 _OUTPUTS = _SCALARS + len(SCALAR_FIELDS)
+OUTPUT_SIZE = _OUTPUTS              # floats in PlantOutputs.values
 # the vectors a plant node sends at every step: tuple fields; the others are views made per read
 _STEP_VECTORS = ("position_ned", "quaternion_wxyz", "velocity_body", "rates_body",
                  "specific_force_body", "angular_accel_body")
@@ -178,6 +179,13 @@ class PlantOutputs(_Fields):
             o[span] = fields[name]
         o[_SCALARS:] = [float(fields[name]) for name in SCALAR_FIELDS]
         return _outputs_over(float(time), o)
+
+    @classmethod
+    def over(cls, time, values):
+        """The outputs at `time` over a filled values array (OUTPUT_SIZE floats)."""
+        if np.shape(values) != (_OUTPUTS,):
+            raise ValueError(f"PlantOutputs.over: values must be {_OUTPUTS} floats")
+        return _outputs_over(float(time), np.asarray(values, dtype=float))
 
 
 def _view(name):
