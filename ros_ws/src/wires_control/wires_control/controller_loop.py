@@ -88,13 +88,12 @@ def _state_entry(arguments):
     return entry
 
 
-def _float_vector(value, size):
-    """value as a C-ordered float64 array of `size`, or None."""
+def _float_vector(value):
+    """value as a C-ordered float64 array, or None."""
     try:
-        array = np.ascontiguousarray(value, dtype=float)
+        return np.ascontiguousarray(value, dtype=float)
     except (TypeError, ValueError):
         return None
-    return array if array.shape == (size,) else None
 
 
 class ControllerLoop:
@@ -147,10 +146,11 @@ class ControllerLoop:
         prepared state (wires_control.hdi's layout at STATE_SIZE), in one compiled call."""
         if self._prepared[0] == stamp_ns:
             return
-        quaternion = _float_vector(odometry.quaternion_wxyz, 4)
-        rates = _float_vector(odometry.rates_body, 3)
-        values = _float_vector(air, len(air)) if hasattr(air, "__len__") else None
-        if quaternion is None or rates is None or values is None or values.size <= DENSITY:
+        quaternion = _float_vector(odometry.quaternion_wxyz)
+        rates = _float_vector(odometry.rates_body)
+        values = _float_vector(air)
+        if quaternion is None or rates is None or values is None or quaternion.shape != (4,) \
+                or rates.shape != (3,) or values.ndim != 1 or values.size <= DENSITY:
             self._prepared = (stamp_ns, self._state_of(*self._x1_and_air(odometry, air)))
             return
         controller = self.controller
@@ -207,7 +207,8 @@ class ControllerLoop:
                     x1, point, command, self.dt,
                     terms=self.controller.state_terms(state), angular_accel=angular_accel)
             surfaces, diag = result
-            self.counts["saturated_steps"] += int(diag["saturated"].any())
+            saturated = diag["saturated"]            # any(): three flags, without a reduction
+            self.counts["saturated_steps"] += int(bool(saturated[0] or saturated[1] or saturated[2]))
             self.counts["singular_steps"] += int(diag["fallback_used"])
             self._last_diag = diag
         else:

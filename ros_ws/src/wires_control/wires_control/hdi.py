@@ -444,9 +444,9 @@ class AttitudeController:
         self.reset()
 
     def _compiled_law(self):
-        """(law, K_P, K_D, feedback K_P, K_D) of the pseudo-input _step_kernel computes (PD,
-        model following; not with the frequency limit), None for the others (PID): `step` then
-        takes compute's path."""
+        """(config, law, K_P, K_D, feedback K_P, K_D, max condition number, surface limit, roll
+        reserve) of the pseudo-input _step_kernel computes (PD, model following; not with the
+        frequency limit), None for the others (PID): `step` then takes compute's path."""
         p = self.pseudo_input
         if self.config.authority_error is not None:
             return None
@@ -458,7 +458,9 @@ class AttitudeController:
             return None
         if not all(g.shape == (3,) and g.dtype == np.float64 for g in gains[1:]):
             return None
-        return (gains[0],) + tuple(np.ascontiguousarray(g) for g in gains[1:])
+        config = self.config
+        return (config, gains[0], *(np.ascontiguousarray(g) for g in gains[1:]),
+                config.max_condition_number, config.surface_limit, config.roll_reserve)
 
     def reset(self):
         """Forget the pseudo-input state (PID integrator, reference model) and the servo model."""
@@ -514,10 +516,11 @@ class AttitudeController:
         only the PID's back-calculation needs). None when compute must take the step instead:
         another pseudo-input, inputs it would reject (it raises then), with nothing advanced."""
         compiled = self._step_law
-        if compiled is None or type(command) is not np.ndarray or command.shape != (3,) \
-                or command.dtype != np.float64 or not (math.isfinite(dt) and dt > 0.0):
+        if compiled is None or compiled[0] is not self.config or type(command) is not np.ndarray \
+                or command.shape != (3,) or command.dtype != np.float64 \
+                or not (math.isfinite(dt) and dt > 0.0):
             return None
-        law, kp, kd, feedback_kp, feedback_kd = compiled
+        _, law, kp, kd, feedback_kp, feedback_kd, max_condition, limit, roll_reserve = compiled
         incremental = self.incremental
         if incremental is None:
             accel = position = _NO_VECTOR
@@ -531,16 +534,12 @@ class AttitudeController:
                 return None
             indi_condition = incremental.max_condition_number
         pseudo = self.pseudo_input
-        if law == MODEL_FOLLOWING_LAW and pseudo.reference is not None:
-            reference, has_reference = pseudo.reference_rows(), True
-        else:
-            reference, has_reference = _NO_REFERENCE, False
+        has_reference = law == MODEL_FOLLOWING_LAW and pseudo.reference is not None
         out, saturated = np.empty(STEP_SIZE), np.empty(3, dtype=np.bool_)
-        config = self.config
         if _step_entry(state, np.ascontiguousarray(command), law, kp, kd, feedback_kp,
-                       feedback_kd, reference, has_reference, config.max_condition_number,
-                       incremental is not None, accel, indi_condition, position,
-                       config.surface_limit, config.roll_reserve, out, saturated):
+                       feedback_kd, pseudo.reference_rows() if has_reference else _NO_REFERENCE,
+                       has_reference, max_condition, incremental is not None, accel,
+                       indi_condition, position, limit, roll_reserve, out, saturated):
             return None
         surfaces = out[SURFACES:SURFACES + 3]
         if law == MODEL_FOLLOWING_LAW:

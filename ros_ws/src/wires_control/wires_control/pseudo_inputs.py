@@ -207,13 +207,10 @@ class ModelFollowingPseudoInput:
         y_com = np.asarray(y_com, dtype=float)
         if y_com.shape != (rows.shape[0],):
             y_com = np.broadcast_to(y_com, (rows.shape[0],))
-        transition, gammas = self._transition(dt)
-        # per axis Phi @ [r, r_dot] (numpy's matrix-vector product, as one call per axis) +
-        # Gamma y_com
-        product = np.empty(rows.shape)
-        for i, (phi, _) in enumerate(transition):
-            np.matmul(phi, rows[i], out=product[i])
-        new = product + gammas * y_com[:, None]
+        phis, gammas = self._transition(dt)
+        # per axis Phi @ [r, r_dot] + Gamma y_com; the stacked matmul makes numpy's
+        # matrix-vector product of each axis, the same BLAS call as phi @ (r, r_dot)
+        new = np.matmul(phis, rows[:, :, None])[:, :, 0] + gammas * y_com[:, None]
         self.reference = (new[:, 0].reshape(self.kp.shape), new[:, 1].reshape(self.kp.shape))
         self._rows, self._rows_of = new, self.reference
 
@@ -226,19 +223,20 @@ class ModelFollowingPseudoInput:
         return self._rows
 
     def _transition(self, dt):
-        """([(Phi, Gamma) per axis], the Gammas as rows) of [r, r_dot] over dt: cached per dt at
-        the nominal frequency, computed afresh for an axis the last compute slowed down."""
+        """(Phi per axis [axes, 2, 2], Gamma per axis [axes, 2]) of [r, r_dot] over dt: cached
+        per dt at the nominal frequency, computed afresh for an axis the last compute slowed
+        down."""
         key = round(dt * 1e12)
         if key not in self._discrete:
             nominal = [_reference_transition(kp, kd, dt) for kp, kd in
                        zip(np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
-            self._discrete[key] = nominal, np.array([gamma for _, gamma in nominal])
+            self._discrete[key] = (nominal, *_stacked(nominal))
+        nominal, phis, gammas = self._discrete[key]
         if self._scale is None:
-            return self._discrete[key]
-        slowed = [nominal if s == 1.0 else _reference_transition(s * s * kp, s * kd, dt)
-                  for nominal, s, kp, kd in zip(self._discrete[key][0], np.atleast_1d(self._scale),
-                                                np.atleast_1d(self.kp), np.atleast_1d(self.kd))]
-        return slowed, np.array([gamma for _, gamma in slowed])
+            return phis, gammas
+        return _stacked([axis if s == 1.0 else _reference_transition(s * s * kp, s * kd, dt)
+                         for axis, s, kp, kd in zip(nominal, np.atleast_1d(self._scale),
+                                                    np.atleast_1d(self.kp), np.atleast_1d(self.kd))])
 
     def polynomials(self):
         """(n_com, n_fb, d) per axis: n_com = K_P (s^2 + K_De s + K_Pe), n_fb = (K_De s + K_Pe) d,
@@ -255,6 +253,12 @@ class ModelFollowingPseudoInput:
         """y/y_com with perfect actuators: the reference model K_P / (s^2 + K_D s + K_P) (4.3-7)
         (times the error loop's polynomial over itself)."""
         return _ideal(self.polynomials(), 2)
+
+
+def _stacked(transitions):
+    """(Phi [axes, 2, 2], Gamma [axes, 2]) of a list of per-axis (Phi, Gamma)."""
+    return (np.array([phi for phi, _ in transitions]),
+            np.array([gamma for _, gamma in transitions]))
 
 
 def _reference_transition(kp, kd, dt):
