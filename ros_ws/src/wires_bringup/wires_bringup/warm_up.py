@@ -37,6 +37,14 @@ def warm_up(parts=PARTS) -> float:
         # x1 = [V, alpha, beta, p, q, r, roll, pitch] of a glide at 20 km (any flyable state)
         x1 = np.array([600.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1])
         controller.compute(x1, AirPoint(0.088, 295.0, 9.80665), (0.2, 0.0, 0.0), 0.01)
+        # the loop's compiled state's part and step (ControllerLoop.prepare, .compute)
+        from wires_control.controller_loop import ControllerLoop
+        from wires_msgs.contract import OdometryData
+        loop = ControllerLoop(scenario)
+        odometry = OdometryData(0, np.zeros(3), np.array([np.cos(0.05), 0.0, np.sin(0.05), 0.0]),
+                                np.zeros(3), np.zeros(3))
+        air = np.array([600.0, 0.2, 0.0, 2.0, 0.0, 0.088, 20000.0, 0.0, 0.0])
+        loop.compute(0, odometry, air, None, np.array([0.2, 0.0, 0.0]), False)
     if "guidance" in parts:
         from wires_guidance.bench import START
         from wires_guidance.configure import default_guidance_config

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from wires_control.controller_loop import ControllerLoop
+from wires_control.hdi import AIR_POINT, X1
 from wires_msgs.contract import AccelData, OdometryData
 from wires_msgs.scenario import SCENARIO_DIR, load_scenario
 from wires_plant.frames import quat_from_euler
@@ -49,15 +50,21 @@ def test_compiled_step_is_the_python_path_bit_for_bit(case):
     path, overrides = CASES[case]
     scenario = load_scenario(None if path is None else SCENARIO_DIR / path, overrides)
     compiled, python = ControllerLoop(scenario), ControllerLoop(scenario)
-    python.controller.step = lambda *arguments: None         # compute's path
+    python.controller.step = None           # never called: Python's prepare, compute's path
     dt_ns = round(compiled.dt * 1e9)
     for k, (odometry, air, accel, command) in enumerate(inputs(300)):
         stamp = k * dt_ns
-        python._prepared = (stamp, python._state_of(*python._x1_and_air(odometry, air)))
+        x1, point = python._x1_and_air(odometry, air)            # Python's prepare
+        terms = python.controller.inversion_terms(x1, point)
+        python._prepared = (stamp, (x1, point, terms))
         expected = python.compute(stamp, odometry, air, accel, command, False)
         actual = compiled.compute(stamp, odometry, air, accel, command, False)
         assert actual.tobytes() == expected.tobytes(), (case, k)
-        assert compiled._prepared[1].tobytes() == python._prepared[1].tobytes(), (case, k)
+        state = compiled._prepared[1]
+        assert state[X1:X1 + 8].tobytes() == x1.tobytes(), (case, k)
+        assert tuple(state[AIR_POINT:AIR_POINT + 3]) == tuple(map(float, point)), (case, k)
+        for name, part in vars(compiled.controller.state_terms(state)).items():
+            assert part.tobytes() == getattr(terms, name).tobytes(), (case, k, name)
         for key in DIAGNOSTICS:
             a, e = np.asarray(compiled._last_diag[key]), np.asarray(python._last_diag[key])
             assert a.tobytes() == e.tobytes() and a.dtype == e.dtype, (case, k, key)

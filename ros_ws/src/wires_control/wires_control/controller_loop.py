@@ -116,7 +116,8 @@ class ControllerLoop:
             self._surfaces = np.zeros(len(SURFACE_NAMES))
         else:
             self.sas = PitchSAS(c.sas.gain_kq, c.sas.lead_tq_s)
-        self._prepared = (None, None)        # (stamp, prepared state) of hdi, indi
+        self._prepared = (None, None)        # (stamp, prepared state) of hdi, indi (the
+                                             # tuple (x1, AirPoint, inversion terms) if Python's)
         self.counts = {"steps": 0, "safe_command_steps": 0, "saturated_steps": 0,
                        "singular_steps": 0}
         self._last_diag = {}
@@ -151,7 +152,8 @@ class ControllerLoop:
         values = _float_vector(air)
         if quaternion is None or rates is None or values is None or quaternion.shape != (4,) \
                 or rates.shape != (3,) or values.ndim != 1 or values.size <= DENSITY:
-            self._prepared = (stamp_ns, self._state_of(*self._x1_and_air(odometry, air)))
+            x1, point = self._x1_and_air(odometry, air)     # Python's path (and its messages)
+            self._prepared = (stamp_ns, (x1, point, self.controller.inversion_terms(x1, point)))
             return
         controller = self.controller
         if self._state_call is None:
@@ -179,18 +181,6 @@ class ControllerLoop:
         speed_of_sound = air[AIRSPEED] / air[MACH] if air[MACH] > 0.0 else 0.0
         return x1, AirPoint(air[DENSITY], speed_of_sound, G0)
 
-    def _state_of(self, x1, point):
-        """The prepared state of x1 and an air point by AttitudeController.inversion_terms."""
-        terms = self.controller.inversion_terms(x1, point)
-        state = np.empty(STATE_SIZE)
-        state[X1:X1 + 8] = x1
-        for offset, part in ((Y, terms.y), (Y_DOT, terms.y_dot), (DRIFT, terms.drift),
-                             (DECOUPLING, terms.decoupling), (FEEDTHROUGH, terms.feedthrough),
-                             (STATE_RATE, terms.state_rate), (INPUT_MATRIX, terms.input_matrix)):
-            state[offset:offset + part.size] = part.ravel()
-        state[AIR_POINT:AIR_POINT + 3] = point
-        return state
-
     def compute(self, stamp_ns: int, odometry, air, accel, command, command_stale: bool):
         """The surface command [eL, eR, rudder] rad of step `stamp_ns`."""
         if self.law == "hdi_longitudinal":
@@ -200,12 +190,18 @@ class ControllerLoop:
             state = self._prepared[1]
             command = self.attitude_command(command, command_stale)
             angular_accel = accel.angular_accel_body if self.law == "indi" else None
-            result = self.controller.step(state, command, self.dt, angular_accel)
+            controller = self.controller
+            if type(state) is tuple:        # prepared by Python's path
+                result = None
+                x1, point, terms = state
+            else:
+                result = controller.step(state, command, self.dt, angular_accel)
             if result is None:              # compute's path: its pseudo-input, or its messages
-                x1, point = self._x1_and_air(odometry, air)
-                result = self.controller.compute(
-                    x1, point, command, self.dt,
-                    terms=self.controller.state_terms(state), angular_accel=angular_accel)
+                if type(state) is not tuple:
+                    x1, point = self._x1_and_air(odometry, air)
+                    terms = controller.state_terms(state)
+                result = controller.compute(x1, point, command, self.dt, terms=terms,
+                                            angular_accel=angular_accel)
             surfaces, diag = result
             saturated = diag["saturated"]            # any(): three flags, without a reduction
             self.counts["saturated_steps"] += int(bool(saturated[0] or saturated[1] or saturated[2]))
