@@ -186,12 +186,14 @@ _RATE_ROWS = 3                              # P, Q, R in x1: rows 3..5 of the in
 
 @njit(cache=True)
 def _step_kernel(state, command, law, kp, kd, feedback_kp, feedback_kd, reference, has_reference,
-                 max_condition_number, indi, accel, indi_condition_number, servo_position,
-                 limit, roll_reserve, out, saturated):
+                 product, gammas, new_reference, max_condition_number, indi, accel,
+                 indi_condition_number, servo_position, limit, roll_reserve, out, saturated):
     """AttitudeController.compute's law on a prepared state, compiled: the checks of compute
     (returns 1 if one fails, out then not filled), the PD (4.2-23) or model-following
     pseudo-input at the held reference ([r, r_dot] per axis; the measured output and rate when
-    has_reference is false), the guarded solve (5.2-16), INDI's correction (indi:
+    has_reference is false; with one, the reference's advance's elementwise part, new_reference =
+    product + gammas y_com, ModelFollowingPseudoInput.transition_products' product and Gammas),
+    the guarded solve (5.2-16), INDI's correction (indi:
     IncrementalCorrection.correction with the measured accel and the servo model's position) and
     limit_surfaces: the same operations in the same order as the numpy code, element by element
     (out: STEP_SIZE floats at the offsets above; saturated: bool [3])."""
@@ -210,6 +212,10 @@ def _step_kernel(state, command, law, kp, kd, feedback_kp, feedback_kd, referenc
             if not math.isfinite(accel[i]):
                 return 1
     rhs = np.empty(3)
+    if has_reference:
+        for i in range(3):
+            for j in range(2):
+                new_reference[i, j] = product[i, j] + gammas[i, j] * command[i]
     for i in range(3):
         y, y_dot = state[Y + i], state[Y_DOT + i]
         if law == PD_LAW:
@@ -248,8 +254,9 @@ def _step_kernel(state, command, law, kp, kd, feedback_kp, feedback_kd, referenc
 
 
 _VECTOR = types.float64[::1]
-_STEP_TYPES = (_VECTOR, _VECTOR, types.int64, _VECTOR, _VECTOR, _VECTOR, _VECTOR,
-               types.float64[:, ::1], types.boolean, types.float64, types.boolean, _VECTOR,
+_MATRIX = types.float64[:, ::1]
+_STEP_TYPES = (_VECTOR, _VECTOR, types.int64, _VECTOR, _VECTOR, _VECTOR, _VECTOR, _MATRIX,
+               types.boolean, _MATRIX, _MATRIX, _MATRIX, types.float64, types.boolean, _VECTOR,
                types.float64, _VECTOR, types.float64, types.float64, _VECTOR, types.boolean[::1])
 _NO_VECTOR = np.zeros(3)
 _NO_REFERENCE = np.zeros((3, 2))
@@ -535,16 +542,29 @@ class AttitudeController:
             indi_condition = incremental.max_condition_number
         pseudo = self.pseudo_input
         has_reference = law == MODEL_FOLLOWING_LAW and pseudo.reference is not None
+        if has_reference:                   # the reference model at the nominal frequency
+            scale, pseudo._scale = pseudo._scale, None
+            reference = pseudo.reference_rows()
+            product, gammas = pseudo.transition_products(dt)
+            new_reference = np.empty(reference.shape)
+            if product.shape != reference.shape or not product.flags.c_contiguous:
+                pseudo._scale = scale
+                return None
+        else:
+            reference = product = gammas = new_reference = _NO_REFERENCE
         out, saturated = np.empty(STEP_SIZE), np.empty(3, dtype=np.bool_)
         if _step_entry(state, np.ascontiguousarray(command), law, kp, kd, feedback_kp,
-                       feedback_kd, pseudo.reference_rows() if has_reference else _NO_REFERENCE,
-                       has_reference, max_condition, incremental is not None, accel,
-                       indi_condition, position, limit, roll_reserve, out, saturated):
+                       feedback_kd, reference, has_reference, product, gammas, new_reference,
+                       max_condition, incremental is not None, accel, indi_condition, position,
+                       limit, roll_reserve, out, saturated):
+            if has_reference:
+                pseudo._scale = scale
             return None
         surfaces = out[SURFACES:SURFACES + 3]
-        if law == MODEL_FOLLOWING_LAW:
-            if not has_reference:
-                pseudo.reference = (state[Y:Y + 3].copy(), state[Y_DOT:Y_DOT + 3].copy())
+        if has_reference:
+            pseudo.set_reference_rows(new_reference)
+        elif law == MODEL_FOLLOWING_LAW:
+            pseudo.reference = (state[Y:Y + 3].copy(), state[Y_DOT:Y_DOT + 3].copy())
             pseudo._scale = None
             pseudo.advance(dt, command)
         if incremental is not None:

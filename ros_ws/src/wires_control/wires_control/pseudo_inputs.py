@@ -203,16 +203,24 @@ class ModelFollowingPseudoInput:
             raise ValueError(f"dt must be > 0 s, got {dt}")
         if self.reference is None:
             raise ValueError("advance before compute: the reference model starts at a measurement")
-        rows = self.reference_rows()
+        product, gammas = self.transition_products(dt)
         y_com = np.asarray(y_com, dtype=float)
-        if y_com.shape != (rows.shape[0],):
-            y_com = np.broadcast_to(y_com, (rows.shape[0],))
+        if y_com.shape != (product.shape[0],):
+            y_com = np.broadcast_to(y_com, (product.shape[0],))
+        self.set_reference_rows(product + gammas * y_com[:, None])
+
+    def transition_products(self, dt):
+        """(Phi @ [r, r_dot], Gamma) per axis [axes, 2] of the held reference over dt (at the
+        last compute's frequency): advance's new rows are Phi @ [r, r_dot] + Gamma y_com. The
+        stacked matmul makes numpy's matrix-vector product of each axis, the same BLAS call
+        as phi @ (r, r_dot)."""
         phis, gammas = self._transition(dt)
-        # per axis Phi @ [r, r_dot] + Gamma y_com; the stacked matmul makes numpy's
-        # matrix-vector product of each axis, the same BLAS call as phi @ (r, r_dot)
-        new = np.matmul(phis, rows[:, :, None])[:, :, 0] + gammas * y_com[:, None]
-        self.reference = (new[:, 0].reshape(self.kp.shape), new[:, 1].reshape(self.kp.shape))
-        self._rows, self._rows_of = new, self.reference
+        return np.matmul(phis, self.reference_rows()[:, :, None])[:, :, 0], gammas
+
+    def set_reference_rows(self, rows):
+        """Hold the reference [r, r_dot] per axis (an array [axes, 2], C order)."""
+        self.reference = (rows[:, 0].reshape(self.kp.shape), rows[:, 1].reshape(self.kp.shape))
+        self._rows, self._rows_of = rows, self.reference
 
     def reference_rows(self):
         """The reference as [r, r_dot] per axis (an array of shape (axes, 2), C order)."""
