@@ -39,6 +39,14 @@ def warm_up(parts=PARTS) -> float:
         controller.compute(x1, AirPoint(0.088, 295.0, 9.80665), (0.2, 0.0, 0.0), 0.01)
         from wires_control.servo import ServoBank
         ServoBank.default().step(0.01, np.zeros(3))     # the servo kernel (actuators, servo model)
+        # the loop's compiled state's part and step (ControllerLoop.prepare, .compute)
+        from wires_control.controller_loop import ControllerLoop
+        from wires_msgs.contract import OdometryData
+        loop = ControllerLoop(scenario)
+        odometry = OdometryData(0, np.zeros(3), np.array([np.cos(0.05), 0.0, np.sin(0.05), 0.0]),
+                                np.zeros(3), np.zeros(3))
+        air = np.array([600.0, 0.2, 0.0, 2.0, 0.0, 0.088, 20000.0, 0.0, 0.0])
+        loop.compute(0, odometry, air, None, np.array([0.2, 0.0, 0.0]), False)
     if "guidance" in parts:
         from wires_guidance.bench import START
         from wires_guidance.configure import default_guidance_config
