@@ -8,12 +8,13 @@ wires_guidance.guidance_loop, wires_control.controller_loop / actuators_loop) ar
 nodes step; here one loop calls them in the lockstep protocol's order (docs/DESIGN.md section 4):
 the plant's outputs of step k, the guidance's command (re-planning first when a re-plan is due),
 the controller's surface command, the actuators' surface state, the plant's step to k+1. Every
-value crosses the wire as its wire floats (wires_msgs.contract.wire: what the encoder packs) and
-reaches the topic's subscribers through wires_msgs.contract.from_wire (the decoders' own checks
-and conversions), so the flight is the graph's bit for bit (tests/test_bare.py); a topic nobody
-subscribes to (the clock; accel unless the controller's law reads it) is recorded only, as in
-the graph. A value the graph's subscriber would reject, or a core that raises, ends the run
-with an error naming it (the graph would stop at the input timeout).
+value crosses the wire as its wire floats (wires_msgs.contract.wire: what the encoder packs;
+the plant's from PlantLoop.output_wire) and reaches the topic's subscribers through
+wires_msgs.contract.from_wire (its wire_receiver: the decoders' own checks and conversions),
+so the flight is the graph's bit for bit (tests/test_bare.py); a topic nobody subscribes to
+(the clock; accel unless the controller's law reads it) is recorded only, as in the graph. A
+value the graph's subscriber would reject, or a core that raises, ends the run with an error
+naming it (the graph would stop at the input timeout).
 
 What the recorder would have received is kept as the run goes: a Recording
 (wires_msgs.recording, the series `summarize` reads, from the wire floats of each message) and,
@@ -33,11 +34,11 @@ from wires_control.controller_loop import ControllerLoop
 from wires_guidance.guidance_loop import GuidanceLoop
 from wires_msgs.contract import (TOPICS, ContractError, NamedValues, PlanData, deliver,
                                  encode_diagnostics, encode_plan, encode_wire, format_value,
-                                 from_wire, named_wire, wire)
+                                 named_wire, wire, wire_receiver)
 from wires_msgs.recording import RecordingBuilder
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns
-from wires_plant.plant_loop import PlantLoop
+from wires_plant.plant_loop import OUTPUT_KEYS, PlantLoop
 
 MODE = "bare"
 # diagnostics topic key and node name of each core (as the graph's nodes publish them)
@@ -55,12 +56,13 @@ class _Recorder:
         if bag_dir is not None:
             from wires_msgs.recorder import scenario_bag
             self.bag = scenario_bag(bag_dir, scenario)
+        else:
+            self.send = self.builder.sample         # no bag: a sample is all a send does
 
     def send(self, key: str, stamp_ns: int, floats):
         """A per-step message of topic `key` by its wire floats (wires_msgs.contract.wire)."""
         self.builder.sample(key, stamp_ns, floats)
-        if self.bag is not None:
-            self.bag.write(TOPICS[key].name, encode_wire(key, stamp_ns, floats), stamp_ns)
+        self.bag.write(TOPICS[key].name, encode_wire(key, stamp_ns, floats), stamp_ns)
 
     def plan(self, data: PlanData):
         name = TOPICS["plan"].name
@@ -103,10 +105,15 @@ def _wire(key: str, value) -> tuple:
     return values
 
 
+# the decoding of every per-step topic of the loop (the plant's outputs, the three answers)
+_RECEIVERS = {key: wire_receiver(key) for key in (*OUTPUT_KEYS, "attitude_command",
+                                                  "surface_command", "surface_state")}
+
+
 def _deliver(key: str, values: tuple):
     """What the topic's subscribers decode of a message's (stamp_ns, wire floats)."""
     try:
-        return from_wire(key, *values)
+        return _RECEIVERS[key](*values)
     except ContractError as error:
         raise _Stop(f"error: {key} rejected: {error}") from None
 

@@ -52,7 +52,7 @@ def tracking(recording, goal: FlightGoal, replan_times):
                               ("attitude_command", "air_data", "odometry"))
     if command is None or air is None or odometry is None or len(command) == 0:
         return {}
-    roll = np.array([quat_to_euler(q)[0] for q in odometry["quaternion_wxyz"]])
+    roll = np.array([quat_to_euler(q)[0] for q in odometry["quaternion_wxyz"].tolist()])
     actual = {"alpha": np.interp(command.t, air.t, air["alpha"]),
               "beta": np.interp(command.t, air.t, air["beta"]),
               "bank": np.interp(command.t, odometry.t, np.unwrap(roll))}

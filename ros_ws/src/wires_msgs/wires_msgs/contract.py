@@ -633,6 +633,12 @@ def from_wire(key: str, stamp_ns: int, floats):
     return _FROM_WIRE[key](stamp_ns, floats)
 
 
+def wire_receiver(key: str):
+    """`from_wire` of one topic: the function (stamp_ns, floats) -> the value a subscriber
+    holds (for a per-step caller)."""
+    return _FROM_WIRE[key]
+
+
 def encode(key: str, value) -> bytes:
     """The CDR message of a per-step topic's value: OdometryData (odometry), NavSatData
     (navsat), AccelData (accel), (stamp, wind NED) (wind), NamedValues (named values) or the
