@@ -451,7 +451,7 @@ class AttitudeController:
         self.reset()
 
     def _compiled_law(self):
-        """(config, law, K_P, K_D, feedback K_P, K_D, max condition number, surface limit, roll
+        """(law, K_P, K_D, feedback K_P, K_D, max condition number, surface limit, roll
         reserve) of the pseudo-input _step_kernel computes (PD, model following; not with the
         frequency limit), None for the others (PID): `step` then takes compute's path."""
         p = self.pseudo_input
@@ -466,7 +466,7 @@ class AttitudeController:
         if not all(g.shape == (3,) and g.dtype == np.float64 for g in gains[1:]):
             return None
         config = self.config
-        return (config, gains[0], *(np.ascontiguousarray(g) for g in gains[1:]),
+        return (gains[0], *(np.ascontiguousarray(g) for g in gains[1:]),
                 config.max_condition_number, config.surface_limit, config.roll_reserve)
 
     def reset(self):
@@ -523,11 +523,10 @@ class AttitudeController:
         only the PID's back-calculation needs). None when compute must take the step instead:
         another pseudo-input, inputs it would reject (it raises then), with nothing advanced."""
         compiled = self._step_law
-        if compiled is None or compiled[0] is not self.config or type(command) is not np.ndarray \
-                or command.shape != (3,) or command.dtype != np.float64 \
-                or not (math.isfinite(dt) and dt > 0.0):
+        if compiled is None or type(command) is not np.ndarray or command.shape != (3,) \
+                or command.dtype != np.float64 or not (math.isfinite(dt) and dt > 0.0):
             return None
-        _, law, kp, kd, feedback_kp, feedback_kd, max_condition, limit, roll_reserve = compiled
+        law, kp, kd, feedback_kp, feedback_kd, max_condition, limit, roll_reserve = compiled
         incremental = self.incremental
         if incremental is None:
             accel = position = _NO_VECTOR
@@ -541,15 +540,14 @@ class AttitudeController:
                 return None
             indi_condition = incremental.max_condition_number
         pseudo = self.pseudo_input
+        # the reference model at its nominal frequency (the frequency limit never comes here)
         has_reference = law == MODEL_FOLLOWING_LAW and pseudo.reference is not None
-        if has_reference:                   # the reference model at the nominal frequency
-            scale, pseudo._scale = pseudo._scale, None
+        if has_reference:
             reference = pseudo.reference_rows()
             product, gammas = pseudo.transition_products(dt)
             new_reference = np.empty(reference.shape)
             if product.shape != reference.shape or not product.flags.c_contiguous:
-                pseudo._scale = scale
-                return None
+                return None                 # not the layout the machine code was compiled for
         else:
             reference = product = gammas = new_reference = _NO_REFERENCE
         out, saturated = np.empty(STEP_SIZE), np.empty(3, dtype=np.bool_)
@@ -557,15 +555,12 @@ class AttitudeController:
                        feedback_kd, reference, has_reference, product, gammas, new_reference,
                        max_condition, incremental is not None, accel, indi_condition, position,
                        limit, roll_reserve, out, saturated):
-            if has_reference:
-                pseudo._scale = scale
             return None
         surfaces = out[SURFACES:SURFACES + 3]
         if has_reference:
             pseudo.set_reference_rows(new_reference)
         elif law == MODEL_FOLLOWING_LAW:
             pseudo.reference = (state[Y:Y + 3].copy(), state[Y_DOT:Y_DOT + 3].copy())
-            pseudo._scale = None
             pseudo.advance(dt, command)
         if incremental is not None:
             incremental.advance(dt, surfaces)
