@@ -1,6 +1,7 @@
 """The bare loop (wires_bringup.bare) flies the node graph's flight bit for bit: the same CDR
 bytes on every data topic of the bag, the same series for the summary and the same
-summary.json (wall-clock and message-bookkeeping fields aside), on a flight to the ground
+summary.json (wall-clock and message-bookkeeping fields aside), and so does the graph without
+a bag (the recording taken in memory), on a flight to the ground
 with GA re-plans, severe Dryden turbulence (light is zero at these altitudes), an actuator
 rate limit that the servos hit and the guidance's wind and polar estimates; it imports no rclpy; a failing core ends the run with an
 error naming it."""
@@ -15,6 +16,7 @@ import pytest
 
 from wires_bringup.bare import run_bare
 from wires_bringup.fly import fly, run_summary
+from wires_bringup.graph import NODE_NAMES, run_graph
 from wires_control.controller_loop import ControllerLoop
 from wires_msgs.contract import TOPICS
 from wires_msgs.recorder import read_messages_tolerant
@@ -95,30 +97,53 @@ def test_bare_bag_holds_the_graph_bytes_on_every_data_topic(two_engines):
     assert len(graph[TOPICS["plan"].name]) >= 2
 
 
+def _assert_same_recording(recording, other):
+    """The same series (bit for bit) and plans."""
+    assert set(recording.series) == set(other.series)
+    for key, series in other.series.items():
+        mine = recording.series[key]
+        assert np.array_equal(mine.t, series.t), key
+        assert list(mine.columns) == list(series.columns), key
+        for column in series.columns:
+            assert np.array_equal(mine[column], series[column]), (key, column)
+    assert len(recording.plans) == len(other.plans) >= 2
+    for (stamp, times, path), (stamp_b, times_b, path_b) in zip(recording.plans, other.plans):
+        assert stamp == stamp_b and np.array_equal(times, times_b) and np.array_equal(path, path_b)
+
+
+def _assert_same_summary(summary, graph_summary):
+    """summary.json equal to the graph's in every field but the engine's own."""
+    graph, other = _flat(graph_summary), _flat(summary)
+    compared = [k for k in graph if k not in ENGINE_FIELDS and not k.startswith("message_counts")]
+    assert set(compared) == {k for k in other if k not in ENGINE_FIELDS
+                             and not k.startswith("message_counts")}
+    assert [k for k in compared if graph[k] != other[k]] == []
+    for field in ENGINE_FIELDS:
+        assert field in graph and field in other, field              # the exclusions are real
+    for topic in DATA_TOPICS:                                         # bookkeeping: same counts
+        assert summary["message_counts"][topic] == graph_summary["message_counts"][topic]
+
+
 def test_bare_series_and_summary_equal_the_graph_ones(two_engines):
     (graph_out, graph_summary), (_, result) = two_engines["graph"], two_engines["bare"]
-    from_bag, in_memory = load_recording(graph_out / "bag"), result.recording
+    _assert_same_recording(result.recording, load_recording(graph_out / "bag"))
     bare_summary = run_summary(load_scenario(None, FLIGHT), result)
-    assert set(in_memory.series) == set(from_bag.series)
-    for key, series in from_bag.series.items():
-        other = in_memory.series[key]
-        assert np.array_equal(other.t, series.t), key
-        assert list(other.columns) == list(series.columns), key
-        for column in series.columns:
-            assert np.array_equal(other[column], series[column]), (key, column)
-    assert len(in_memory.plans) == len(from_bag.plans) >= 2
-    for (stamp, times, path), (stamp_b, times_b, path_b) in zip(in_memory.plans, from_bag.plans):
-        assert stamp == stamp_b and np.array_equal(times, times_b) and np.array_equal(path, path_b)
-    graph, bare = _flat(graph_summary), _flat(bare_summary)
-    assert bare["mode"] == "bare" and bare["ros_domain_id"] is None
-    compared = [k for k in graph if k not in ENGINE_FIELDS and not k.startswith("message_counts")]
-    assert set(compared) == {k for k in bare if k not in ENGINE_FIELDS
-                             and not k.startswith("message_counts")}
-    assert [k for k in compared if graph[k] != bare[k]] == []
-    for field in ENGINE_FIELDS:
-        assert field in graph and field in bare, field               # the exclusions are real
-    for topic in DATA_TOPICS:                                         # bookkeeping: same counts
-        assert bare_summary["message_counts"][topic] == graph_summary["message_counts"][topic]
+    assert bare_summary["mode"] == "bare" and bare_summary["ros_domain_id"] is None
+    _assert_same_summary(bare_summary, graph_summary)
+
+
+def test_graph_without_a_bag_keeps_what_the_recorder_takes(two_engines):
+    """In one process without a bag the nodes' taps (no recorder node) give the recording the
+    graph's bag holds, and the same summary."""
+    graph_out, graph_summary = two_engines["graph"]
+    scenario = load_scenario(None, FLIGHT)
+    result = run_graph(scenario, nodes=NODE_NAMES, bag=False)
+    assert result.bag_dir == "" and result.terminated_reason == "terminal_altitude"
+    _assert_same_recording(result.recording, load_recording(graph_out / "bag"))
+    summary = run_summary(scenario, result)
+    assert summary["mode"] == graph_summary["mode"] and summary["ros_domain_id"] is not None
+    _assert_same_summary(summary, graph_summary)
+    assert TOPICS["diagnostics_recorder"].name not in summary["message_counts"]   # no recorder
 
 
 def test_bare_loop_imports_no_rclpy(tmp_path):

@@ -197,11 +197,12 @@ FAILING = {**CAMPAIGN, "runs": 2, "dispersions": {
     "plant.initial.alpha_deg": {"dist": "list", "values": [5.0, 85.0]}}}
 
 
-def test_the_bare_engine_flies_a_failed_run_again_for_its_bag(local_ray, tmp_path):
+@pytest.mark.parametrize("engine", ["bare", "graph"])
+def test_a_failed_run_is_flown_again_for_its_bag(local_ray, tmp_path, engine):
     path = _write(tmp_path / "failing.yaml", FAILING)
     kept, none = tmp_path / "kept", tmp_path / "none"
-    _run(local_ray, path, kept, engine="bare")
-    _run(local_ray, path, none, engine="bare", keep_bags="none")
+    _run(local_ray, path, kept, engine=engine)
+    _run(local_ray, path, none, engine=engine, keep_bags="none")
     assert _deterministic(_rows(kept)) == _deterministic(_rows(none))
     assert [r["success"] for r in _rows(kept)] == ["True", "False"]
     assert (kept / "runs" / "1" / "bag" / "metadata.yaml").exists()
@@ -234,7 +235,8 @@ def test_failing_and_timed_out_runs_are_recorded_and_the_campaign_completes(loca
     assert summary["failures"]["no_divergence"] == 1
     # a run past its wall timeout is cancelled (its worker killed: this test comes last) and
     # recorded as error, with its log
-    slow = {**CAMPAIGN, "runs": 1, "run_timeout_s": 0.5}
+    slow = {**CAMPAIGN, "runs": 1, "run_timeout_s": 0.5,      # a flight of some seconds
+            "set": {**CAMPAIGN["set"], "simulation.duration_s": 120.0}}
     out = tmp_path / "slow"
     summary = _run(local_ray, _write(tmp_path / "slow.yaml", slow), out)
     (row,) = _rows(out)

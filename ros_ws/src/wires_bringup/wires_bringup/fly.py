@@ -5,7 +5,8 @@ or as separate processes (--processes), shows a progress bar (simulated time, al
 to the target, real-time factor), and writes the run folder: `bag/` (rosbag2-style MCAP
 recording of every contract topic), `summary.json`, node logs (processes) and `report/`.
 `--engine bare` flies the same core objects without ROS (wires_bringup.bare: the graph's flight
-bit for bit, lockstep only); its bag is optional (`--no-bag`; no bag, no report). Before the
+bit for bit, lockstep only). The bag is optional for the bare engine and the graph in one
+process (`--no-bag`: the recording kept in memory for the summary; no bag, no report). Before the
 flight the pre-flight stability check (wires_control.analysis.preflight) prints its warnings;
 summary.json records it as `preflight`.
 
@@ -47,7 +48,7 @@ def parse_args(argv):
                         help="graph: the ROS node graph (default); bare: the same core objects "
                         "by direct calls, no ROS (lockstep; the same flight bit for bit)")
     parser.add_argument("--no-bag", action="store_true",
-                        help="bare engine: keep no bag (summary.json only, no report)")
+                        help="keep no bag (summary.json only, no report; not with --processes)")
     parser.add_argument("--no-report", action="store_true", help="skip the PNG report")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser.parse_args(argv)
@@ -85,17 +86,19 @@ class ProgressBar:
         self.bar.close()
 
 
-def _check_engine(engine, scenario, processes, events):
+def _check_engine(engine, scenario, processes, events, bag=True):
     if engine not in ENGINES:
         raise ValueError(f"engine: {engine!r} not one of {list(ENGINES)}")
+    if processes and not bag:
+        raise ValueError("no bag: not with processes (the recorder process writes the bag)")
     if engine == "bare" and (processes or events or scenario.simulation.mode != "lockstep"):
         raise ValueError("engine bare: lockstep in one loop only (no processes, node events or "
                          "real time)")
 
 
 def run_summary(scenario, result, preflight=None) -> dict:
-    """summary.json of a run (a RunResult of either engine): from the bare loop's recording, or
-    read back from the graph's bag; `preflight`: the scenario's preflight_check (run here when
+    """summary.json of a run (a RunResult of either engine): from the recording kept as it flew
+    (the bare loop, a run without a bag), or read back from the graph's bag; `preflight`: the scenario's preflight_check (run here when
     not given)."""
     recording = (result.recording if result.recording is not None
                  else load_recording(result.bag_dir))
@@ -114,9 +117,10 @@ def fly(scenario, out_dir: Path, processes=False, progress=True, report=True, ev
     """Fly the full loop of a loaded scenario; returns the summary written to summary.json.
     engine "graph": the node graph (processes=True: every node its own process; events: node
     kills/restarts of a processes run, wires_bringup.graph.NodeEvent); "bare": the same cores
-    by direct calls (wires_bringup.bare), its bag written when `bag` (else no report).
+    by direct calls (wires_bringup.bare). The bag is written when `bag` (else the recording
+    is kept in memory, in one process, and there is no report).
     preflight: the scenario's preflight_check when already run (recorded as `preflight`)."""
-    _check_engine(engine, scenario, processes, events)
+    _check_engine(engine, scenario, processes, events, bag)
     if preflight is None:
         preflight = preflight_check(scenario)
     out_dir = Path(out_dir)
@@ -132,7 +136,7 @@ def fly(scenario, out_dir: Path, processes=False, progress=True, report=True, ev
         else:
             from wires_bringup.graph import NODE_NAMES, run_graph
             result = run_graph(scenario, nodes=NODE_NAMES, processes=processes, out_dir=out_dir,
-                               progress=bar, events=events)
+                               progress=bar, events=events, bag=bag)
     finally:
         bar.close()
     if not result.wall_time_s:
@@ -156,7 +160,7 @@ def main(argv=None):
         print(f"fly: bad scenario: {error}", file=sys.stderr)
         return 2
     try:
-        _check_engine(args.engine, scenario, args.processes, ())
+        _check_engine(args.engine, scenario, args.processes, (), not args.no_bag)
     except ValueError as error:
         print(f"fly: {error}", file=sys.stderr)
         return 2

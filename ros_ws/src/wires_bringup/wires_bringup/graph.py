@@ -16,6 +16,8 @@ actions: "kill" (SIGKILL, a crash: no last diagnostics, an open recording stays 
 In-process runs use rclpy.experimental.EventsExecutor (executor="events", default) or the
 SingleThreadedExecutor (executor="single"). Separate processes run the packages' console
 scripts from the venv (`<prefix>/lib/<package>/<executable> --ros-args -p scenario_file:=...`).
+In one process, `bag=False` runs no recorder node and writes no bag: what the recorder would
+take (every node's tap) becomes the run's recording in memory (wires_msgs.recording).
 """
 from __future__ import annotations
 
@@ -42,6 +44,7 @@ from wires_control.controller_loop import ACCEL_LAWS
 from wires_guidance.guidance_loop import reads_accel as guidance_reads_accel
 from wires_msgs.contract import TOPICS, decode_diagnostics, qos_profile
 from wires_msgs.node_base import WiresNode
+from wires_msgs.recording import recording_of_taps
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns
 from wires_bringup.run_result import RunResult
@@ -65,6 +68,7 @@ EXECUTABLES = {"plant": ("wires_plant", "plant_node"),
 PROCESS_START_DELAY_S = 0.5   # wall time the plant waits after discovery for the others to match
 DISCOVERY_TIMEOUT_S = 20.0  # wall time for a node process to appear in the graph
 DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
+DRAIN_IDLE_S = 0.02      # in one process: the drain ends after this long without an event
 STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
 _run_counter = itertools.count()
 
@@ -269,8 +273,23 @@ def _make_executor(kind: str, context):
     raise ValueError(f"executor: {kind!r} not one of ['events', 'single']")
 
 
+def _drain(executor):
+    """Run the events still queued (the last messages reaching their subscribers and the
+    recorder) until none has come for DRAIN_IDLE_S, at most DRAIN_S."""
+    end = time.monotonic() + DRAIN_S
+    while True:
+        started = time.monotonic()
+        if started >= end:
+            return
+        executor.spin_once(timeout_sec=DRAIN_IDLE_S)
+        if time.monotonic() - started >= DRAIN_IDLE_S:
+            return
+
+
 def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, domain_id,
-                    floor=False):
+                    floor=False, taps=None):
+    """taps: a list (no recorder node) that takes every node's messages as the recorder
+    would; the RunResult's recording is built from it."""
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     created = {}
@@ -279,10 +298,12 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
         for name in nodes:
             created[name] = _make_node(name, scenario, context, nodes, bag_dir, floor)
             executor.add_node(created[name])
-        if "recorder" in created:       # one process: the recorder takes each message as sent
-            for node in created.values():
-                if isinstance(node, WiresNode):
-                    node.tap = created["recorder"].tap
+        # one process: the recorder (or the taps list) takes each message as sent
+        tap = created["recorder"].tap if "recorder" in created else (
+            None if taps is None else taps.append)
+        for node in created.values():
+            if isinstance(node, WiresNode):
+                node.tap = tap
         gc.freeze()     # the set-up's objects are never scanned again by the cyclic collector
         plant = created["plant"]
         plant.ready_check = functools.partial(_all_matched, created, expected_endpoints(
@@ -308,9 +329,7 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
         plant.on_progress, plant.on_finish = on_progress, on_finish
         while not done.done():      # EventsExecutor runs no timers when given no timeout
             executor.spin_until_future_complete(done, timeout_sec=1.0)
-        drain_end = time.monotonic() + DRAIN_S
-        while time.monotonic() < drain_end:
-            executor.spin_once(timeout_sec=0.02)
+        _drain(executor)
         reason = plant.terminated_reason
         if reason.startswith("error: no surface_state"):
             waiting = {n: node.waiting_for(plant.stamp_ns) for n, node in created.items()
@@ -329,7 +348,8 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
                          cpu_time_s=clock.get("end", (0, 0.0))[1] - clock.get("start", (0, 0.0))[1],
                          steps=plant.k, domain_id=domain_id,
                          mode=f"in-process ({executor_name})", diagnostics=diagnostics,
-                         bag_dir=str(bag_dir) if "recorder" in nodes and not floor else "")
+                         bag_dir=str(bag_dir) if "recorder" in nodes and not floor else "",
+                         recording=None if taps is None else recording_of_taps(taps))
     finally:
         for node in created.values():
             node.destroy_node()
@@ -538,7 +558,7 @@ def _stop(processes, executor):
 
 def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), processes=False,
               out_dir=None, progress=None, until=None, executor="events",
-              domain_id=None, events=(), floor=False) -> RunResult:
+              domain_id=None, events=(), floor=False, bag=True) -> RunResult:
     """Run the node set on a scenario (a Scenario, a path, or None for the default).
 
     progress(time_s, altitude_m, values) is called about once per simulated second (values: the
@@ -547,6 +567,8 @@ def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), process
     events: NodeEvents (kill / stop / start a node process mid-flight), processes only.
     floor: the floor nodes instead (wires_bringup.floor: rclpy's cost of the same message
     pattern, callbacks that only answer; the plant steps for simulation.duration_s).
+    bag: False, in one process with the recorder among the nodes: no recorder node and no
+    bag; the RunResult's `recording` holds what the recorder would have taken.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -555,6 +577,12 @@ def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), process
     if events and not processes:
         raise ValueError("events: node processes can only be killed or restarted with "
                          "processes=True")
+    taps = None
+    if not bag and "recorder" in nodes:
+        if processes or floor:
+            raise ValueError("bag=False: in one process only, not the floor (a recorder "
+                             "process is its bag's writer)")
+        nodes, taps = tuple(n for n in nodes if n != "recorder"), []
     lease = DomainLease() if domain_id is None else None
     domain_id = lease.id if lease else int(domain_id)
     if out_dir is None and (processes or ("recorder" in nodes and not floor)):
@@ -566,7 +594,7 @@ def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), process
             return _run_processes(scenario, nodes, bag_dir, progress, until, domain_id,
                                   base / "logs", events, floor)
         return _run_in_process(scenario, nodes, bag_dir, progress, until, executor, domain_id,
-                               floor)
+                               floor, taps)
     finally:
         if lease:
             lease.release()

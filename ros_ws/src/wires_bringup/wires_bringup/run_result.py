@@ -17,7 +17,8 @@ class RunResult:
     bag_dir: str = ""
     events: list = field(default_factory=list)       # applied NodeEvents: dicts (processes)
     alive_at_end: dict = field(default_factory=dict)  # node -> process running at the end
-    recording: object = None      # the bare loop's Recording (wires_msgs.recording), built as it flies
+    recording: object = None      # the Recording (wires_msgs.recording) built as it flew: the
+                                  # bare loop's, the graph's without a bag
     cpu_time_s: float | None = None   # this process's CPU time over wall_time_s (one process only)
 
     @property

@@ -14,6 +14,8 @@ and the elements (an empty sequence has no padding after its count).
 import operator
 import struct
 
+import numpy as np
+
 from wires_msgs.timebase import NS_PER_S
 
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
@@ -146,13 +148,15 @@ class CdrLayout:
     padding that is not zero as Fast CDR may leave it): the caller then parses them field by
     field. A zero run is not compared: no reader interprets it (a covariance is never read),
     so any bytes there decode to the same value."""
-    __slots__ = ("_pack", "_read", "_checks", "_ends", "_constants", "_arrange", "count", "size")
+    __slots__ = ("_pack", "_read", "_checks", "_ends", "_constants", "_arrange", "_runs", "count",
+                 "size")
 
     def __init__(self, write):
         writer = CdrWriter().time(0)
         write(writer)
         data = writer.data()
         self.size = len(data)
+        self._runs = tuple(writer.runs)         # (byte offset, float count) of each float run
         spans = sorted([(offset, 8 * count, "d") for offset, count in writer.runs]
                        + [(offset, 8 * count, "x") for offset, count in writer.zero_runs])
         spans.append((self.size, 0, "x"))
@@ -204,6 +208,24 @@ class CdrLayout:
 
     def unpack(self, data):
         return self.decode(_floats, _no_layout, data)
+
+    def unpack_many(self, messages):
+        """(stamps_ns (N,) int64, floats (N, count) float64) of messages that are all in this
+        layout (`unpack` of each, with numpy over the N messages at once), else None."""
+        if not messages or any(type(m) is not bytes or len(m) != self.size for m in messages):
+            return None
+        rows = np.frombuffer(b"".join(messages), np.uint8).reshape(len(messages), self.size)
+        for offset, constant in self._checks:
+            if not np.array_equal(rows[:, offset:offset + len(constant)],
+                                  np.broadcast_to(np.frombuffer(constant, np.uint8),
+                                                  (len(messages), len(constant)))):
+                return None
+        stamp = np.ascontiguousarray(rows[:, _HEADER_SIZE:_STAMP_END]).view(np.dtype("<i4, <u4"))
+        stamps_ns = stamp["f0"][:, 0].astype(np.int64) * NS_PER_S + stamp["f1"][:, 0]
+        floats = [np.ascontiguousarray(rows[:, offset:offset + 8 * count]).view("<f8")
+                  for offset, count in self._runs]
+        return stamps_ns, (np.concatenate(floats, axis=1) if floats
+                           else np.zeros((len(messages), 0)))
 
     def decode(self, value_of, otherwise, data) -> tuple:
         """(stamp_ns, value_of(stamp_ns, floats)) of bytes in this layout, else otherwise(data)

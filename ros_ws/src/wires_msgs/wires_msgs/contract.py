@@ -627,6 +627,14 @@ def encode_wire(key: str, stamp_ns: int, floats) -> bytes:
     return _LAYOUTS[key].pack(stamp_ns, floats)
 
 
+def wires_of_cdr(key: str, messages):
+    """(stamps_ns (N,) int64, wire floats (N, count)) of a per-step topic's CDR messages when
+    every one has the topic's fixed layout (as the encoders write them; constant fields
+    compared), else None: `encode_wire` inverted, without checks of the values (a recording's
+    reader)."""
+    return _LAYOUTS[key].unpack_many(messages)
+
+
 def from_wire(key: str, stamp_ns: int, floats):
     """What a subscriber of `key` decodes from the message of these wire floats (raises
     ContractError with the decoder's reason)."""

@@ -10,11 +10,12 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from wires_msgs.contract import TOPICS
+from wires_msgs.contract import TOPICS, wires_of_cdr
 from wires_msgs.recorder import recover
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _KEY_OF_TOPIC = {topic.name: key for key, topic in TOPICS.items()}
+_TYPE_OF_TOPIC = {topic.name: topic.type_name for topic in TOPICS.values()}
 
 
 def _stamp_ns(header) -> int:
@@ -127,6 +128,9 @@ _WIRE_COLUMNS = {
 }
 
 
+_WIRE_KEYS = frozenset(_WIRE_COLUMNS) | {key for key, topic in TOPICS.items() if topic.names}
+
+
 def _wire_columns(key: str, count: int) -> dict:
     """{column: index or indices} of a per-step topic whose wire floats number `count`."""
     names = TOPICS[key].names
@@ -146,6 +150,7 @@ class RecordingBuilder:
     def __init__(self):
         self.rows, self.plans, self.diagnostics, self.counts = {}, [], {}, {}
         self.samples = {}                  # topic key -> [(stamp_ns, wire floats)]
+        self.arrays = {}                   # topic key -> (stamps_ns (N,), wire floats (N, count))
 
     def count(self, topic_name: str):
         self.counts[topic_name] = self.counts.get(topic_name, 0) + 1
@@ -159,6 +164,11 @@ class RecordingBuilder:
         if rows is None:
             rows = self.samples[key] = []
         rows.append((stamp_ns, floats))
+
+    def samples_of(self, key: str, stamps_ns, floats):
+        """All the messages of per-step topic `key` at once: their stamps (N,) and wire floats
+        (N, count), as arrays."""
+        self.arrays[key] = (stamps_ns, floats)
 
     def plan(self, stamp_ns: int, times_ns, positions):
         self.plans.append((stamp_ns * 1e-9, np.asarray(times_ns) * 1e-9,
@@ -175,38 +185,81 @@ class RecordingBuilder:
             names = entries[0][1].keys()
             series[key] = Series(t, {name: np.array([c.get(name, np.nan) for _, c in entries],
                                                     dtype=float) for name in names})
-        for key, entries in self.samples.items():
-            t = np.array([stamp for stamp, _ in entries], dtype=float) * 1e-9
-            floats = np.array([values for _, values in entries], dtype=float)
-            series[key] = Series(t, {name: np.ascontiguousarray(floats[:, index]) for name, index
-                                     in _wire_columns(key, floats.shape[1]).items()})
+        arrays = {key: (np.array([stamp for stamp, _ in entries], dtype=float),
+                        np.array([values for _, values in entries], dtype=float))
+                  for key, entries in self.samples.items()}
+        arrays.update({key: (stamps.astype(float), floats)
+                       for key, (stamps, floats) in self.arrays.items()})
+        for key, (stamps, floats) in arrays.items():
+            series[key] = Series(stamps * 1e-9, {
+                name: np.ascontiguousarray(floats[:, index])
+                for name, index in _wire_columns(key, floats.shape[1]).items()})
             name = TOPICS[key].name
-            counts[name] = counts.get(name, 0) + len(entries)
+            counts[name] = counts.get(name, 0) + len(stamps)
         return Recording(series, self.plans, self.diagnostics, counts, complete,
                          metadata or {}, attachments or {})
 
 
-def load_recording(run_dir) -> Recording:
+def load_recording(run_dir, layouts: bool = True) -> Recording:
+    """The recording of a run folder's bag. Its container (chunks, channels, order) is read by
+    `rosbags`, its messages by `recording_of_messages`."""
     bag_dir, complete = readable_bag(Path(run_dir))
-    builder = RecordingBuilder()
     with Reader(bag_dir) as reader:
-        for connection, _log_time, raw in reader.messages():
-            builder.count(connection.topic)
-            key = _KEY_OF_TOPIC.get(connection.topic)
-            if key is None:
-                continue
-            msg = _TYPESTORE.deserialize_cdr(raw, connection.msgtype)
-            if key == "plan":
-                builder.plan(_stamp_ns(msg.header), [_stamp_ns(p.header) for p in msg.poses],
-                             [_vec(p.pose.position) for p in msg.poses])
-            elif key.startswith("diagnostics_"):
-                node = key.removeprefix("diagnostics_")
-                for status in msg.status:
-                    values = {kv.key: kv.value for kv in status.values}
-                    values["message"] = status.message
-                    values["level"] = int(status.level)
-                    builder.diagnostic(node, _stamp_ns(msg.header), values)
-            else:
-                builder.message(key, *_extract(key, msg))
-    metadata, attachments = _mcap_records(bag_dir)
-    return builder.build(complete, metadata, attachments)
+        recording = recording_of_messages(
+            ((connection.topic, connection.msgtype, raw)
+             for connection, _log_time, raw in reader.messages()), layouts)
+    recording.complete = complete
+    recording.metadata, recording.attachments = _mcap_records(bag_dir)
+    return recording
+
+
+def recording_of_messages(messages, layouts: bool = True) -> Recording:
+    """The Recording of (topic name, ROS type name, CDR bytes) in recorded order: a bag's, or
+    what the recorder would take in one process (wires_bringup.graph without a bag).
+
+    A per-step topic whose messages all have their fixed layout (every message a WIRES node
+    writes) is unpacked by that layout (wires_msgs.contract.wires_of_cdr), the same float64
+    bytes at a fraction of the cost; every other message, and with layouts=False all of them,
+    is deserialized by rosbags' own CDR decoder, an independent reader of the bytes
+    (test_recording holds the two equal)."""
+    builder = RecordingBuilder()
+    per_step = {}                 # per-step topic key -> (topic, type, [CDR bytes])
+    for topic, msgtype, raw in messages:
+        key = _KEY_OF_TOPIC.get(topic)
+        if layouts and key in _WIRE_KEYS:
+            per_step.setdefault(key, (topic, msgtype, []))[2].append(raw)
+            continue
+        builder.count(topic)
+        if key is not None:
+            _decoded(builder, key, _TYPESTORE.deserialize_cdr(raw, msgtype))
+    for key, (topic, msgtype, raw_messages) in per_step.items():
+        wires = wires_of_cdr(key, raw_messages)
+        if wires is not None:
+            builder.samples_of(key, *wires)
+            continue
+        for data in raw_messages:      # not all in the layout: every one by rosbags
+            builder.count(topic)
+            _decoded(builder, key, _TYPESTORE.deserialize_cdr(data, msgtype))
+    return builder.build()
+
+
+def recording_of_taps(taps) -> Recording:
+    """The Recording of (topic name, CDR bytes) as the nodes hand them to the recorder in one
+    process (WiresNode.tap), in the order sent."""
+    return recording_of_messages((name, _TYPE_OF_TOPIC[name], data) for name, data in taps)
+
+
+def _decoded(builder: RecordingBuilder, key: str, msg):
+    """One rosbags-decoded message of contract topic `key` into the builder."""
+    if key == "plan":
+        builder.plan(_stamp_ns(msg.header), [_stamp_ns(p.header) for p in msg.poses],
+                     [_vec(p.pose.position) for p in msg.poses])
+    elif key.startswith("diagnostics_"):
+        node = key.removeprefix("diagnostics_")
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            values["message"] = status.message
+            values["level"] = int(status.level)
+            builder.diagnostic(node, _stamp_ns(msg.header), values)
+    else:
+        builder.message(key, *_extract(key, msg))

@@ -48,16 +48,16 @@ def _bag_files(bag_dir: Path) -> dict:
 def fly_task(index: int, scenario_text: str, engine: str, criteria: dict, keep_bags: str) -> dict:
     """Fly run `index` (its scenario file's text) and return its result for the driver.
 
-    The bare loop writes a bag only for a run whose bag is kept: with keep_bags "failed" a
-    failed run is flown a second time with its bag (the loop is deterministic; a second flight
-    that differs from the first is an error)."""
+    Either engine writes a bag only for a run whose bag is kept: with keep_bags "failed" a
+    failed run is flown a second time with its bag (the flight is deterministic; a second
+    flight that differs from the first is an error)."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     started, cpu_started = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="wires_campaign_") as scratch:
         scratch = Path(scratch)
         (scratch / "scenario.yaml").write_text(scenario_text)
         with _captured_output(scratch / "log.txt"):
-            bagged = engine != "bare" or keep_bags == "all"
+            bagged = keep_bags == "all"
             summary, error = _fly(scratch, "run", engine, bagged)
             failed = Criteria(**criteria).failures(None if error else summary)
             keep = keep_bags == "all" or (keep_bags == "failed" and failed)
