@@ -1,6 +1,7 @@
 """The CDR writer and reader (wires_msgs.cdr) against rclpy's serialization and themselves."""
 import struct
 
+import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
@@ -64,6 +65,25 @@ def test_layout_reads_past_its_zero_runs():
     start = data.index(struct.pack("<d", 2.0)) + 8
     noisy = data[:start] + bytes(range(1, 33)) + data[start + 32:]
     assert layout.unpack(noisy) == layout.unpack(data) == (5, (1.0, 2.0, 3.0))
+
+
+def test_unpack_many_is_unpack_of_each_message_or_none():
+    """N messages at once: the stamps and floats `unpack` gives each (zero runs skipped);
+    one message of another size or another constant makes it None."""
+    layout = CdrLayout(lambda w: w.string("map").doubles((0.0,) * 2).zeros(4).doubles((0.0,)))
+    messages = [layout.pack(k * 10_000_000 + 2**31 * 10**9 // 7, (k * 0.5, -k, 1e300 / (k + 1)))
+                for k in range(5)]
+    stamps, floats = layout.unpack_many(messages)
+    each = [layout.unpack(m) for m in messages]
+    assert stamps.dtype == np.int64 and stamps.tolist() == [stamp for stamp, _ in each]
+    assert floats.shape == (5, 3) and floats.tolist() == [list(f) for _, f in each]
+    other = CdrLayout(lambda w: w.string("mop").doubles((0.0,) * 2).zeros(4).doubles((0.0,)))
+    assert layout.unpack_many(messages + [other.pack(0, (1.0, 2.0, 3.0))]) is None
+    assert layout.unpack_many(messages + [messages[0][:-1]]) is None
+    assert layout.unpack_many([]) is None
+    stamps, floats = CdrLayout(lambda w: None).unpack_many(                 # a clock: no floats
+        [CdrWriter().time(3).data(), CdrWriter().time(4).data()])
+    assert stamps.tolist() == [3, 4] and floats.shape == (2, 0)
 
 
 @pytest.mark.parametrize("data, words", [

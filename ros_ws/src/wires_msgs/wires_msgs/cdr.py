@@ -212,7 +212,8 @@ class CdrLayout:
     def unpack_many(self, messages):
         """(stamps_ns (N,) int64, floats (N, count) float64) of messages that are all in this
         layout (`unpack` of each, with numpy over the N messages at once), else None."""
-        if not messages or any(type(m) is not bytes or len(m) != self.size for m in messages):
+        if not messages or set(map(type, messages)) != {bytes} or \
+                set(map(len, messages)) != {self.size}:
             return None
         rows = np.frombuffer(b"".join(messages), np.uint8).reshape(len(messages), self.size)
         for offset, constant in self._checks:

@@ -34,7 +34,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rclpy.parameter import Parameter
 
-from wires_msgs.contract import TOPICS, ContractError, encode_diagnostics, qos_profile
+from wires_msgs.contract import DECODERS, TOPICS, ContractError, encode_diagnostics, qos_profile
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns, step_ns
 
@@ -122,7 +122,7 @@ class WiresNode(Node):
         self.inputs: dict[str, InputState] = {}
         self._input_states = ()                  # self.inputs' values (advance counts them)
         self._fresh_until_ns = -1                # no input is stale up to this sim time
-        self._contract_publishers = {}           # key -> (publisher, topic name)
+        self._contract_publishers = {}           # key -> (publisher, topic name, publish_raw)
         self._last_answer = None                 # [key, stamp, message, re-sent] of the last step
         self.answered_ns = None                  # stamp of the step answered last
         self.published: dict[str, int] = {}      # messages published per topic key
@@ -145,8 +145,14 @@ class WiresNode(Node):
         """The (single) publisher of contract topic `key`."""
         if key not in self._contract_publishers:
             topic = TOPICS[key]
-            self._contract_publishers[key] = (
-                self.create_publisher(topic.msg_type, topic.name, qos_profile(topic)), topic.name)
+            publisher = self.create_publisher(topic.msg_type, topic.name, qos_profile(topic))
+            # a per-step topic's CDR bytes go straight to the rcl publisher: rclpy's
+            # Publisher.publish adds a guard against destruction from another thread (a fifth
+            # of a publish's time), and these are published from the executor's thread only
+            # (a destroyed publisher raises RCLError); plans (a real-time re-plan's thread) and
+            # diagnostics keep the guard
+            send = publisher.handle.publish_raw if key in DECODERS else publisher.publish
+            self._contract_publishers[key] = (publisher, topic.name, send)
             self.published[key] = 0
         return self._contract_publishers[key][0]
 
@@ -155,14 +161,17 @@ class WiresNode(Node):
         ({topic name: (publishers, subscribers)}) expects on its topic."""
         return all(
             publisher.get_subscription_count() >= endpoints.get(name, (0, 0))[1]
-            for publisher, name in self._contract_publishers.values())
+            for publisher, name, _ in self._contract_publishers.values())
 
     def publish(self, key: str, msg):
         entry = self._contract_publishers.get(key)
         if entry is None:
             self.publisher(key)
             entry = self._contract_publishers[key]
-        entry[0].publish(msg)
+        if type(msg) is bytes:
+            entry[2](msg)
+        else:
+            entry[0].publish(msg)
         self.published[key] += 1
         if self.tap is not None:              # one process: the recorder takes its copy here
             self.tap((entry[1], msg))

@@ -202,20 +202,37 @@ class RecordingBuilder:
 
 def load_recording(run_dir, layouts: bool = True) -> Recording:
     """The recording of a run folder's bag. Its container (chunks, channels, order) is read by
-    `rosbags`, its messages by `recording_of_messages`."""
+    `rosbags`, its messages by `recording_of_topics`."""
     bag_dir, complete = readable_bag(Path(run_dir))
+    topics = {}
     with Reader(bag_dir) as reader:
-        recording = recording_of_messages(
-            ((connection.topic, connection.msgtype, raw)
-             for connection, _log_time, raw in reader.messages()), layouts)
+        for connection, _log_time, raw in reader.messages():
+            entry = topics.get(connection.topic)
+            if entry is None:
+                entry = topics[connection.topic] = (connection.msgtype, [])
+            entry[1].append(raw)
+    recording = recording_of_topics(topics, layouts)
     recording.complete = complete
     recording.metadata, recording.attachments = _mcap_records(bag_dir)
     return recording
 
 
-def recording_of_messages(messages, layouts: bool = True) -> Recording:
-    """The Recording of (topic name, ROS type name, CDR bytes) in recorded order: a bag's, or
-    what the recorder would take in one process (wires_bringup.graph without a bag).
+def recording_of_taps(taps) -> Recording:
+    """The Recording of (topic name, CDR bytes) as the nodes hand them to the recorder in one
+    process (WiresNode.tap), in the order sent."""
+    topics = {}
+    for name, data in taps:
+        messages = topics.get(name)
+        if messages is None:
+            messages = topics[name] = []
+        messages.append(data)
+    return recording_of_topics({name: (_TYPE_OF_TOPIC[name], messages)
+                                for name, messages in topics.items()})
+
+
+def recording_of_topics(topics: dict, layouts: bool = True) -> Recording:
+    """The Recording of {topic name: (ROS type name, [CDR bytes in recorded order])}: a bag's,
+    or what the recorder would take in one process (wires_bringup.graph without a bag).
 
     A per-step topic whose messages all have their fixed layout (every message a WIRES node
     writes) is unpacked by that layout (wires_msgs.contract.wires_of_cdr), the same float64
@@ -223,30 +240,17 @@ def recording_of_messages(messages, layouts: bool = True) -> Recording:
     is deserialized by rosbags' own CDR decoder, an independent reader of the bytes
     (test_recording holds the two equal)."""
     builder = RecordingBuilder()
-    per_step = {}                 # per-step topic key -> (topic, type, [CDR bytes])
-    for topic, msgtype, raw in messages:
+    for topic, (msgtype, messages) in topics.items():
         key = _KEY_OF_TOPIC.get(topic)
-        if layouts and key in _WIRE_KEYS:
-            per_step.setdefault(key, (topic, msgtype, []))[2].append(raw)
-            continue
-        builder.count(topic)
-        if key is not None:
-            _decoded(builder, key, _TYPESTORE.deserialize_cdr(raw, msgtype))
-    for key, (topic, msgtype, raw_messages) in per_step.items():
-        wires = wires_of_cdr(key, raw_messages)
+        wires = wires_of_cdr(key, messages) if layouts and key in _WIRE_KEYS else None
         if wires is not None:
             builder.samples_of(key, *wires)
             continue
-        for data in raw_messages:      # not all in the layout: every one by rosbags
+        for data in messages:
             builder.count(topic)
-            _decoded(builder, key, _TYPESTORE.deserialize_cdr(data, msgtype))
+            if key is not None:
+                _decoded(builder, key, _TYPESTORE.deserialize_cdr(data, msgtype))
     return builder.build()
-
-
-def recording_of_taps(taps) -> Recording:
-    """The Recording of (topic name, CDR bytes) as the nodes hand them to the recorder in one
-    process (WiresNode.tap), in the order sent."""
-    return recording_of_messages((name, _TYPE_OF_TOPIC[name], data) for name, data in taps)
 
 
 def _decoded(builder: RecordingBuilder, key: str, msg):
