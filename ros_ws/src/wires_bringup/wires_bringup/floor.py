@@ -49,7 +49,10 @@ def _templates() -> dict:
 
 class FloorNode(WiresNode):
     """A floor node: WiresNode's parameters, publishers and diagnostics; inputs are raw
-    subscriptions whose callback gets the stamp only (`listen`)."""
+    subscriptions whose callback gets the stamp only (`listen`). It publishes through rclpy's
+    own Publisher.publish (the WIRES nodes skip its destruction guard on per-step topics: our
+    code, not rclpy's cost)."""
+    STANDARD_PUBLISH = True
 
     def __init__(self, scenario=None, context=None, **kwargs):
         super().__init__(scenario, context, **kwargs)

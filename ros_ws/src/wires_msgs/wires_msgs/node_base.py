@@ -96,9 +96,11 @@ class InputState:
 
 
 class WiresNode(Node):
-    """A WIRES node. Subclasses set NODE_NAME and DIAGNOSTICS_KEY (a contract topic key)."""
+    """A WIRES node. Subclasses set NODE_NAME and DIAGNOSTICS_KEY (a contract topic key);
+    STANDARD_PUBLISH: every message through rclpy's Publisher.publish (see `publisher`)."""
     NODE_NAME = "wires_node"
     DIAGNOSTICS_KEY = ""
+    STANDARD_PUBLISH = False
 
     def __init__(self, scenario: Scenario | None = None, context=None, parameter_overrides=None,
                  node_name: str | None = None):
@@ -151,7 +153,8 @@ class WiresNode(Node):
             # of a publish's time), and these are published from the executor's thread only
             # (a destroyed publisher raises RCLError); plans (a real-time re-plan's thread) and
             # diagnostics keep the guard
-            send = publisher.handle.publish_raw if key in DECODERS else publisher.publish
+            direct = key in DECODERS and not self.STANDARD_PUBLISH
+            send = publisher.handle.publish_raw if direct else publisher.publish
             self._contract_publishers[key] = (publisher, topic.name, send)
             self.published[key] = 0
         return self._contract_publishers[key][0]
