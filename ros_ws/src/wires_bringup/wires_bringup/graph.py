@@ -68,7 +68,6 @@ EXECUTABLES = {"plant": ("wires_plant", "plant_node"),
 PROCESS_START_DELAY_S = 0.5   # wall time the plant waits after discovery for the others to match
 DISCOVERY_TIMEOUT_S = 20.0  # wall time for a node process to appear in the graph
 DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
-DRAIN_IDLE_S = 0.02      # in one process: the drain ends after this long without an event
 STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
 _run_counter = itertools.count()
 
@@ -273,17 +272,17 @@ def _make_executor(kind: str, context):
     raise ValueError(f"executor: {kind!r} not one of ['events', 'single']")
 
 
-def _drain(executor):
-    """Run the events still queued (the last messages reaching their subscribers and the
-    recorder) until none has come for DRAIN_IDLE_S, at most DRAIN_S."""
+def _drain(executor, created):
+    """Run the events still queued after the plant's end until every node that answers the
+    plant's steps has answered its last one (so that the recorder holds the flight's last
+    messages), at most DRAIN_S (a run that ended on an error, the floor's nodes)."""
+    plant = created["plant"]
+    answering = [node for node in created.values()
+                 if isinstance(node, WiresNode) and node is not plant]
     end = time.monotonic() + DRAIN_S
-    while True:
-        started = time.monotonic()
-        if started >= end:
-            return
-        executor.spin_once(timeout_sec=DRAIN_IDLE_S)
-        if time.monotonic() - started >= DRAIN_IDLE_S:
-            return
+    while time.monotonic() < end and not all(node.answered_ns == plant.stamp_ns
+                                             for node in answering):
+        executor.spin_once(timeout_sec=0.02)
 
 
 def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, domain_id,
@@ -329,7 +328,7 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
         plant.on_progress, plant.on_finish = on_progress, on_finish
         while not done.done():      # EventsExecutor runs no timers when given no timeout
             executor.spin_until_future_complete(done, timeout_sec=1.0)
-        _drain(executor)
+        _drain(executor, created)
         reason = plant.terminated_reason
         if reason.startswith("error: no surface_state"):
             waiting = {n: node.waiting_for(plant.stamp_ns) for n, node in created.items()
