@@ -184,3 +184,12 @@ def test_fly_refuses_the_bare_engine_with_processes(tmp_path):
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 2 and "engine bare" in result.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_fly_refuses_no_bag_with_processes(tmp_path):
+    """The recorder process writes the bag: separate processes keep it."""
+    result = subprocess.run([sys.executable, "-m", "wires_bringup.fly", "--no-bag",
+                             "--processes", "--quiet", "--out", str(tmp_path / "run")],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "no bag: not with processes" in result.stderr
+    assert not (tmp_path / "run").exists()

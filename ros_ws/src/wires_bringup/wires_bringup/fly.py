@@ -98,8 +98,8 @@ def _check_engine(engine, scenario, processes, events, bag=True):
 
 def run_summary(scenario, result, preflight=None) -> dict:
     """summary.json of a run (a RunResult of either engine): from the recording kept as it flew
-    (the bare loop, a run without a bag), or read back from the graph's bag; `preflight`: the scenario's preflight_check (run here when
-    not given)."""
+    (the bare loop, a run without a bag), or read back from the graph's bag; `preflight`: the
+    scenario's preflight_check (run here when not given)."""
     recording = (result.recording if result.recording is not None
                  else load_recording(result.bag_dir))
     summary = summarize(recording, flight_goal(scenario), result.terminated_reason,

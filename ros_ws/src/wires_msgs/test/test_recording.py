@@ -8,8 +8,8 @@ import pytest
 from rclpy.serialization import serialize_message
 
 from wires_msgs import contract as c
-from wires_msgs.recorder import contract_bag
 from wires_msgs import recording as recording_module
+from wires_msgs.recorder import contract_bag
 from wires_msgs.recording import load_recording
 
 STEP_NS = 10_000_000

@@ -178,6 +178,15 @@ class RecordingBuilder:
         """values: {key: text} plus "message" and "level" (as a DiagnosticStatus holds them)."""
         self.diagnostics.setdefault(node, []).append((stamp_ns * 1e-9, values))
 
+    def _sample_arrays(self):
+        """(key, stamps [ns] as floats (N,), wire floats (N, count)) of each per-step topic
+        taken by sample or samples_of, one topic at a time."""
+        for key, entries in self.samples.items():
+            yield (key, np.array([stamp for stamp, _ in entries], dtype=float),
+                   np.array([values for _, values in entries], dtype=float))
+        for key, (stamps, floats) in self.arrays.items():
+            yield key, stamps.astype(float), floats
+
     def build(self, complete=True, metadata=None, attachments=None) -> Recording:
         series, counts = {}, dict(self.counts)
         for key, entries in self.rows.items():
@@ -185,12 +194,7 @@ class RecordingBuilder:
             names = entries[0][1].keys()
             series[key] = Series(t, {name: np.array([c.get(name, np.nan) for _, c in entries],
                                                     dtype=float) for name in names})
-        arrays = {key: (np.array([stamp for stamp, _ in entries], dtype=float),
-                        np.array([values for _, values in entries], dtype=float))
-                  for key, entries in self.samples.items()}
-        arrays.update({key: (stamps.astype(float), floats)
-                       for key, (stamps, floats) in self.arrays.items()})
-        for key, (stamps, floats) in arrays.items():
+        for key, stamps, floats in self._sample_arrays():
             series[key] = Series(stamps * 1e-9, {
                 name: np.ascontiguousarray(floats[:, index])
                 for name, index in _wire_columns(key, floats.shape[1]).items()})
