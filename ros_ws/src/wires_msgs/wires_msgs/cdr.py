@@ -217,9 +217,8 @@ class CdrLayout:
             return None
         rows = np.frombuffer(b"".join(messages), np.uint8).reshape(len(messages), self.size)
         for offset, constant in self._checks:
-            if not np.array_equal(rows[:, offset:offset + len(constant)],
-                                  np.broadcast_to(np.frombuffer(constant, np.uint8),
-                                                  (len(messages), len(constant)))):
+            if not (rows[:, offset:offset + len(constant)]
+                    == np.frombuffer(constant, np.uint8)).all():
                 return None
         stamp = np.ascontiguousarray(rows[:, _HEADER_SIZE:_STAMP_END]).view(np.dtype("<i4, <u4"))
         stamps_ns = stamp["f0"][:, 0].astype(np.int64) * NS_PER_S + stamp["f1"][:, 0]

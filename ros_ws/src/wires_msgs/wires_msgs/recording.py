@@ -1,6 +1,8 @@
-"""Read a run's recording (rosbag2-style MCAP folder) into numpy arrays, with `rosbags` as an
-independent reader of what the recorder wrote. Used by the report, the summary and the
-along-flight linearization; it reads nothing but the recording.
+"""Read a run's recording (rosbag2-style MCAP folder) into numpy arrays: `rosbags` reads the
+bag, the per-step messages in their fixed layouts are unpacked by those layouts, every other
+message (and, with layouts=False, every message) is decoded by rosbags, an independent reader of
+what the recorder wrote. Used by the report, the summary and the along-flight linearization; it
+reads nothing but the recording.
 """
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -10,7 +12,7 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from wires_msgs.contract import TOPICS, wires_of_cdr
+from wires_msgs.contract import DECODERS, TOPICS, wires_of_cdr
 from wires_msgs.recorder import recover
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -128,9 +130,6 @@ _WIRE_COLUMNS = {
 }
 
 
-_WIRE_KEYS = frozenset(_WIRE_COLUMNS) | {key for key, topic in TOPICS.items() if topic.names}
-
-
 def _wire_columns(key: str, count: int) -> dict:
     """{column: index or indices} of a per-step topic whose wire floats number `count`."""
     names = TOPICS[key].names
@@ -143,9 +142,10 @@ def _wire_columns(key: str, count: int) -> dict:
 
 
 class RecordingBuilder:
-    """A Recording assembled message by message: `load_recording` fills one from a bag (decoded
-    messages), the bare loop (wires_bringup.bare) from the wire floats of the values it sends
-    (`sample`: one append per message; the columns are cut out of them at `build`)."""
+    """A Recording assembled message by message: `recording_of_topics` fills one from a bag's
+    or the taps' messages (a per-step topic at once, `samples_of`; other messages decoded), the
+    bare loop (wires_bringup.bare) from the wire floats of the values it sends (`sample`: one
+    append per message; the columns are cut out of them at `build`)."""
 
     def __init__(self):
         self.rows, self.plans, self.diagnostics, self.counts = {}, [], {}, {}
@@ -246,7 +246,7 @@ def recording_of_topics(topics: dict, layouts: bool = True) -> Recording:
     builder = RecordingBuilder()
     for topic, (msgtype, messages) in topics.items():
         key = _KEY_OF_TOPIC.get(topic)
-        wires = wires_of_cdr(key, messages) if layouts and key in _WIRE_KEYS else None
+        wires = wires_of_cdr(key, messages) if layouts and key in DECODERS else None
         if wires is not None:
             builder.samples_of(key, *wires)
             continue
