@@ -174,12 +174,14 @@ def test_lockstep_stops_with_an_error_naming_the_missing_input(tmp_path):
 
 
 def test_killed_recorder_leaves_a_readable_recording_and_an_incomplete_run(tmp_path):
-    """Lockstep, every node its own process; the recorder is killed (SIGKILL) at 2 s. The flight
+    """Lockstep, every node its own process; the recorder is killed (SIGKILL) at 3 s. The flight
     goes on (the recorder is not in the loop); fly recovers the unclosed recording and writes
-    summary.json with recording_complete: false."""
-    scenario = load_scenario(None, ["simulation.duration_s=4"])
+    summary.json with recording_complete: false. (The recorder takes its messages in batches
+    off the loop and may lag behind the plant: at 2 s a loaded machine once left it without a
+    closed chunk.)"""
+    scenario = load_scenario(None, ["simulation.duration_s=5"])
     summary = fly(scenario, tmp_path, processes=True, progress=False, report=False,
-                  events=[NodeEvent(2.0, "kill", "recorder")])
+                  events=[NodeEvent(3.0, "kill", "recorder")])
     assert summary["terminated_reason"] == termination("duration")      # the flight went on
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["recording_complete"] is False
@@ -187,13 +189,13 @@ def test_killed_recorder_leaves_a_readable_recording_and_an_incomplete_run(tmp_p
     recording = load_recording(tmp_path / "bag")
     assert recording.complete is False
     odometry = recording.series["odometry"]
-    # every flushed chunk (1 s of sim time each; at least the first one by the kill at 2 s) is
+    # every flushed chunk (1 s of sim time each; at least the first one by the kill at 3 s) is
     # read back, in order, without a gap (a step may be there twice: a plant re-send); the
     # end of the flight is missing
     assert (np.diff(odometry.t) >= 0.0).all()
     steps = np.unique(np.round(odometry.t * 100.0))
     assert np.array_equal(steps, np.arange(steps.size))
-    assert 100 <= steps.size < 400
+    assert 100 <= steps.size < 500
     assert on_disk["flight_time_s"] == pytest.approx(odometry.t[-1] - odometry.t[0])
 
 
