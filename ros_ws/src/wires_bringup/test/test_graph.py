@@ -52,8 +52,9 @@ def test_node_command_lines_carry_the_scenario():
     assert plant[1:4] == ["--ros-args", "-p", f"scenario_file:={scenario.source}"]
     assert "overrides:=['control.omega_hz=0.8']" in plant
     assert any(arg.startswith("expected_endpoints:=['/clock:1:") for arg in plant)
-    # the plant starts only once the harness reads its diagnostics (its last one ends the run)
-    assert f"'{TOPICS['diagnostics_plant'].name}:0:1'" in plant[plant.index("-p", 5) + 1]
+    # the plant starts only once the harness reads its diagnostics (its last one ends the run):
+    # the harness's reader, and its second subscription made once that reader has matched
+    assert f"'{TOPICS['diagnostics_plant'].name}:0:2'" in plant[plant.index("-p", 5) + 1]
     controller = node_command("controller", scenario, LOOP, None)
     assert "wait_for_guidance:=false" in controller
     assert plant[0].endswith("lib/wires_plant/plant_node")

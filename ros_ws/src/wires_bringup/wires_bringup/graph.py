@@ -383,8 +383,11 @@ def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=(),
         return command + ["-p", f"output_dir:={bag_dir}"]
     if name == "plant":
         # the harness's observer: the plant's last diagnostics (its terminated_reason) must
-        # reach it even when a short run ends within a second
-        endpoints = expected_endpoints(nodes, extra_subscribers=("diagnostics_plant",),
+        # reach it even when a short run ends within a second. A writer can match a reader
+        # seconds before that reader matches it (and a volatile reader drops what came before),
+        # so the observer subscribes twice: the second subscription is its go, made once the
+        # first has matched the plant's writer (_Observer.confirm_plant)
+        endpoints = expected_endpoints(nodes, extra_subscribers=("diagnostics_plant",) * 2,
                                        wires=wiring(scenario, in_process=False))
         command += ["-p", "expected_endpoints:=" + _yaml_list(
             f"{topic}:{p}:{s}" for topic, (p, s) in endpoints.items()),
@@ -402,10 +405,24 @@ class _Observer(Node):
         super().__init__("wires_harness", context=context)
         self.health = {}                 # node name -> last diagnostics values
         self.finished_values = None
-        for key, topic in TOPICS.items():
-            if key.startswith("diagnostics_"):
-                self.create_subscription(topic.msg_type, topic.name, self._receive,
-                                         qos_profile(topic))
+        self._diagnostics = {key: self.create_subscription(
+            topic.msg_type, topic.name, self._receive, qos_profile(topic))
+            for key, topic in TOPICS.items() if key.startswith("diagnostics_")}
+        self._plant_go = None
+
+    def confirm_plant(self, executor, process):
+        """Spin until this observer's reader has matched the plant's diagnostics writer (at
+        most DISCOVERY_TIMEOUT_S, while the plant runs), then give the plant its go: a second
+        subscription to its diagnostics, the last subscriber its start waits for."""
+        subscription = self._diagnostics["diagnostics_plant"]
+        deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
+        while (subscription.get_publisher_count() < 1 and time.monotonic() < deadline
+               and process.poll() is None):
+            executor.spin_once(timeout_sec=0.02)
+        if self._plant_go is None:
+            topic = TOPICS["diagnostics_plant"]
+            self._plant_go = self.create_subscription(topic.msg_type, topic.name,
+                                                      lambda msg: None, qos_profile(topic))
 
     @property
     def plant(self) -> dict:
@@ -455,6 +472,8 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
         for name in order:     # one at a time: each is discovered before the next starts
             launch(name)
             _wait_discovered(observer, executor, name, processes[name])
+            if name == "plant":
+                observer.confirm_plant(executor, processes[name])
             code = processes[name].poll()       # (a short run's plant may be done already)
             if code is not None and not (name == "plant" and code == 0):
                 raise RuntimeError(f"{name} exited at start-up with code "
