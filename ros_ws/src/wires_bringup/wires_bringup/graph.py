@@ -6,8 +6,8 @@ Every run uses its own ROS domain (`DomainLease`: reserved per machine) and
 ROS_AUTOMATIC_DISCOVERY_RANGE = LOCALHOST, so parallel runs never cross-talk. The plant starts
 once every expected endpoint of the node set is discovered (WIRING), then the lockstep
 handshake drives the run; the run ends when the plant finishes (terminal altitude, duration,
-error) or `until` says so. Node processes are started one at a time, each after the previous
-one is discovered.
+error) or `until` says so. The node processes start at once; the plant's start also waits for
+the harness's go (its reader of the plant's diagnostics matched, _Observer.confirm_plant).
 A multi-process run can kill, stop and restart node processes mid-flight: `events` is a list
 of NodeEvent(time_s, action, node) (or plain tuples), applied when the plant's diagnostics first
 report a simulation time >= time_s (so their resolution is simulation.diagnostics_period_s);
@@ -458,8 +458,6 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
     executor.add_node(observer)
     log_dir.mkdir(parents=True, exist_ok=True)
     processes, logs = {}, {}
-    # the plant last, so that the others are up when it looks for its endpoints
-    order = [n for n in nodes if n != "plant"] + ["plant"]
     pending, applied = list(events), []
 
     def launch(name):
@@ -469,12 +467,14 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
             stdout=logs[name], stderr=subprocess.STDOUT)
 
     try:
-        for name in order:     # one at a time: each is discovered before the next starts
+        # all at once; the plant waits for its endpoints, then for the harness's go
+        for name in nodes:
             launch(name)
+        for name in nodes:
             _wait_discovered(observer, executor, name, processes[name])
-            if name == "plant":
-                observer.confirm_plant(executor, processes[name])
-            code = processes[name].poll()       # (a short run's plant may be done already)
+        observer.confirm_plant(executor, processes["plant"])
+        for name in nodes:      # (a short run's plant may be done already)
+            code = processes[name].poll()
             if code is not None and not (name == "plant" and code == 0):
                 raise RuntimeError(f"{name} exited at start-up with code "
                                    f"{processes[name].returncode} (log {log_dir / (name + '.log')})")

@@ -1,6 +1,7 @@
-"""load_recording: the per-step topics unpacked by their fixed layouts give the same recording,
-bit for bit, as rosbags' own CDR decoder of every message; a topic with one message outside
-its layout is decoded by rosbags whole."""
+"""load_recording: the per-step topics unpacked by their fixed layouts, and the diagnostics read
+by contract.diagnostics_of_cdr, give the same recording, bit for bit, as rosbags' own CDR
+decoder of every message; a topic with one message outside its layout is decoded by rosbags
+whole."""
 import math
 
 import numpy as np
@@ -88,9 +89,26 @@ def test_only_the_topic_outside_its_layout_goes_through_rosbags_decoder(bag, mon
     monkeypatch.setattr(recording_module._TYPESTORE, "deserialize_cdr",
                         lambda raw, msgtype: decoded.append(msgtype) or deserialize(raw, msgtype))
     load_recording(bag)
-    assert sorted(set(decoded)) == ["diagnostic_msgs/msg/DiagnosticArray",
-                                    "geometry_msgs/msg/AccelStamped", "nav_msgs/msg/Path"]
+    # (the diagnostics by contract.diagnostics_of_cdr, the plan by rosbags)
+    assert sorted(set(decoded)) == ["geometry_msgs/msg/AccelStamped", "nav_msgs/msg/Path"]
     assert decoded.count("geometry_msgs/msg/AccelStamped") == STEPS
+
+
+def test_diagnostics_reader_equals_rosbags_and_refuses_what_it_cannot_read():
+    values = {"k": 3, "altitude_m": 1234.5678901234, "reason": "é ok", "": ""}
+    data = c.encode_diagnostics(12 * STEP_NS + 7, "plant", "warn", "inputs", values)
+    stamp, ((name, level, message, pairs),) = c.diagnostics_of_cdr(data)
+    msg = recording_module._TYPESTORE.deserialize_cdr(data, c.TOPICS["diagnostics_plant"].type_name)
+    status = msg.status[0]
+    assert stamp == 12 * STEP_NS + 7 == msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+    assert (name, level, message) == (status.name, status.level, status.message)
+    assert pairs == [(kv.key, kv.value) for kv in status.values]
+    assert dict(pairs)["altitude_m"] == repr(1234.5678901234)
+    assert c.diagnostics_of_cdr(data[:-3]) is None                   # truncated
+    assert c.diagnostics_of_cdr(data + bytes(4)) is None               # bytes left over
+    assert c.diagnostics_of_cdr(b"\x00\x00" + data[2:]) is None        # big-endian
+    empty = c.encode_diagnostics(0, "plant", "ok", "", {})
+    assert c.diagnostics_of_cdr(empty) == (0, [("wires/plant", 0, "", [])])
 
 
 def test_a_topic_outside_its_layout_is_read_whole_by_rosbags(bag):

@@ -65,18 +65,19 @@ class CdrWriter:
 
     def string_run(self, texts) -> "CdrWriter":
         """Strings one after another (each aligned: a sequence's elements, key/value pairs)."""
-        buffer, formats = self._buffer, self._format
-        for text in texts:
+        formats, parts = self._format, []
+        length = len(self._buffer) - _HEADER_SIZE
+        for text in texts:          # (the parts joined once: a diagnostics message has ~70)
             encoded = text.encode("utf-8")
-            pad = -(len(buffer) - _HEADER_SIZE) % 4
+            pad = -length % 4
             if pad:
-                buffer += _PADS[pad]
+                parts.append(_PADS[pad])
                 formats.append(f"{pad}x")
             size = len(encoded) + 1
-            buffer += _UINT32.pack(size)
-            buffer += encoded
-            buffer += b"\x00"
+            parts += (_UINT32.pack(size), encoded, b"\x00")
             formats.append(f"I{size}s")
+            length += pad + 4 + size
+        self._buffer += b"".join(parts)
         return self
 
     def strings(self, texts) -> "CdrWriter":

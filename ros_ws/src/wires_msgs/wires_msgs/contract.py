@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import functools
 import math
 import operator
+import struct
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -566,6 +567,8 @@ def _level(constant) -> int:
     return int.from_bytes(constant, "little") if isinstance(constant, bytes) else int(constant)
 
 
+_UINT32_AT = struct.Struct("<I").unpack_from
+_STAMP_AT = struct.Struct("<iI").unpack_from
 LEVELS = {"ok": _level(DiagnosticStatus.OK), "warn": _level(DiagnosticStatus.WARN),
           "error": _level(DiagnosticStatus.ERROR), "stale": _level(DiagnosticStatus.STALE)}
 
@@ -585,6 +588,46 @@ def format_value(value) -> str:
     if isinstance(value, float):
         return repr(value)
     return str(value)
+
+
+def diagnostics_of_cdr(data):
+    """(stamp_ns, [(name, level, message, [(key, value), ...]) per status]) of the CDR bytes of
+    a little-endian diagnostic_msgs/DiagnosticArray, field by field as encode_diagnostics writes
+    them (a recording's reader: one pass over the strings), else None (another byte order,
+    truncated or bad bytes)."""
+    if type(data) is not bytes or not data.startswith(b"\x00\x01"):
+        return None
+    unpack, end = _UINT32_AT, len(data)
+    position = 12                                        # encapsulation, stamp
+
+    def text():
+        nonlocal position
+        position += -(position - 4) % 4
+        size, = unpack(data, position)
+        start, position = position + 4, position + 4 + size
+        if size == 0 or position > end or data[position - 1] != 0:
+            raise ValueError("bad string")
+        return data[start:position - 1].decode()
+
+    def count():
+        nonlocal position
+        position += -(position - 4) % 4
+        position += 4
+        return unpack(data, position - 4)[0]
+
+    try:
+        sec, nanosec = _STAMP_AT(data, 4)
+        text()                                           # frame_id
+        statuses = []
+        for _ in range(count()):
+            level = data[position]
+            position += 1
+            name, message, _hardware = text(), text(), text()
+            statuses.append((name, level, message,
+                             [(text(), text()) for _ in range(count())]))
+    except (ValueError, IndexError, struct.error):
+        return None
+    return (sec * 1_000_000_000 + nanosec, statuses) if position == end else None
 
 
 def decode_diagnostics(msg) -> dict:

@@ -12,7 +12,7 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from wires_msgs.contract import DECODERS, TOPICS, wires_of_cdr
+from wires_msgs.contract import DECODERS, TOPICS, diagnostics_of_cdr, wires_of_cdr
 from wires_msgs.recorder import recover
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -240,8 +240,9 @@ def recording_of_topics(topics: dict, layouts: bool = True) -> Recording:
 
     A per-step topic whose messages all have their fixed layout (every message a WIRES node
     writes) is unpacked by that layout (wires_msgs.contract.wires_of_cdr), the same float64
-    bytes at a fraction of the cost; every other message, and with layouts=False all of them,
-    is deserialized by rosbags' own CDR decoder, an independent reader of the bytes
+    bytes at a fraction of the cost, and a diagnostics message read in one pass over its
+    strings (contract.diagnostics_of_cdr); every other message, and with layouts=False all of
+    them, is deserialized by rosbags' own CDR decoder, an independent reader of the bytes
     (test_recording holds the two equal)."""
     builder = RecordingBuilder()
     for topic, (msgtype, messages) in topics.items():
@@ -250,11 +251,26 @@ def recording_of_topics(topics: dict, layouts: bool = True) -> Recording:
         if wires is not None:
             builder.samples_of(key, *wires)
             continue
+        diagnostics = layouts and key is not None and key.startswith("diagnostics_")
         for data in messages:
             builder.count(topic)
-            if key is not None:
+            read = diagnostics_of_cdr(data) if diagnostics else None
+            if read is not None:
+                _diagnostic(builder, key, *read)
+            elif key is not None:
                 _decoded(builder, key, _TYPESTORE.deserialize_cdr(data, msgtype))
     return builder.build()
+
+
+def _diagnostic(builder: RecordingBuilder, key: str, stamp_ns: int, statuses):
+    """A diagnostics message of topic `key`: (name, level, message, [(key, value text)]) per
+    status."""
+    node = key.removeprefix("diagnostics_")
+    for _name, level, message, pairs in statuses:
+        values = dict(pairs)
+        values["message"] = message
+        values["level"] = int(level)
+        builder.diagnostic(node, stamp_ns, values)
 
 
 def _decoded(builder: RecordingBuilder, key: str, msg):
@@ -263,11 +279,8 @@ def _decoded(builder: RecordingBuilder, key: str, msg):
         builder.plan(_stamp_ns(msg.header), [_stamp_ns(p.header) for p in msg.poses],
                      [_vec(p.pose.position) for p in msg.poses])
     elif key.startswith("diagnostics_"):
-        node = key.removeprefix("diagnostics_")
-        for status in msg.status:
-            values = {kv.key: kv.value for kv in status.values}
-            values["message"] = status.message
-            values["level"] = int(status.level)
-            builder.diagnostic(node, _stamp_ns(msg.header), values)
+        _diagnostic(builder, key, _stamp_ns(msg.header), [
+            (status.name, status.level, status.message, [(kv.key, kv.value) for kv in status.values])
+            for status in msg.status])
     else:
         builder.message(key, *_extract(key, msg))
