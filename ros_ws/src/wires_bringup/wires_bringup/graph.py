@@ -449,6 +449,11 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
                    floor=False):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    if any(event.action == "kill" for event in events):
+        # Fast DDS 2.14's shared-memory transport can go on writing to the port segment of a
+        # SIGKILLed process, which its restarted successor then never reads
+        # (eProsima/Fast-DDS#5053, #5469): a run that kills a node talks over UDP only
+        env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
     until_s = _until_time(until)
     extra = [f"simulation.duration_s={until_s}"] if until_s is not None else []
     context = Context()
