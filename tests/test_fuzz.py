@@ -302,8 +302,11 @@ def test_running_graph_survives_fuzzing(tmp_path):
             assert values[f"{key}.duplicates"] <= retransmits, (node, key, retransmits)
     for node in ("controller", "guidance", "actuators", "plant"):
         assert "fault" not in health[node], (node, health[node].get("fault"))
+    # one message per step 0 .. steps, and one more per step the plant re-sent (a re-sent step
+    # goes out with all its outputs and each node answers it once again)
     for key in ("odometry", "attitude_command", "surface_command", "surface_state"):
-        assert steps <= result.message_counts[TOPICS[key].name] <= steps + 1, key
+        assert steps <= result.message_counts[TOPICS[key].name] <= steps + 1 + retransmits, \
+            (key, retransmits)
     assert health["recorder"]["messages"] > 0
     undisturbed = run_graph(scenario, nodes=GRAPH[:-1], until=result.final_time_s)
     assert undisturbed.steps == steps
