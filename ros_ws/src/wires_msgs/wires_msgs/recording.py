@@ -1,7 +1,7 @@
 """Read a run's recording (rosbag2-style MCAP folder) into numpy arrays: `rosbags` reads the
-bag, the per-step messages in their fixed layouts are unpacked by those layouts, every other
-message (and, with layouts=False, every message) is decoded by rosbags, an independent reader of
-what the recorder wrote. Used by the report, the summary and the along-flight linearization; it
+bag, the per-step messages in their fixed layouts are unpacked by those layouts, the diagnostics
+read by contract.diagnostics_of_cdr, every other message (and, with layouts=False, every
+message) is decoded by rosbags, an independent reader of what the recorder wrote. Used by the report, the summary and the along-flight linearization; it
 reads nothing but the recording.
 """
 from dataclasses import dataclass, field
