@@ -5,13 +5,9 @@ import math
 import time
 
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from wires_bringup.graph import DomainLease
 from wires_msgs.contract import (TOPICS, decode_diagnostics, decode_named_values,
                                  encode_named_values, qos_profile, to_message)
 from wires_msgs.node_base import INPUT_DEPTH, WiresNode
@@ -40,40 +36,13 @@ class Probe(WiresNode):
         return {"custom": 7}
 
 
-@pytest.fixture
-def graph():
-    lease = DomainLease()
-    context = Context()
-    rclpy.init(context=context, domain_id=lease.id)
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-
-    def add(node):
-        nodes.append(node)
-        executor.add_node(node)
-        return node
-
-    yield context, executor, add
-    for node in nodes:
-        node.destroy_node()
-    rclpy.shutdown(context=context)
-    lease.release()
-
-
-def _spin_until(executor, condition, timeout=10.0):
-    end = time.monotonic() + timeout
-    while not condition() and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.01)
-    assert condition()
-
-
-def test_inputs_are_validated_and_never_raise(graph):
-    context, executor, add = graph
+def test_inputs_are_validated_and_never_raise(ros):
+    context, add = ros.context, ros.add
     probe = add(Probe(scenario=load_scenario(), context=context))
     source = add(Node("source", context=context))
     topic = TOPICS["air_data"]
     publisher = source.create_publisher(topic.msg_type, topic.name, qos_profile(topic))
-    _spin_until(executor, lambda: publisher.get_subscription_count() >= 1)
+    ros.spin_until(lambda: publisher.get_subscription_count() >= 1)
     state = probe.air
 
     def send(stamp_ns, values=AIR, names=None):
@@ -83,7 +52,7 @@ def test_inputs_are_validated_and_never_raise(graph):
             msg.name = names
         before = state.received + state.rejected + state.duplicates
         publisher.publish(msg)
-        _spin_until(executor, lambda: state.received + state.rejected + state.duplicates > before)
+        ros.spin_until(lambda: state.received + state.rejected + state.duplicates > before)
 
     send(1 * S)
     assert state.received == 1 and probe.calls == [S]
@@ -107,10 +76,10 @@ def test_inputs_are_validated_and_never_raise(graph):
     assert probe.calls[-1] == 3 * S and state.received == 3
 
 
-def test_a_repeated_step_gets_its_answer_again_once(graph):
+def test_a_repeated_step_gets_its_answer_again_once(ros):
     """The plant re-sends a step with all its outputs: however many of them repeat, the node
     re-sends its answer to that step once, and never an answer to another step."""
-    context, _, add = graph
+    context, add = ros.context, ros.add
     probe = add(Probe(scenario=load_scenario(), context=context))
     first = encode_named_values("surface_command", S, [0.1, 0.2, 0.0])
     probe.answer("surface_command", S, first)
@@ -126,8 +95,8 @@ def test_a_repeated_step_gets_its_answer_again_once(graph):
     assert probe.published["surface_command"] == 4
 
 
-def test_staleness_and_sim_time_diagnostics(graph):
-    context, executor, add = graph
+def test_staleness_and_sim_time_diagnostics(ros):
+    context, add = ros.context, ros.add
     probe = add(Probe(scenario=load_scenario(None, ["simulation.stale_after_s=0.5"]),
                       context=context))
     listener = add(Node("listener", context=context))
@@ -137,10 +106,10 @@ def test_staleness_and_sim_time_diagnostics(graph):
                                  lambda m: received.append(decode_diagnostics(m)),
                                  qos_profile(topic))
     diagnostics = probe.publisher("diagnostics_control")
-    _spin_until(executor, lambda: diagnostics.get_subscription_count() >= 1)
+    ros.spin_until(lambda: diagnostics.get_subscription_count() >= 1)
     for now in (0, S // 2, S, 2 * S + S // 2):          # diagnostics due at 0, 1 and 2.5 s
         probe.advance(now)
-    _spin_until(executor, lambda: len(received) == 3)
+    ros.spin_until(lambda: len(received) == 3)
     status = received[-1]["wires/probe"]
     assert status["air_data.stale_steps"] == "4"                     # nothing ever received
     assert status["custom"] == "7" and status["published.diagnostics_control"] == "2"
@@ -150,8 +119,8 @@ def test_staleness_and_sim_time_diagnostics(graph):
     assert probe.air.is_stale(2 * S + S // 2 + S // 2)
 
 
-def test_scenario_comes_from_the_parameters(graph):
-    context, _, add = graph
+def test_scenario_comes_from_the_parameters(ros):
+    context, add = ros.context, ros.add
     path = SCENARIO_DIR / "return_flight_0p8hz.yaml"
     probe = add(Probe(context=context, parameter_overrides=[
         Parameter("scenario_file", value=str(path)),
@@ -163,48 +132,48 @@ def test_scenario_comes_from_the_parameters(graph):
     assert default.scenario == load_scenario()
 
 
-def _air_publisher(executor, add, context):
-    source = add(Node("source", context=context))
+def _air_publisher(ros):
+    source = ros.add(Node("source", context=ros.context))
     topic = TOPICS["air_data"]
     publisher = source.create_publisher(topic.msg_type, topic.name, qos_profile(topic))
-    _spin_until(executor, lambda: publisher.get_subscription_count() >= 1)
+    ros.spin_until(lambda: publisher.get_subscription_count() >= 1)
     return publisher
 
 
-def test_negative_stamps_and_a_fresh_node(graph):
+def test_negative_stamps_and_a_fresh_node(ros):
     """A fresh node (a restart mid-flight) takes the stamp of its first message, whatever it is;
     then its sim time bounds the future; negative stamps are never valid."""
-    context, executor, add = graph
+    context, add = ros.context, ros.add
     probe = add(Probe(scenario=load_scenario(), context=context))
-    publisher = _air_publisher(executor, add, context)
+    publisher = _air_publisher(ros)
     state = probe.air
     for stamp in (-S, 400 * S, 402 * S, 400 * S + S // 2):
         publisher.publish(encode_named_values("air_data", stamp, AIR))
-    _spin_until(executor, lambda: state.received + state.rejected == 4)
+    ros.spin_until(lambda: state.received + state.rejected == 4)
     assert probe.calls == [400 * S, 400 * S + S // 2]
     assert state.rejected == 2 and "beyond the sim time" in state.last_reason
     publisher.publish(encode_named_values("air_data", -S, AIR))
-    _spin_until(executor, lambda: state.rejected == 3)
+    ros.spin_until(lambda: state.rejected == 3)
     assert "before the simulation start" in state.last_reason
 
 
-def test_a_burst_of_bad_messages_does_not_push_out_a_good_one(graph):
+def test_a_burst_of_bad_messages_does_not_push_out_a_good_one(ros):
     """Fifty bad messages published in one burst (the node not spinning) and one good one: the
     input's deep reader queue (INPUT_DEPTH) keeps them all, every one is counted."""
-    context, executor, add = graph
+    context, add = ros.context, ros.add
     probe = add(Probe(scenario=load_scenario(), context=context))
-    publisher = _air_publisher(executor, add, context)
+    publisher = _air_publisher(ros)
     bad = [80.0, 3.0] + AIR[2:]                                    # alpha beyond +-pi/2
     for i in range(50):
         publisher.publish(encode_named_values("air_data", (i + 1) * S // 100, bad))
     publisher.publish(encode_named_values("air_data", S, AIR))
     assert INPUT_DEPTH >= 51
-    _spin_until(executor, lambda: probe.air.received + probe.air.rejected == 51)
+    ros.spin_until(lambda: probe.air.received + probe.air.rejected == 51)
     assert probe.air.rejected == 50 and probe.calls == [S]
 
 
-def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(graph):
-    context, executor, add = graph
+def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(ros):
+    context, executor, add = ros
     probe = add(Probe(scenario=load_scenario(), context=context))
     listener = add(Node("listener", context=context))
     received = []
@@ -212,14 +181,14 @@ def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(graph
     listener.create_subscription(topic.msg_type, topic.name,
                                  lambda m: received.append(decode_diagnostics(m)),
                                  qos_profile(topic))
-    publisher = _air_publisher(executor, add, context)
-    _spin_until(executor, lambda: probe.publisher("diagnostics_control")
+    publisher = _air_publisher(ros)
+    ros.spin_until(lambda: probe.publisher("diagnostics_control")
                 .get_subscription_count() >= 1)
     publisher.publish(encode_named_values("air_data", S, AIR))
     publisher.publish(encode_named_values("air_data", 2 * S, [math.inf] + AIR[1:]))
-    _spin_until(executor, lambda: probe.air.rejected == 1)
+    ros.spin_until(lambda: probe.air.rejected == 1)
     probe.advance(S)
-    _spin_until(executor, lambda: len(received) == 1)
+    ros.spin_until(lambda: len(received) == 1)
     status = received[0]["wires/probe"]
     assert status["air_data.rejected"] == "1" and status["air_data.received"] == "1"
     assert "non-finite" in status["air_data.last_reject_reason"]
@@ -235,11 +204,11 @@ def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(graph
 
 
 @pytest.mark.serial                # wall-clock sim time
-def test_real_time_sim_time_runs_on_with_the_wall_clock(graph):
+def test_real_time_sim_time_runs_on_with_the_wall_clock(ros):
     """A real-time node starved for a while (a stalled process) must accept the stamps that
     went on meanwhile: its sim time is the last advance plus the wall time since then at the
     real-time factor. In lockstep it stays at the last advance (the plant waits for it)."""
-    context, _executor, add = graph
+    context, add = ros.context, ros.add
     realtime = add(Probe(scenario=load_scenario(None, [
         "simulation.mode=realtime", "simulation.realtime_factor=4"]), context=context))
     lockstep = add(Probe(scenario=load_scenario(), context=context, node_name="probe_lockstep"))

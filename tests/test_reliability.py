@@ -6,12 +6,9 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from wires_bringup.graph import DomainLease, run_graph
+from wires_bringup.graph import run_graph
 from wires_control.actuators_node import ActuatorsNode
 from wires_control.configure import servo_bank
 from wires_control.controller_node import ControllerNode
@@ -27,39 +24,12 @@ STEP_NS = 10_000_000                       # 100 Hz
 COMMAND = [0.1, -0.1, 0.05]                # [rad]
 
 
-@pytest.fixture
-def ros():
-    lease = DomainLease()
-    context = Context()
-    rclpy.init(context=context, domain_id=lease.id)
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-
-    def add(node):
-        nodes.append(node)
-        executor.add_node(node)
-        return node
-
-    yield context, executor, add
-    for node in nodes:
-        node.destroy_node()
-    rclpy.shutdown(context=context)
-    lease.release()
-
-
-def _spin_until(executor, condition, timeout=10.0):
-    end = time.monotonic() + timeout
-    while not condition() and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.01)
-    assert condition()
-
-
 def test_actuators_hold_position_when_the_commands_stop(ros):
     """Real time, commands every step from 0 to 0.2 s, then none until 0.9 s: the servos follow
     the last command until it is stale (0.5 s later, at 0.7 s), then hold the position they had
     there; the answer at 0.9 s is the core servo bank driven the same way, bit for bit. While no
     command comes the wall watchdog reports the stale input."""
-    context, executor, add = ros
+    context, add = ros.context, ros.add
     scenario = load_scenario(None, ["simulation.mode=realtime", "simulation.stale_after_s=0.5",
                                     "simulation.diagnostics_period_s=0.2"])
     actuators = add(ActuatorsNode(scenario=scenario, context=context))
@@ -75,12 +45,12 @@ def test_actuators_hold_position_when_the_commands_stop(ros):
     harness.create_subscription(diagnostics_topic.msg_type, diagnostics_topic.name,
                                 lambda m: diagnostics.append(decode_diagnostics(m)),
                                 qos_profile(diagnostics_topic))
-    _spin_until(executor, lambda: commands.get_subscription_count() >= 1
+    ros.spin_until(lambda: commands.get_subscription_count() >= 1
                 and actuators.publisher("surface_state").get_subscription_count() >= 1)
     stamps = [k * STEP_NS for k in range(21)] + [90 * STEP_NS]
     for stamp in stamps:
         commands.publish(encode_named_values("surface_command", stamp, COMMAND))
-        _spin_until(executor, lambda: len(states) and states[-1].stamp_ns == stamp)
+        ros.spin_until(lambda: len(states) and states[-1].stamp_ns == stamp)
     reference = servo_bank(scenario)
     for _ in range(70):                                  # 0 .. 0.69 s: the last command
         reference.step(0.01, np.array(COMMAND))
@@ -93,7 +63,7 @@ def test_actuators_hold_position_when_the_commands_stop(ros):
     assert actuators.diagnostic_values()["hold_steps"] == 20
     # the servos stay near the held position instead of going on toward the command
     assert np.all(np.abs(final.position - held) < 0.5 * np.abs(np.array(COMMAND) - held))
-    _spin_until(executor, lambda: diagnostics and diagnostics[-1]["wires/actuators"]
+    ros.spin_until(lambda: diagnostics and diagnostics[-1]["wires/actuators"]
                 ["holding"] == "True")
     status = diagnostics[-1]["wires/actuators"]
     assert status["level"] == 1 and "surface_command" in status["message"]       # WARN
@@ -116,14 +86,14 @@ def test_controller_holds_the_last_good_command_then_flies_the_safe_one(ros):
     bad (NaN) one at 0.2 s: the bad one is rejected and the good one held until it is stale
     (simulation.stale_after_s = 0.5 s), then the safe command: exactly the steps after 0.5 s;
     a fresh command ends it."""
-    context, executor, add = ros
+    context, add = ros.context, ros.add
     scenario = load_scenario(None, ["simulation.mode=realtime", "simulation.stale_after_s=0.5"])
     controller = add(ControllerNode(scenario=scenario, context=context, wait_for_guidance=False))
     harness = add(Node("harness", context=context))
     publishers = {key: harness.create_publisher(TOPICS[key].msg_type, TOPICS[key].name,
                                                 qos_profile(TOPICS[key]))
                   for key in ("odometry", "air_data", "attitude_command")}   # hdi: no accel
-    _spin_until(executor, lambda: all(p.get_subscription_count() >= 1
+    ros.spin_until(lambda: all(p.get_subscription_count() >= 1
                                       for p in publishers.values()))
     trim = sixdof_trim(math.radians(12.0), 8000.0)
     quaternion = quat_from_euler(0.0, trim.pitch_rad, 0.0)
@@ -142,23 +112,23 @@ def test_controller_holds_the_last_good_command_then_flies_the_safe_one(ros):
     def step(k):
         stamp = k * STEP_NS
         publishers["air_data"].publish(encode_named_values("air_data", stamp, air))
-        _spin_until(executor, lambda: controller.air_data.has(stamp))
+        ros.spin_until(lambda: controller.air_data.has(stamp))
         publishers["odometry"].publish(encode_odometry(OdometryData(
             stamp, np.array([0.0, 0.0, -8000.0]), np.array(quaternion), velocity, np.zeros(3))))
-        _spin_until(executor, lambda: controller.diagnostic_values()["steps"] == k + 1)
+        ros.spin_until(lambda: controller.diagnostic_values()["steps"] == k + 1)
         assert not controller.fault
 
     command(0, [trim.alpha_rad, 0.0, 0.3])
-    _spin_until(executor, lambda: controller.command.received == 1)
+    ros.spin_until(lambda: controller.command.received == 1)
     for k in range(151):                                   # 0 .. 1.5 s
         if k == 20:
             command(k * STEP_NS, [math.nan, 0.0, 0.3])
-            _spin_until(executor, lambda: controller.command.rejected == 1)
+            ros.spin_until(lambda: controller.command.rejected == 1)
         step(k)
     assert controller.command.value.stamp_ns == 0                 # the last good one held
     assert controller.diagnostic_values()["safe_command_steps"] == 100   # 0.51 .. 1.50 s
     command(151 * STEP_NS, [trim.alpha_rad, 0.0, 0.3])
-    _spin_until(executor, lambda: controller.command.received == 2)
+    ros.spin_until(lambda: controller.command.received == 2)
     for k in range(151, 161):
         step(k)
     assert controller.diagnostic_values()["safe_command_steps"] == 100
