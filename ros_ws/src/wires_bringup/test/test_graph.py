@@ -1,10 +1,13 @@
-"""The harness: wiring table, command lines, termination reasons, executors and real-time mode."""
+"""The harness: wiring table, command lines, termination reasons, executors, real-time mode and
+rclpy's floor (the reference of `bench fly`)."""
 import subprocess
 import sys
 
 import domain_coordinator
 import pytest
+from rosbags.rosbag2 import Reader
 
+from wires_bringup.floor import message_templates
 from wires_bringup.graph import (NODE_NAMES, WIRING, DomainLease, expected_endpoints,
                                  message_pattern, node_command, run_graph, wiring)
 from wires_msgs.contract import TOPICS
@@ -44,6 +47,29 @@ def test_a_run_wires_accel_for_the_sas_only_and_taps_the_recorder_in_one_process
     assert processes["deliveries_per_step"] == pytest.approx(14.4005)
     assert message_pattern(hdi, NODE_NAMES, in_process=True)["deliveries_per_step"] == \
         pytest.approx(7.2)
+
+
+def test_the_floor_flies_the_graphs_message_pattern(tmp_path):
+    """rclpy's floor (wires_bringup.floor, the reference of glue_ratio) publishes what the graph
+    publishes, in one process and as processes: per topic as many messages for as many steps,
+    each data topic at the size of the graph's messages (read back from its bag by rosbags)."""
+    scenario = _scenario("simulation.duration_s=3.0")
+    graph = run_graph(scenario, nodes=NODE_NAMES, out_dir=tmp_path)
+    floors = [run_graph(scenario, nodes=NODE_NAMES, floor=True, processes=processes)
+              for processes in (False, True)]
+    for floor in floors:
+        assert (floor.terminated_reason, floor.steps) == ("duration", graph.steps)
+        assert floor.message_counts == graph.message_counts
+    assert graph.steps == 300 and graph.message_counts[TOPICS["odometry"].name] == 301
+    sizes = {}
+    with Reader(tmp_path / "bag") as reader:
+        for connection, _time, raw in reader.messages():
+            sizes.setdefault(connection.topic, set()).add(len(raw))
+    templates = message_templates()
+    assert set(templates) == {key for key, topic in TOPICS.items()
+                              if topic.name in sizes and not key.startswith("diagnostics")}
+    for key, data in templates.items():
+        assert sizes[TOPICS[key].name] == {len(data)}, key
 
 
 def test_node_command_lines_carry_the_scenario():

@@ -64,10 +64,15 @@ def bench_guidance(args) -> dict:
 def _run_figures(run) -> dict:
     return {"real_time_factor": run.real_time_factor, "flight_time_s": run.final_time_s,
             "wall_time_s": run.wall_time_s, "steps_per_s": run.steps_per_s,
-            "terminated_reason": run.terminated_reason, "mode": run.mode,
+            "terminated_reason": run.terminated_reason, "mode": run.mode, "steps": run.steps,
             "step_us": 1e6 * run.wall_time_s / run.steps if run.steps else None,
             "step_cpu_us": (1e6 * run.cpu_time_s / run.steps
                             if run.steps and run.cpu_time_s is not None else None)}
+
+
+def _median_run(figures: list) -> dict:
+    """The figures of the run with the median step time (the lower middle of an even count)."""
+    return sorted(figures, key=lambda f: f["step_us"])[(len(figures) - 1) // 2]
 
 
 def bench_fly(args) -> dict:
@@ -76,7 +81,11 @@ def bench_fly(args) -> dict:
     floor=True: the same topics, sizes, QoS, executor and processes, callbacks that only
     answer, for as many steps as the flight took). Per step [us]: graph_us, bare_us, floor_us
     and glue_ratio = (graph_us - bare_us) / floor_us, what our own per-message code costs above
-    what rclpy costs anyway (in one process also glue_ratio_cpu, of the CPU time per step)."""
+    what rclpy costs anyway (in one process also glue_ratio_cpu, of the CPU time per step).
+
+    --repeats rounds, each bare, graph and floor in one process, graph and floor as processes,
+    in turn (this machine's speed drifts within minutes): glue_ratio is the median of the
+    rounds' ratios (glue_ratio_runs), the per-step figures those of the median run."""
     from wires_bringup.bare import run_bare
     from wires_bringup.graph import NODE_NAMES, message_pattern, run_graph
     from wires_msgs.scenario import load_scenario
@@ -84,26 +93,43 @@ def bench_fly(args) -> dict:
     if args.duration_s:
         overrides.append(f"simulation.duration_s={args.duration_s}")
     scenario = load_scenario(args.scenario, overrides)
-    bare = run_bare(scenario)
-    floor_scenario = load_scenario(args.scenario, overrides + [
-        f"simulation.duration_s={bare.final_time_s}"])      # as many steps as the flight
-    result = {"bare": _run_figures(bare), "steps": bare.steps}
-    bare_us = result["bare"]["step_us"]
-    for label, processes in (("in_process", False), ("processes", True)):
-        run = run_graph(scenario, nodes=NODE_NAMES, processes=processes)
-        floor = run_graph(floor_scenario, nodes=NODE_NAMES, processes=processes, floor=True)
-        figures = _run_figures(run)
-        graph_us, floor_us = figures["step_us"], _run_figures(floor)["step_us"]
-        floor_figures = _run_figures(floor)
-        figures.update({"graph_us": graph_us, "bare_us": bare_us, "floor_us": floor_us,
-                        "glue_ratio": (graph_us - bare_us) / floor_us, "floor": floor_figures,
+    layouts = (("in_process", False), ("processes", True))
+    runs = {"bare": []} | {label: {"graph": [], "floor": []} for label, _ in layouts}
+    floor_scenario = None
+    for repeat in range(max(1, args.repeats)):
+        _progress(f"round {repeat + 1}/{max(1, args.repeats)}: bare loop")
+        bare = run_bare(scenario)
+        runs["bare"].append(_run_figures(bare))
+        floor_scenario = floor_scenario or load_scenario(args.scenario, overrides + [
+            f"simulation.duration_s={bare.final_time_s}"])      # as many steps as the flight
+        for label, processes in layouts:
+            _progress(f"round {repeat + 1}: graph and floor, {label}")
+            runs[label]["graph"].append(_run_figures(
+                run_graph(scenario, nodes=NODE_NAMES, processes=processes)))
+            runs[label]["floor"].append(_run_figures(
+                run_graph(floor_scenario, nodes=NODE_NAMES, processes=processes, floor=True)))
+    bare = _median_run(runs["bare"])
+    result = {"bare": bare, "steps": bare["steps"], "repeats": len(runs["bare"])}
+    for label, processes in layouts:
+        graphs, floors = runs[label]["graph"], runs[label]["floor"]
+        ratios = [(g["step_us"] - b["step_us"]) / f["step_us"]
+                  for g, b, f in zip(graphs, runs["bare"], floors)]
+        figures, floor_figures = dict(_median_run(graphs)), _median_run(floors)
+        figures.update({"graph_us": figures["step_us"], "bare_us": bare["step_us"],
+                        "floor_us": floor_figures["step_us"],
+                        "glue_ratio": statistics.median(ratios), "glue_ratio_runs": ratios,
+                        "floor": floor_figures,
                         "pattern": message_pattern(scenario, NODE_NAMES, not processes)})
         if not processes:             # one process: its CPU time too (steadier on a busy host)
-            cpu = (figures["step_cpu_us"], result["bare"]["step_cpu_us"],
-                   floor_figures["step_cpu_us"])
-            figures["glue_ratio_cpu"] = (cpu[0] - cpu[1]) / cpu[2]
+            figures["glue_ratio_cpu"] = statistics.median(
+                (g["step_cpu_us"] - b["step_cpu_us"]) / f["step_cpu_us"]
+                for g, b, f in zip(graphs, runs["bare"], floors))
         result[label] = figures
     return result
+
+
+def _progress(text: str):
+    print(f"bench: {text}", file=sys.stderr, flush=True)
 
 
 def _campaign_throughput(spec, window, engine) -> tuple:
@@ -177,7 +203,7 @@ def main(argv=None):
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="override a scenario field")
     parser.add_argument("--steps", type=int, default=5000, help="plant: steps per repeat")
-    parser.add_argument("--repeats", type=int, default=3, help="plant: repeats (median)")
+    parser.add_argument("--repeats", type=int, default=3, help="plant: repeats (median); fly: rounds (median)")
     parser.add_argument("--replans", type=int, default=10, help="guidance: re-plans")
     parser.add_argument("--fitness-limit", type=float, default=10.0,
                         help="guidance: the GA's fitness limit of the second measurement")

@@ -29,10 +29,10 @@ from wires_msgs.timebase import NS_PER_S, seconds_to_ns
 from wires_plant.plant_loop import OUTPUT_KEYS
 from wires_plant.plant_node import POLL_S, STARTUP_TIMEOUT_S, start_parameters
 
-PLAN_POSES = 55          # a plan's predicted points (the default glide at 6 s steps)
+PLAN_POSES = 56   # predicted points of the default flight's first plan (6 s steps)
 
 
-def _templates() -> dict:
+def message_templates() -> dict:
     """A message of each data topic with representative values (the real wire size)."""
     zeros, unit = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
     values = {
@@ -56,7 +56,7 @@ class FloorNode(WiresNode):
 
     def __init__(self, scenario=None, context=None, **kwargs):
         super().__init__(scenario, context, **kwargs)
-        self.templates = _templates()
+        self.templates = message_templates()
         self.held = {}                      # input key -> stamp of its last message
         self.answered = -1                  # stamp of the last answer
 
