@@ -173,7 +173,7 @@ def test_a_burst_of_bad_messages_does_not_push_out_a_good_one(ros):
 
 
 def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(ros):
-    context, executor, add = ros
+    context, add = ros.context, ros.add
     probe = add(Probe(scenario=load_scenario(), context=context))
     listener = add(Node("listener", context=context))
     received = []
@@ -183,7 +183,7 @@ def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(ros):
                                  qos_profile(topic))
     publisher = _air_publisher(ros)
     ros.spin_until(lambda: probe.publisher("diagnostics_control")
-                .get_subscription_count() >= 1)
+                           .get_subscription_count() >= 1)
     publisher.publish(encode_named_values("air_data", S, AIR))
     publisher.publish(encode_named_values("air_data", 2 * S, [math.inf] + AIR[1:]))
     ros.spin_until(lambda: probe.air.rejected == 1)
@@ -199,7 +199,7 @@ def test_rejections_are_reported_with_the_reason_and_halt_freezes_the_node(ros):
     publisher.publish(encode_named_values("air_data", 3 * S, AIR))
     end = time.monotonic() + 0.5
     while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.02)
+        ros.executor.spin_once(timeout_sec=0.02)
     assert probe.air.received == 1 and probe.calls == [S]                      # ignored
 
 

@@ -2,7 +2,6 @@
 the actuators hold position when the commands stop (and say so in their diagnostics); a lockstep graph missing an input stops with an error naming it after the input
 timeout, having re-sent the unanswered step once."""
 import math
-import time
 
 import numpy as np
 import pytest
@@ -46,7 +45,7 @@ def test_actuators_hold_position_when_the_commands_stop(ros):
                                 lambda m: diagnostics.append(decode_diagnostics(m)),
                                 qos_profile(diagnostics_topic))
     ros.spin_until(lambda: commands.get_subscription_count() >= 1
-                and actuators.publisher("surface_state").get_subscription_count() >= 1)
+                   and actuators.publisher("surface_state").get_subscription_count() >= 1)
     stamps = [k * STEP_NS for k in range(21)] + [90 * STEP_NS]
     for stamp in stamps:
         commands.publish(encode_named_values("surface_command", stamp, COMMAND))
@@ -64,7 +63,7 @@ def test_actuators_hold_position_when_the_commands_stop(ros):
     # the servos stay near the held position instead of going on toward the command
     assert np.all(np.abs(final.position - held) < 0.5 * np.abs(np.array(COMMAND) - held))
     ros.spin_until(lambda: diagnostics and diagnostics[-1]["wires/actuators"]
-                ["holding"] == "True")
+                   ["holding"] == "True")
     status = diagnostics[-1]["wires/actuators"]
     assert status["level"] == 1 and "surface_command" in status["message"]       # WARN
     assert int(status["surface_command.stale_steps"]) >= 1
@@ -94,7 +93,7 @@ def test_controller_holds_the_last_good_command_then_flies_the_safe_one(ros):
                                                 qos_profile(TOPICS[key]))
                   for key in ("odometry", "air_data", "attitude_command")}   # hdi: no accel
     ros.spin_until(lambda: all(p.get_subscription_count() >= 1
-                                      for p in publishers.values()))
+                               for p in publishers.values()))
     trim = sixdof_trim(math.radians(12.0), 8000.0)
     quaternion = quat_from_euler(0.0, trim.pitch_rad, 0.0)
     velocity = trim.airspeed_mps * np.array([math.cos(trim.alpha_rad), 0.0,

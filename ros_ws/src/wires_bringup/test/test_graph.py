@@ -49,14 +49,16 @@ def test_a_run_wires_accel_for_the_sas_only_and_taps_the_recorder_in_one_process
         pytest.approx(7.2)
 
 
+@pytest.mark.serial                    # node processes
 def test_the_floor_flies_the_graphs_message_pattern(tmp_path):
-    """rclpy's floor (wires_bringup.floor, the reference of glue_ratio) publishes what the graph
-    publishes, in one process and as processes: per topic as many messages for as many steps,
-    each data topic at the size of the graph's messages (read back from its bag by rosbags)."""
+    """rclpy's floor (wires_bringup.floor, the reference of glue_ratio), in one process and as
+    processes, publishes what the graph publishes in one process: per topic as many messages
+    for as many steps, each data topic at the size of the graph's messages (read back from its
+    bag by rosbags)."""
     scenario = _scenario("simulation.duration_s=3.0")
     graph = run_graph(scenario, nodes=NODE_NAMES, out_dir=tmp_path)
-    floors = [run_graph(scenario, nodes=NODE_NAMES, floor=True, processes=processes)
-              for processes in (False, True)]
+    floors = [run_graph(scenario, nodes=NODE_NAMES, floor=True, processes=processes,
+                        out_dir=tmp_path / f"floor_{processes}") for processes in (False, True)]
     for floor in floors:
         assert (floor.terminated_reason, floor.steps) == ("duration", graph.steps)
         assert floor.message_counts == graph.message_counts

@@ -70,9 +70,35 @@ def _run_figures(run) -> dict:
                             if run.steps and run.cpu_time_s is not None else None)}
 
 
-def _median_run(figures: list) -> dict:
-    """The figures of the run with the median step time (the lower middle of an even count)."""
-    return sorted(figures, key=lambda f: f["step_us"])[(len(figures) - 1) // 2]
+def _flown(run, what: str) -> dict:
+    """_run_figures of a run that flew; a failed run raises, naming it (its figures would mean
+    nothing)."""
+    if not run.ok or not run.steps:
+        raise RuntimeError(f"bench fly: the {what} run failed: {run.terminated_reason!r}")
+    return _run_figures(run)
+
+
+def layout_figures(rounds: list, pattern: dict) -> dict:
+    """One layout's figures from its rounds [(bare, graph, floor) run figures]: those of the
+    round with the median glue_ratio (`round`, its index; the lower middle of an even count),
+    so that glue_ratio = (graph_us - bare_us) / floor_us holds for them, and every round's
+    ratio (glue_ratio_runs)."""
+    ratios = [(graph["step_us"] - bare["step_us"]) / floor["step_us"]
+              for bare, graph, floor in rounds]
+    median = sorted(range(len(ratios)), key=ratios.__getitem__)[(len(ratios) - 1) // 2]
+    bare, graph, floor = rounds[median]
+    figures = dict(graph)
+    figures.update({"graph_us": graph["step_us"], "bare_us": bare["step_us"],
+                    "floor_us": floor["step_us"], "glue_ratio": ratios[median],
+                    "glue_ratio_runs": ratios, "round": median, "floor": floor,
+                    "pattern": pattern})
+    if graph["step_cpu_us"] is not None:    # one process: its CPU time too (steadier when busy)
+        figures["glue_ratio_cpu"] = ((graph["step_cpu_us"] - bare["step_cpu_us"])
+                                     / floor["step_cpu_us"])
+    return figures
+
+
+FLY_LAYOUTS = (("in_process", False), ("processes", True))
 
 
 def bench_fly(args) -> dict:
@@ -83,9 +109,10 @@ def bench_fly(args) -> dict:
     and glue_ratio = (graph_us - bare_us) / floor_us, what our own per-message code costs above
     what rclpy costs anyway (in one process also glue_ratio_cpu, of the CPU time per step).
 
-    --repeats rounds, each bare, graph and floor in one process, graph and floor as processes,
-    in turn (this machine's speed drifts within minutes): glue_ratio is the median of the
-    rounds' ratios (glue_ratio_runs), the per-step figures those of the median run."""
+    --repeats rounds, each the bare loop, then graph and floor in one process, then as
+    processes (this machine's speed drifts within minutes): each layout reports its median
+    round (layout_figures), `bare` the bare run of the one-process median round."""
+    import tempfile
     from wires_bringup.bare import run_bare
     from wires_bringup.graph import NODE_NAMES, message_pattern, run_graph
     from wires_msgs.scenario import load_scenario
@@ -93,39 +120,31 @@ def bench_fly(args) -> dict:
     if args.duration_s:
         overrides.append(f"simulation.duration_s={args.duration_s}")
     scenario = load_scenario(args.scenario, overrides)
-    layouts = (("in_process", False), ("processes", True))
-    runs = {"bare": []} | {label: {"graph": [], "floor": []} for label, _ in layouts}
+    count = max(1, args.repeats)
+    rounds = {label: [] for label, _ in FLY_LAYOUTS}
     floor_scenario = None
-    for repeat in range(max(1, args.repeats)):
-        _progress(f"round {repeat + 1}/{max(1, args.repeats)}: bare loop")
-        bare = run_bare(scenario)
-        runs["bare"].append(_run_figures(bare))
-        floor_scenario = floor_scenario or load_scenario(args.scenario, overrides + [
-            f"simulation.duration_s={bare.final_time_s}"])      # as many steps as the flight
-        for label, processes in layouts:
-            _progress(f"round {repeat + 1}: graph and floor, {label}")
-            runs[label]["graph"].append(_run_figures(
-                run_graph(scenario, nodes=NODE_NAMES, processes=processes)))
-            runs[label]["floor"].append(_run_figures(
-                run_graph(floor_scenario, nodes=NODE_NAMES, processes=processes, floor=True)))
-    bare = _median_run(runs["bare"])
-    result = {"bare": bare, "steps": bare["steps"], "repeats": len(runs["bare"])}
-    for label, processes in layouts:
-        graphs, floors = runs[label]["graph"], runs[label]["floor"]
-        ratios = [(g["step_us"] - b["step_us"]) / f["step_us"]
-                  for g, b, f in zip(graphs, runs["bare"], floors)]
-        figures, floor_figures = dict(_median_run(graphs)), _median_run(floors)
-        figures.update({"graph_us": figures["step_us"], "bare_us": bare["step_us"],
-                        "floor_us": floor_figures["step_us"],
-                        "glue_ratio": statistics.median(ratios), "glue_ratio_runs": ratios,
-                        "floor": floor_figures,
-                        "pattern": message_pattern(scenario, NODE_NAMES, not processes)})
-        if not processes:             # one process: its CPU time too (steadier on a busy host)
-            figures["glue_ratio_cpu"] = statistics.median(
-                (g["step_cpu_us"] - b["step_cpu_us"]) / f["step_cpu_us"]
-                for g, b, f in zip(graphs, runs["bare"], floors))
-        result[label] = figures
-    return result
+    for repeat in range(count):
+        _progress(f"round {repeat + 1}/{count}: bare loop")
+        bare_run = run_bare(scenario)
+        bare = _flown(bare_run, "bare")
+        if floor_scenario is None:                    # as many steps as the flight
+            floor_scenario = load_scenario(args.scenario, overrides + [
+                f"simulation.duration_s={bare_run.final_time_s}"])
+        for label, processes in FLY_LAYOUTS:
+            _progress(f"round {repeat + 1}/{count}: graph and floor, {label}")
+            flown = []
+            for what, run_scenario, floor in (("graph", scenario, False),
+                                              ("floor", floor_scenario, True)):
+                with tempfile.TemporaryDirectory(prefix="wires_bench_") as out:
+                    flown.append(_flown(run_graph(run_scenario, nodes=NODE_NAMES,
+                                                  processes=processes, out_dir=out,
+                                                  floor=floor), f"{label} {what}"))
+            rounds[label].append((bare, *flown))
+    result = {label: layout_figures(rounds[label],
+                                    message_pattern(scenario, NODE_NAMES, not processes))
+              for label, processes in FLY_LAYOUTS}
+    bare = rounds["in_process"][result["in_process"]["round"]][0]
+    return {"bare": bare, "steps": bare["steps"], "repeats": count, **result}
 
 
 def _progress(text: str):
@@ -203,7 +222,8 @@ def main(argv=None):
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="override a scenario field")
     parser.add_argument("--steps", type=int, default=5000, help="plant: steps per repeat")
-    parser.add_argument("--repeats", type=int, default=3, help="plant: repeats (median); fly: rounds (median)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="plant: repeats (median); fly: rounds (the median one)")
     parser.add_argument("--replans", type=int, default=10, help="guidance: re-plans")
     parser.add_argument("--fitness-limit", type=float, default=10.0,
                         help="guidance: the GA's fitness limit of the second measurement")
