@@ -147,6 +147,14 @@ def test_shipped_campaigns_are_valid():
         assert plan_runs(spec) and spec.criteria.no_divergence
 
 
+def test_an_unknown_bag_policy_is_refused_before_the_campaign_starts(tmp_path):
+    from wires_bringup.campaign.orchestrate import run_campaign
+    refused = r"keep_bags: 'some' is not one of \['failed', 'all', 'none'\]"
+    with pytest.raises(ValueError, match=refused):
+        run_campaign(_spec(), tmp_path / "campaign", keep_bags="some")
+    assert not (tmp_path / "campaign").exists()
+
+
 def test_wilson_interval():
     # Brown, Cai & DasGupta (2001): 8 of 10 -> [0.490, 0.943]; scipy's implementation agrees
     low, high = wilson_interval(8, 10)

@@ -13,7 +13,7 @@ from pathlib import Path
 import signal
 import sys
 
-from wires_bringup.campaign.engine import DEFAULT_ENGINE, ENGINES
+from wires_bringup.campaign.engine import DEFAULT_ENGINE, ENGINES, KEEP_BAGS
 from wires_bringup.campaign.fields import CampaignError
 from wires_bringup.campaign.spec import load_campaign
 from wires_msgs.scenario import DEFAULT_SCENARIO
@@ -29,7 +29,7 @@ def parse_args(argv):
                         "default: an embedded local Ray")
     parser.add_argument("--resume", action="store_true",
                         help="continue the campaign in --out, skipping finished runs")
-    parser.add_argument("--keep-bags", choices=("failed", "all", "none"), default="failed",
+    parser.add_argument("--keep-bags", choices=KEEP_BAGS, default="failed",
                         help="recordings kept in runs/<i>/bag (default: failed runs)")
     parser.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
                         help="graph: the node graph in one process (lockstep, the reference); "

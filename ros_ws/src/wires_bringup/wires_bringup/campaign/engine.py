@@ -10,8 +10,9 @@ from pathlib import Path
 
 from wires_bringup.fly import ENGINES     # ("graph", "bare")
 
-__all__ = ["ENGINES", "DEFAULT_ENGINE", "fly_run"]
+__all__ = ["ENGINES", "DEFAULT_ENGINE", "KEEP_BAGS", "fly_run"]
 DEFAULT_ENGINE = "graph"
+KEEP_BAGS = ("failed", "all", "none")     # which runs keep their bag (campaign.task.fly_task)
 
 
 def fly_run(scenario, run_dir: Path, engine: str = DEFAULT_ENGINE, bag: bool = True) -> dict:

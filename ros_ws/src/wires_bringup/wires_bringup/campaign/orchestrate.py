@@ -20,7 +20,7 @@ import time
 import yaml
 from tqdm import tqdm
 
-from wires_bringup.campaign.engine import DEFAULT_ENGINE
+from wires_bringup.campaign.engine import DEFAULT_ENGINE, KEEP_BAGS
 from wires_bringup.campaign.fields import CampaignError
 from wires_bringup.campaign.report import write_report
 from wires_bringup.campaign.results import load_records, row, save_record, write_csv
@@ -29,7 +29,6 @@ from wires_bringup.campaign.spec import CampaignSpec
 from wires_bringup.campaign.statistics import campaign_summary
 from wires_bringup.campaign.task import fly_task
 
-KEEP_BAGS = ("failed", "all", "none")
 CAMPAIGN_FILE = "campaign.yaml"
 POLL_S = 0.5
 
@@ -145,6 +144,8 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, workers=None, address=None, 
     """Fly the campaign's missing runs; returns summary.json (`interrupted` set on Ctrl-C).
     window: runs in flight on a Ray session the caller holds (ray_session); None starts (or
     joins, with `address`) Ray for this campaign alone."""
+    if keep_bags not in KEEP_BAGS:
+        raise ValueError(f"keep_bags: {keep_bags!r} is not one of {list(KEEP_BAGS)}")
     plan = plan_runs(spec)
     _prepare_folder(spec, out_dir, resume, plan)
     records = load_records(out_dir / "runs") if resume else {}
