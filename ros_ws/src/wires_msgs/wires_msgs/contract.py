@@ -29,7 +29,7 @@ from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, NavSatFix, NavSatStatus
 
-from wires_msgs.cdr import CdrError, CdrLayout, CdrReader, CdrWriter
+from wires_msgs.cdr import CdrError, CdrLayout, CdrReader, CdrWriter, stamp_from_cdr
 from wires_msgs.timebase import time_to_ns
 
 MAP_FRAME = "map_ned"
@@ -568,7 +568,6 @@ def _level(constant) -> int:
 
 
 _UINT32_AT = struct.Struct("<I").unpack_from
-_STAMP_AT = struct.Struct("<iI").unpack_from
 LEVELS = {"ok": _level(DiagnosticStatus.OK), "warn": _level(DiagnosticStatus.WARN),
           "error": _level(DiagnosticStatus.ERROR), "stale": _level(DiagnosticStatus.STALE)}
 
@@ -616,7 +615,7 @@ def diagnostics_of_cdr(data):
         return unpack(data, position - 4)[0]
 
     try:
-        sec, nanosec = _STAMP_AT(data, 4)
+        stamp_ns = stamp_from_cdr(data)
         text()                                           # frame_id
         statuses = []
         for _ in range(count()):
@@ -627,7 +626,7 @@ def diagnostics_of_cdr(data):
                              [(text(), text()) for _ in range(count())]))
     except (ValueError, IndexError, struct.error):
         return None
-    return (sec * 1_000_000_000 + nanosec, statuses) if position == end else None
+    return (stamp_ns, statuses) if position == end else None
 
 
 def decode_diagnostics(msg) -> dict:

@@ -1,8 +1,8 @@
 """Read a run's recording (rosbag2-style MCAP folder) into numpy arrays: `rosbags` reads the
 bag, the per-step messages in their fixed layouts are unpacked by those layouts, the diagnostics
 read by contract.diagnostics_of_cdr, every other message (and, with layouts=False, every
-message) is decoded by rosbags, an independent reader of what the recorder wrote. Used by the report, the summary and the along-flight linearization; it
-reads nothing but the recording.
+message) is decoded by rosbags, an independent reader of what the recorder wrote. Used by the
+report, the summary and the along-flight linearization; it reads nothing but the recording.
 """
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -280,7 +280,7 @@ def _decoded(builder: RecordingBuilder, key: str, msg):
                      [_vec(p.pose.position) for p in msg.poses])
     elif key.startswith("diagnostics_"):
         _diagnostic(builder, key, _stamp_ns(msg.header), [
-            (status.name, status.level, status.message, [(kv.key, kv.value) for kv in status.values])
-            for status in msg.status])
+            (status.name, status.level, status.message,
+             [(kv.key, kv.value) for kv in status.values]) for status in msg.status])
     else:
         builder.message(key, *_extract(key, msg))
