@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from wires_bringup.bare import run_bare
+from wires_bringup.campaign.results import flatten
 from wires_bringup.fly import fly, run_summary
 from wires_bringup.graph import NODE_NAMES, run_graph
 from wires_control.controller_loop import ControllerLoop
@@ -38,16 +39,6 @@ DATA_TOPICS = {t.name for k, t in TOPICS.items() if not k.startswith("diagnostic
 # summary fields that are measured on the wall clock or count the engine's own messages
 ENGINE_FIELDS = ("wall_time_s", "real_time_factor", "guidance.replan_wall_s.median",
                  "guidance.replan_wall_s.max", "mode", "ros_domain_id")
-
-
-def _flat(data, prefix=""):
-    result = {}
-    for key, value in data.items():
-        if isinstance(value, dict):
-            result.update(_flat(value, f"{prefix}{key}."))
-        else:
-            result[prefix + key] = value
-    return result
 
 
 def _data_payloads(bag: Path) -> dict:
@@ -113,7 +104,7 @@ def _assert_same_recording(recording, other):
 
 def _assert_same_summary(summary, graph_summary):
     """summary.json equal to the graph's in every field but the engine's own."""
-    graph, other = _flat(graph_summary), _flat(summary)
+    graph, other = flatten(graph_summary, skip=()), flatten(summary, skip=())
     compared = [k for k in graph if k not in ENGINE_FIELDS and not k.startswith("message_counts")]
     assert set(compared) == {k for k in other if k not in ENGINE_FIELDS
                              and not k.startswith("message_counts")}

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 from rclpy.serialization import deserialize_message
 
+from wires_bringup.campaign.results import flatten
 from wires_bringup.fly import fly
 from wires_bringup.summary import termination
 from wires_msgs.contract import TOPICS, decode_diagnostics
@@ -22,16 +23,6 @@ WALL_CLOCK_FIELDS = ("wall_time_s", "real_time_factor", "ros_domain_id",
 WALL_CLOCK_DIAGNOSTICS = {"replan_wall_time_s", "kernel_warm_up_s"}
 RECORDER_DIAGNOSTICS = TOPICS["diagnostics_recorder"].name
 _DIAGNOSTICS_TOPICS = {t.name for k, t in TOPICS.items() if k.startswith("diagnostics_")}
-
-
-def _flat(data, prefix=""):
-    result = {}
-    for key, value in data.items():
-        if isinstance(value, dict):
-            result.update(_flat(value, f"{prefix}{key}."))
-        else:
-            result[prefix + key] = value
-    return result
 
 
 def _payloads(bag: Path) -> dict:
@@ -78,7 +69,8 @@ def test_two_lockstep_runs_give_identical_payloads(two_runs):
 
 
 def test_two_lockstep_runs_give_identical_summaries(two_runs):
-    first, second = (_flat(json.loads((run / "summary.json").read_text())) for run in two_runs)
+    first, second = (flatten(json.loads((run / "summary.json").read_text()), skip=())
+                     for run in two_runs)
     assert set(first) - set(WALL_CLOCK_FIELDS) == set(second) - set(WALL_CLOCK_FIELDS)
     recorder_count = f"message_counts.{RECORDER_DIAGNOSTICS}"
     for field in WALL_CLOCK_FIELDS:

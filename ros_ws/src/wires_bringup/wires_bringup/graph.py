@@ -586,7 +586,8 @@ def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), process
 
     progress(time_s, altitude_m, values) is called about once per simulated second (values: the
     plant's diagnostics); `until` is a stop time [s] or a predicate until(time_s, values).
-    out_dir holds the bag (`bag/`, when the recorder runs) and the node logs (processes).
+    out_dir holds the bag (`bag/`, when the recorder runs) and the node logs (processes); when
+    None and either is written, a new temporary folder (wires_run_*) that the caller removes.
     events: NodeEvents (kill / stop / start a node process mid-flight), processes only.
     floor: the floor nodes instead (wires_bringup.floor: rclpy's cost of the same message
     pattern, callbacks that only answer; the plant steps for simulation.duration_s).

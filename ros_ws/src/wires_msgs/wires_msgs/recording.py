@@ -4,6 +4,7 @@ read by contract.diagnostics_of_cdr, every other message (and, with layouts=Fals
 message) is decoded by rosbags, an independent reader of what the recorder wrote. Used by the
 report, the summary and the along-flight linearization; it reads nothing but the recording.
 """
+import array
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -149,7 +150,7 @@ class RecordingBuilder:
 
     def __init__(self):
         self.rows, self.plans, self.diagnostics, self.counts = {}, [], {}, {}
-        self.samples = {}                  # topic key -> [(stamp_ns, wire floats)]
+        self.samples = {}                  # topic key -> (stamps_ns, floats, count per message)
         self.arrays = {}                   # topic key -> (stamps_ns (N,), wire floats (N, count))
 
     def count(self, topic_name: str):
@@ -159,11 +160,16 @@ class RecordingBuilder:
         self.rows.setdefault(key, []).append((stamp_ns, columns))
 
     def sample(self, key: str, stamp_ns: int, floats):
-        """A per-step message of topic `key` by its wire floats (counted too)."""
-        rows = self.samples.get(key)
-        if rows is None:
-            rows = self.samples[key] = []
-        rows.append((stamp_ns, floats))
+        """A per-step message of topic `key` by its wire floats (counted too). Kept in flat
+        machine arrays (no object per message for the collector to scan or `build` to convert);
+        every message of a topic has the same float count."""
+        entry = self.samples.get(key)
+        if entry is None:
+            entry = self.samples[key] = (array.array("q"), array.array("d"), len(floats))
+        elif len(floats) != entry[2]:
+            raise ValueError(f"{key}: {len(floats)} wire floats after messages of {entry[2]}")
+        entry[0].append(stamp_ns)
+        entry[1].extend(floats)
 
     def samples_of(self, key: str, stamps_ns, floats):
         """All the messages of per-step topic `key` at once: their stamps (N,) and wire floats
@@ -181,9 +187,9 @@ class RecordingBuilder:
     def _sample_arrays(self):
         """(key, stamps [ns] as floats (N,), wire floats (N, count)) of each per-step topic
         taken by sample or samples_of, one topic at a time."""
-        for key, entries in self.samples.items():
-            yield (key, np.array([stamp for stamp, _ in entries], dtype=float),
-                   np.array([values for _, values in entries], dtype=float))
+        for key, (stamps, floats, count) in self.samples.items():
+            yield (key, np.frombuffer(stamps, dtype=np.int64).astype(float),
+                   np.frombuffer(floats, dtype=float).reshape(len(stamps), count).copy())
         for key, (stamps, floats) in self.arrays.items():
             yield key, stamps.astype(float), floats
 

@@ -26,16 +26,17 @@ WALL_CLOCK_COLUMNS = ("wall_time_s", "real_time_factor", "guidance.replan_wall_s
                       "guidance.replan_wall_s.max", "run_wall_time_s", "run_cpu_time_s")
 
 
-def flatten(summary: dict, prefix="") -> dict:
+def flatten(summary: dict, prefix="", skip=NOT_FIGURES) -> dict:
     """summary.json figures as flat columns ('tracking.alpha.rms_deg'); north/east pairs
-    ('final_north_east_m') become two columns ('final_north_m', 'final_east_m')."""
+    ('final_north_east_m') become two columns ('final_north_m', 'final_east_m'). skip: the
+    top-level keys left out (bookkeeping; () keeps every key)."""
     flat = {}
     for key, value in summary.items():
-        if not prefix and key in NOT_FIGURES:
+        if not prefix and key in skip:
             continue
         name = prefix + key
         if isinstance(value, dict):
-            flat.update(flatten(value, name + "."))
+            flat.update(flatten(value, name + ".", skip))
         elif isinstance(value, list) and name.endswith("_north_east_m") and len(value) == 2:
             stem = name[:-len("_north_east_m")]
             flat[f"{stem}_north_m"], flat[f"{stem}_east_m"] = value
