@@ -124,13 +124,15 @@ def test_a_topic_outside_its_layout_is_read_whole_by_rosbags(bag):
     assert accel.t[7] == 7 * STEP_NS * 1e-9
 
 
-def test_builder_samples_become_the_topic_series_and_a_ragged_message_is_refused():
+def test_builder_samples_become_the_topic_series_and_a_bad_message_is_refused_whole():
     builder = recording_module.RecordingBuilder()
     sent = [(k * STEP_NS, tuple(0.1 * k + j for j in range(6))) for k in range(5)]
     for stamp, floats in sent:
         builder.sample("accel", stamp, floats)
     with pytest.raises(ValueError, match="accel: 5 wire floats after messages of 6"):
         builder.sample("accel", 5 * STEP_NS, (1.0,) * 5)
+    with pytest.raises(TypeError):
+        builder.sample("accel", 5 * STEP_NS, (1.0, 2.0, "x", 4.0, 5.0, 6.0))
     accel = builder.build().series["accel"]
     assert accel.t.tolist() == [stamp * 1e-9 for stamp, _ in sent]
     assert accel["specific_force_body"].tolist() == [list(f[:3]) for _, f in sent]

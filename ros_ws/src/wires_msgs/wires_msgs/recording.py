@@ -168,8 +168,13 @@ class RecordingBuilder:
             entry = self.samples[key] = (array.array("q"), array.array("d"), len(floats))
         elif len(floats) != entry[2]:
             raise ValueError(f"{key}: {len(floats)} wire floats after messages of {entry[2]}")
-        entry[0].append(stamp_ns)
-        entry[1].extend(floats)
+        stamps, values, count = entry
+        try:
+            values.extend(floats)
+        except TypeError:
+            del values[len(stamps) * count:]        # no part of a refused message is kept
+            raise
+        stamps.append(stamp_ns)
 
     def samples_of(self, key: str, stamps_ns, floats):
         """All the messages of per-step topic `key` at once: their stamps (N,) and wire floats
