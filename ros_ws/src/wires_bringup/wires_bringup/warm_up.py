@@ -49,11 +49,12 @@ def warm_up(parts=PARTS) -> float:
         loop.compute(0, odometry, air, None, np.array([0.2, 0.0, 0.0]), False)
     if "guidance" in parts:
         from wires_guidance.bench import START
-        from wires_guidance.configure import default_guidance_config
-        from wires_guidance.planner import Planner
-        # the construction compiles the population glide; one re-plan the GA's own kernels
-        # (fitness, selection, offspring: about 4 s cold)
-        Planner(default_guidance_config()).replan(START, 0.0)
+        from wires_guidance.guidance_loop import GuidanceLoop
+        # the node's core: its model samples the forecast wind (the profile kernel) and
+        # compiles the population glide; one re-plan the GA's own kernels (fitness,
+        # selection, offspring: about 4 s cold); the plan's command the bank series
+        planner = GuidanceLoop(scenario).planner
+        planner.replan(START, 0.0).command(0.0)
     return time.perf_counter() - started
 
 
