@@ -1,7 +1,8 @@
 """The warm-up (`python -m wires_bringup.warm_up`, run by ./scripts/setup) compiles or loads every
 kernel specialisation that a default flight calls: after it, a flight's nodes compile nothing
-(no numba dispatcher gains a signature), so the first flight starts without a compile pause.
-Each case runs in a fresh process, whose dispatchers know only what that process called."""
+(no module-level numba dispatcher of plant, control or guidance gains a signature), so the
+first flight starts without a compile pause. Each case runs in a fresh process, whose
+dispatchers know only what that process called."""
 import json
 import subprocess
 import sys
@@ -37,7 +38,8 @@ CALLED_EVERY_FLIGHT = ("wires_plant.sixdof._entry", "wires_control.hdi._step_ker
 
 def _probe(*parts) -> dict:
     done = subprocess.run([sys.executable, "-c", PROBE, *parts], capture_output=True, text=True,
-                          timeout=600, check=True)
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-4000:]
     result = json.loads(done.stdout.strip().splitlines()[-1])
     assert result["reason"] == "duration"
     return result

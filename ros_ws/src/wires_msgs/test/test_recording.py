@@ -126,14 +126,26 @@ def test_a_topic_outside_its_layout_is_read_whole_by_rosbags(bag):
 
 def test_builder_samples_become_the_topic_series_and_a_bad_message_is_refused_whole():
     builder = recording_module.RecordingBuilder()
+    with pytest.raises(TypeError):                      # a refused first message keeps no topic
+        builder.sample("accel", 0, (1.0, 2.0, "x", 4.0, 5.0))
     sent = [(k * STEP_NS, tuple(0.1 * k + j for j in range(6))) for k in range(5)]
-    for stamp, floats in sent:
+    for stamp, floats in sent[:3]:
         builder.sample("accel", stamp, floats)
     with pytest.raises(ValueError, match="accel: 5 wire floats after messages of 6"):
         builder.sample("accel", 5 * STEP_NS, (1.0,) * 5)
     with pytest.raises(TypeError):
         builder.sample("accel", 5 * STEP_NS, (1.0, 2.0, "x", 4.0, 5.0, 6.0))
+    with pytest.raises(OverflowError):
+        builder.sample("accel", 5 * STEP_NS, (1.0, 10**400, 3.0, 4.0, 5.0, 6.0))
+    with pytest.raises(OverflowError):                   # a bad stamp: its floats go too
+        builder.sample("accel", 2**63, (1.0,) * 6)
+    for _ in range(3):
+        builder.sample("clock", 7, ())
+    first = builder.build()
+    for stamp, floats in sent[3:]:                      # building leaves the builder usable
+        builder.sample("accel", stamp, floats)
     accel = builder.build().series["accel"]
+    assert first.series["accel"].t.size == 3 and first.series["clock"].t.tolist() == [7 * 1e-9] * 3
     assert accel.t.tolist() == [stamp * 1e-9 for stamp, _ in sent]
     assert accel["specific_force_body"].tolist() == [list(f[:3]) for _, f in sent]
     assert accel["angular_accel_body"].tolist() == [list(f[3:]) for _, f in sent]

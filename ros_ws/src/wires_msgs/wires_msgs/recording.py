@@ -165,16 +165,18 @@ class RecordingBuilder:
         every message of a topic has the same float count."""
         entry = self.samples.get(key)
         if entry is None:
-            entry = self.samples[key] = (array.array("q"), array.array("d"), len(floats))
+            entry = (array.array("q"), array.array("d"), len(floats))
         elif len(floats) != entry[2]:
             raise ValueError(f"{key}: {len(floats)} wire floats after messages of {entry[2]}")
         stamps, values, count = entry
         try:
             values.extend(floats)
-        except TypeError:
+            stamps.append(stamp_ns)
+        except Exception:
             del values[len(stamps) * count:]        # no part of a refused message is kept
             raise
-        stamps.append(stamp_ns)
+        if len(stamps) == 1:                        # a topic is kept from its first message
+            self.samples[key] = entry
 
     def samples_of(self, key: str, stamps_ns, floats):
         """All the messages of per-step topic `key` at once: their stamps (N,) and wire floats
