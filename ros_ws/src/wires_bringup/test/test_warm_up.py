@@ -33,7 +33,8 @@ print(json.dumps({"before": before, "after": compiled(), "reason": run.terminate
 # kernels each node calls from Python at every step or re-plan (a few of those the probe sees)
 CALLED_EVERY_FLIGHT = ("wires_plant.sixdof._entry", "wires_control.hdi._step_kernel",
                        "wires_guidance.kernels.integrate_population",
-                       "wires_guidance.kernels.series_value", "wires_plant.wind.profile_wind_kernel")
+                       "wires_guidance.kernels.series_value",
+                       "wires_plant.wind.profile_wind_kernel")
 
 
 def _probe(*parts) -> dict:
