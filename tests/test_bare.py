@@ -41,14 +41,18 @@ ENGINE_FIELDS = ("wall_time_s", "real_time_factor", "guidance.replan_wall_s.medi
                  "guidance.replan_wall_s.max", "mode", "ros_domain_id")
 
 
+def _records(bag: Path) -> list:
+    """[(topic, log time, CDR bytes)] of every message, in recorded order."""
+    _, channels, messages, _, _ = read_messages_tolerant(bag / f"{bag.name}_0.mcap")
+    return [(channels[m.channel_id].topic, m.log_time, bytes(m.data)) for m in messages]
+
+
 def _data_payloads(bag: Path) -> dict:
     """{data topic: [(log time, CDR bytes)]} in recorded order."""
-    _, channels, messages, _, _ = read_messages_tolerant(bag / f"{bag.name}_0.mcap")
     by_topic = {}
-    for message in messages:
-        topic = channels[message.channel_id].topic
+    for topic, log_time, data in _records(bag):
         if topic in DATA_TOPICS:
-            by_topic.setdefault(topic, []).append((message.log_time, bytes(message.data)))
+            by_topic.setdefault(topic, []).append((log_time, data))
     return by_topic
 
 
@@ -123,9 +127,10 @@ def test_bare_series_and_summary_equal_the_graph_ones(two_engines):
     _assert_same_summary(bare_summary, graph_summary)
 
 
-def test_graph_without_a_bag_keeps_what_the_recorder_takes(two_engines):
+def test_graph_without_a_bag_keeps_what_the_recorder_takes(two_engines, tmp_path):
     """In one process without a bag the nodes' taps (no recorder node) give the recording the
-    graph's bag holds, and the same summary."""
+    graph's bag holds, and the same summary; the bag written from them after the flight holds
+    the recorder's bytes on every data topic, and every node's diagnostics."""
     graph_out, graph_summary = two_engines["graph"]
     scenario = load_scenario(None, FLIGHT)
     result = run_graph(scenario, nodes=NODE_NAMES, bag=False)
@@ -135,6 +140,16 @@ def test_graph_without_a_bag_keeps_what_the_recorder_takes(two_engines):
     assert summary["mode"] == graph_summary["mode"] and summary["ros_domain_id"] is not None
     _assert_same_summary(summary, graph_summary)
     assert TOPICS["diagnostics_recorder"].name not in summary["message_counts"]   # no recorder
+    result.write_bag(tmp_path / "bag")
+    assert _data_payloads(tmp_path / "bag") == _data_payloads(graph_out / "bag")
+    recorder = TOPICS["diagnostics_recorder"].name          # the order across topics too
+    assert [r[:2] for r in _records(tmp_path / "bag")] == [
+        r[:2] for r in _records(graph_out / "bag") if r[0] != recorder]
+    written = load_recording(tmp_path / "bag")
+    _assert_same_recording(written, result.recording)
+    assert written.counts == result.recording.counts
+    assert all(written.counts[TOPICS[f"diagnostics_{node}"].name] > 0
+               for node in ("plant", "guidance", "control", "actuators"))
 
 
 def test_bare_loop_imports_no_rclpy(tmp_path):

@@ -4,8 +4,8 @@ One embedded local Ray with 2 workers (the command's default, here held by the t
 shared by its campaigns) flies a 4-run campaign; a Ray head started here (`ray start --head`)
 is joined with --address by a campaign process that is killed mid-way; the campaign resumed
 gives the same rows as the uninterrupted one; a re-flown run matches its row; failing and
-timed-out runs are recorded while the campaign completes; the bare engine gives the graph's rows
-and flies a failed run again for its bag.
+timed-out runs are recorded while the campaign completes; the bare engine gives the graph's rows;
+a failed run keeps the bag of its one flight.
 """
 import csv
 import json
@@ -24,9 +24,11 @@ import yaml
 from wires_bringup.campaign.orchestrate import ray_session, run_campaign
 from wires_bringup.campaign.results import WALL_CLOCK_COLUMNS, flatten
 from wires_bringup.campaign.spec import load_campaign
-from wires_bringup.campaign.task import bag_flight_difference
+from wires_bringup.campaign.task import bag_flight_difference, fly_task
 from wires_bringup.fly import main as fly_main
-from wires_msgs.scenario import DEFAULT_SCENARIO
+from wires_msgs.contract import TOPICS
+from wires_msgs.recording import load_recording
+from wires_msgs.scenario import DEFAULT_SCENARIO, load_scenario, scenario_text
 
 CAMPAIGN = {
     "description": "test campaign: 3 s flights",
@@ -198,16 +200,79 @@ FAILING = {**CAMPAIGN, "runs": 2, "dispersions": {
 
 
 @pytest.mark.parametrize("engine", ["bare", "graph"])
-def test_a_failed_run_is_flown_again_for_its_bag(local_ray, tmp_path, engine):
+def test_a_failed_run_keeps_the_bag_of_its_one_flight(local_ray, tmp_path, engine):
+    """The bag is written after the flight from the messages the run kept: no second flight,
+    and the bag's recording is the flight the run's summary describes."""
     path = _write(tmp_path / "failing.yaml", FAILING)
     kept, none = tmp_path / "kept", tmp_path / "none"
     _run(local_ray, path, kept, engine=engine)
     _run(local_ray, path, none, engine=engine, keep_bags="none")
     assert _deterministic(_rows(kept)) == _deterministic(_rows(none))
     assert [r["success"] for r in _rows(kept)] == ["True", "False"]
-    assert (kept / "runs" / "1" / "bag" / "metadata.yaml").exists()
-    assert "flown again for its bag" in (kept / "runs" / "1" / "log.txt").read_text()
+    failed = kept / "runs" / "1"
+    assert (failed / "bag" / "metadata.yaml").exists()
+    log = (failed / "log.txt").read_text()
+    assert "its bag written from its flight" in log and "flown again" not in log
     assert not (kept / "runs" / "0" / "bag").exists() and not list(none.glob("runs/*/bag"))
+    summary = json.loads((failed / "summary.json").read_text())
+    assert summary["terminated_reason"] == "diverged"           # at once: alpha 85 deg
+    recording = load_recording(failed / "bag")
+    assert recording.counts == summary["message_counts"] == {TOPICS["diagnostics_plant"].name: 1}
+    assert recording.diagnostics["plant"][0][1]["terminated_reason"].startswith("diverged")
+
+
+def _fly_task(*args) -> dict:
+    """fly_task with sys.stdout and sys.stderr writing to file descriptors 1 and 2, as in a Ray
+    worker (the task captures its run's log at the descriptors; pytest's streams bypass them)."""
+    saved = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = open(1, "w", closefd=False), open(2, "w", closefd=False)
+    try:
+        return fly_task(*args)
+    finally:
+        sys.stdout, sys.stderr = saved
+
+
+def _task_bag(result: dict, bag_dir: Path) -> Path:
+    """The bag files a run's task sends back (fly_task's "bag"), written into bag_dir."""
+    for name, data in result["bag"].items():
+        (bag_dir / name).parent.mkdir(parents=True, exist_ok=True)
+        (bag_dir / name).write_bytes(data)
+    return bag_dir
+
+
+@pytest.mark.parametrize("engine", ["bare", "graph"])
+def test_a_failed_flight_sends_back_the_bag_of_its_flight(tmp_path, engine):
+    """fly_task (no Ray): a 2 s guided flight failing its 1 m miss criterion sends back the bag
+    written from the messages it kept: every topic it sent, the first plan included."""
+    text = scenario_text(load_scenario(None, ["simulation.duration_s=2"]))
+    result = _fly_task(7, text, engine, {"miss_distance_m": 1.0}, "failed")
+    assert result["error"] == "" and "its bag written from its flight" in result["log"]
+    assert "flown again" not in result["log"]
+    recording = load_recording(_task_bag(result, tmp_path / "bag"))
+    assert recording.counts == result["summary"]["message_counts"]
+    assert recording.counts[TOPICS["odometry"].name] == 201 and len(recording.plans) == 1
+
+
+def test_a_run_that_kept_no_bag_is_flown_again_for_it(tmp_path, monkeypatch):
+    """A flight that raises keeps no messages: fly_task flies it a second time with its bag,
+    and records the first flight's error."""
+    import wires_bringup.campaign.task as task
+    calls = []
+
+    def raising_first(scenario, run_dir, engine, bag, bag_when=None):
+        calls.append(bag)
+        if len(calls) == 1:
+            raise RuntimeError("the first flight fails")
+        return real(scenario, run_dir, engine, bag, bag_when)
+
+    real = task.fly_run
+    monkeypatch.setattr(task, "fly_run", raising_first)
+    text = scenario_text(load_scenario(None, ["simulation.duration_s=1"]))
+    result = _fly_task(3, text, "bare", {"miss_distance_m": 1.0}, "failed")
+    assert calls == [False, True] and "flown again for its bag" in result["log"]
+    assert "the first flight fails" in result["error"]
+    assert load_recording(_task_bag(result, tmp_path / "bag")).counts[
+        TOPICS["odometry"].name] == 101
 
 
 def test_a_second_flight_for_the_bag_must_repeat_the_first():

@@ -178,8 +178,10 @@ def test_killed_recorder_leaves_a_readable_recording_and_an_incomplete_run(tmp_p
     goes on (the recorder is not in the loop); fly recovers the unclosed recording and writes
     summary.json with recording_complete: false. (The recorder takes its messages in batches
     off the loop and may lag behind the plant: at 2 s a loaded machine once left it without a
-    closed chunk.)"""
-    scenario = load_scenario(None, ["simulation.duration_s=5"])
+    closed chunk. The harness applies the kill when it reads the plant's diagnostics of 3 s,
+    while the plant runs: at a real-time factor of 10 a 5 s flight left it 0.2 s, and once its
+    bag was found closed, most likely a flight that ended before the kill came.)"""
+    scenario = load_scenario(None, ["simulation.duration_s=10"])
     summary = fly(scenario, tmp_path, processes=True, progress=False, report=False,
                   events=[NodeEvent(3.0, "kill", "recorder")])
     assert summary["terminated_reason"] == termination("duration")      # the flight went on
@@ -195,7 +197,7 @@ def test_killed_recorder_leaves_a_readable_recording_and_an_incomplete_run(tmp_p
     assert (np.diff(odometry.t) >= 0.0).all()
     steps = np.unique(np.round(odometry.t * 100.0))
     assert np.array_equal(steps, np.arange(steps.size))
-    assert 100 <= steps.size < 500
+    assert 100 <= steps.size < 1000
     assert on_disk["flight_time_s"] == pytest.approx(odometry.t[-1] - odometry.t[0])
 
 

@@ -17,14 +17,16 @@ value the graph's subscriber would reject, or a core that raises, ends the run w
 naming it (the graph would stop at the input timeout).
 
 What the recorder would have received is kept as the run goes: a Recording
-(wires_msgs.recording, the series `summarize` reads, from the wire floats of each message) and,
-with `bag=True`, the run's bag
+(wires_msgs.recording, the series `summarize` reads, from the wire floats of each message) and
+the messages themselves, unencoded, from which `bag=True` writes the run's bag after the flight
 (`out_dir/bag`: the recorder's MCAP writer, the same CDR bytes on every data topic; the
 diagnostics hold the cores' values, without the nodes' input counters). Nothing here imports
 rclpy.
 """
 from __future__ import annotations
 
+import array
+import functools
 import time
 from pathlib import Path
 
@@ -48,28 +50,36 @@ NODES = {"plant": ("diagnostics_plant", "plant"), "guidance": ("diagnostics_guid
 
 
 class _Recorder:
-    """What the graph's recorder gets: a RecordingBuilder and, given a bag folder, the bag."""
+    """What the graph's recorder gets: a RecordingBuilder, and the order of the messages sent,
+    from which `write_bag` writes the bag after the flight (for a run whose bag is wanted): a
+    byte per per-step message (its topic; the wire floats are the builder's samples, read back
+    in order) and, for a plan or a diagnostics message, its encoder call."""
 
-    def __init__(self, scenario, bag_dir):
+    OTHER = 255                                    # the code of a plan or diagnostics message
+
+    def __init__(self, scenario):
+        self.scenario = scenario
         self.builder = RecordingBuilder()
-        self.bag = None
-        if bag_dir is not None:
-            from wires_msgs.recorder import scenario_bag
-            self.bag = scenario_bag(bag_dir, scenario)
-        else:
-            self.send = self.builder.sample         # no bag: a sample is all a send does
+        self.order = array.array("B")              # per message: its topic's code, or OTHER
+        self.codes, self.others = {}, []           # topic key -> code; OTHER's (name, stamp, call)
 
     def send(self, key: str, stamp_ns: int, floats):
         """A per-step message of topic `key` by its wire floats (wires_msgs.contract.wire)."""
         self.builder.sample(key, stamp_ns, floats)
-        self.bag.write(TOPICS[key].name, encode_wire(key, stamp_ns, floats), stamp_ns)
+        code = self.codes.get(key)
+        if code is None:
+            code = self.codes[key] = len(self.codes)
+        self.order.append(code)
+
+    def _other(self, name: str, stamp_ns: int, encode):
+        self.order.append(self.OTHER)
+        self.others.append((name, stamp_ns, encode))
 
     def plan(self, data: PlanData):
         name = TOPICS["plan"].name
         self.builder.count(name)
         self.builder.plan(data.stamp_ns, data.times_ns, data.positions_ned)
-        if self.bag is not None:
-            self.bag.write(name, encode_plan(data), data.stamp_ns)
+        self._other(name, data.stamp_ns, functools.partial(encode_plan, data))
 
     def diagnostics(self, node: str, stamp_ns: int, values: dict, message: str = "ok"):
         key, node_name = NODES[node]
@@ -78,13 +88,30 @@ class _Recorder:
         text = {k: format_value(v) for k, v in values.items()}
         self.builder.diagnostic(key.removeprefix("diagnostics_"), stamp_ns,
                                 {**text, "message": message, "level": 0})
-        if self.bag is not None:
-            self.bag.write(name, encode_diagnostics(stamp_ns, node_name, "ok", message, values),
-                           stamp_ns)
+        self._other(name, stamp_ns, functools.partial(
+            encode_diagnostics, stamp_ns, node_name, "ok", message, dict(values)))
 
-    def close(self):
-        if self.bag is not None:
-            self.bag.close()
+    def write_bag(self, bag_dir):
+        """Write the run's bag into `bag_dir`: the recorder's MCAP writer, every message in the
+        order sent, a per-step one encoded from the floats its sample kept (float64, exact)."""
+        from wires_msgs.recorder import scenario_bag
+        keys = sorted(self.codes, key=self.codes.get)
+        topics = [(key, TOPICS[key].name, *self.builder.samples[key]) for key in keys]
+        taken, others = [0] * len(keys), iter(self.others)
+        messages = []
+        for code in self.order:
+            if code == self.OTHER:
+                name, stamp_ns, encode = next(others)
+                messages.append((name, encode(), stamp_ns))
+                continue
+            key, name, stamps, floats, count = topics[code]
+            i = taken[code]
+            taken[code] = i + 1
+            stamp_ns = stamps[i]
+            messages.append((name, encode_wire(key, stamp_ns, floats[i * count:(i + 1) * count]),
+                             stamp_ns))
+        with scenario_bag(bag_dir, self.scenario) as bag:
+            bag.write_many(messages)
 
 
 class _Stop(Exception):
@@ -133,7 +160,8 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
 
     progress(time_s, altitude_m, values) is called once per simulation.diagnostics_period_s
     (values: the plant's diagnostics); `until` is a stop time [s] or a predicate
-    until(time_s, values), as run_graph's. bag=True writes out_dir/bag.
+    until(time_s, values), as run_graph's. bag=True writes out_dir/bag after the flight;
+    without it the RunResult's `write_bag(bag_dir)` writes the same bag when called.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -146,7 +174,7 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
              "actuators": actuators}
     if isinstance(until, (int, float)):
         plant.end_ns = min(plant.end_ns, seconds_to_ns(float(until)))
-    recorder = _Recorder(scenario, bag_dir)
+    recorder = _Recorder(scenario)
     period_ns = seconds_to_ns(scenario.simulation.diagnostics_period_s)
     next_diagnostics_ns = 0
     # the plant's outputs that a node subscribes to (accel: the controller with laws sas and
@@ -212,11 +240,16 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
     except _Stop as stop:
         reason = str(stop)
         plant.stop(reason)
+    except BaseException:           # a failure of the loop itself: the bag of what it sent
+        if bag_dir is not None:
+            recorder.write_bag(bag_dir)
+        raise
     wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     final = plant.diagnostic_values()
     final.update({"finished": True, "terminated_reason": reason})
     recorder.diagnostics("plant", plant.stamp_ns, final, f"finished: {reason}")
-    recorder.close()
+    if bag_dir is not None:
+        recorder.write_bag(bag_dir)
     diagnostics = {name: core.diagnostic_values() for name, core in cores.items()}
     diagnostics["plant"] = final
     recording = recorder.builder.build()
@@ -224,4 +257,4 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
                      message_counts=dict(recording.counts), wall_time_s=wall, steps=plant.k,
                      domain_id=None, mode=MODE, diagnostics=diagnostics,
                      bag_dir=str(bag_dir) if bag_dir else "", recording=recording,
-                     cpu_time_s=cpu)
+                     cpu_time_s=cpu, write_bag=None if bag_dir else recorder.write_bag)

@@ -17,6 +17,7 @@ import json
 import math
 from datetime import datetime
 from pathlib import Path
+import shutil
 import sys
 import time
 
@@ -112,13 +113,27 @@ def run_summary(scenario, result, preflight=None) -> dict:
     return summary
 
 
+def _write_bag_after(result, bag_dir: Path):
+    """The run's bag from the messages it kept; a failure to write it leaves no bag folder and
+    is reported (the flight and its summary stand)."""
+    try:
+        result.write_bag(bag_dir)
+    except Exception as error:
+        shutil.rmtree(bag_dir, ignore_errors=True)
+        print(f"fly: error: the bag of the flight could not be written: {error!r}",
+              file=sys.stderr)
+
+
 def fly(scenario, out_dir: Path, processes=False, progress=True, report=True, events=(),
-        engine="graph", bag=True, preflight=None) -> dict:
+        engine="graph", bag=True, preflight=None, bag_when=None) -> dict:
     """Fly the full loop of a loaded scenario; returns the summary written to summary.json.
     engine "graph": the node graph (processes=True: every node its own process; events: node
     kills/restarts of a processes run, wires_bringup.graph.NodeEvent); "bare": the same cores
     by direct calls (wires_bringup.bare). The bag is written when `bag` (else the recording
-    is kept in memory, in one process, and there is no report).
+    is kept in memory, in one process, and there is no report); without it, when
+    bag_when(summary) is true, out_dir/bag is written after the flight from the messages the
+    run kept (RunResult.write_bag: a campaign's failed run keeps its bag without a second
+    flight).
     preflight: the scenario's preflight_check when already run (recorded as `preflight`)."""
     _check_engine(engine, scenario, processes, events, bag)
     if preflight is None:
@@ -143,6 +158,8 @@ def fly(scenario, out_dir: Path, processes=False, progress=True, report=True, ev
         result.wall_time_s = time.perf_counter() - started
     summary = run_summary(scenario, result, preflight)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if result.write_bag is not None and bag_when is not None and bag_when(summary):
+        _write_bag_after(result, out_dir / "bag")
     if report and result.bag_dir:
         from wires_bringup.report import write_report
         write_report(out_dir)

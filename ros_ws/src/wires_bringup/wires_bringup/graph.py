@@ -17,7 +17,9 @@ In-process runs use rclpy.experimental.EventsExecutor (executor="events", defaul
 SingleThreadedExecutor (executor="single"). Separate processes run the packages' console
 scripts from the venv (`<prefix>/lib/<package>/<executable> --ros-args -p scenario_file:=...`).
 In one process, `bag=False` runs no recorder node and writes no bag: what the recorder would
-take (every node's tap) becomes the run's recording in memory (wires_msgs.recording).
+take (every node's tap) becomes the run's recording in memory (wires_msgs.recording), and the
+RunResult's `write_bag(bag_dir)` writes its bag from those messages after the flight (every
+node's messages; no recorder diagnostics: no recorder ran).
 """
 from __future__ import annotations
 
@@ -44,6 +46,7 @@ from wires_control.controller_loop import ACCEL_LAWS
 from wires_guidance.guidance_loop import reads_accel as guidance_reads_accel
 from wires_msgs.contract import TOPICS, decode_diagnostics, qos_profile
 from wires_msgs.node_base import WiresNode
+from wires_msgs.recorder import bag_of_sent
 from wires_msgs.recording import recording_of_taps
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns
@@ -348,7 +351,9 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
                          steps=plant.k, domain_id=domain_id,
                          mode=f"in-process ({executor_name})", diagnostics=diagnostics,
                          bag_dir=str(bag_dir) if "recorder" in nodes and not floor else "",
-                         recording=None if taps is None else recording_of_taps(taps))
+                         recording=None if taps is None else recording_of_taps(taps),
+                         write_bag=None if taps is None else functools.partial(
+                             bag_of_sent, scenario=scenario, messages=taps))
     finally:
         for node in created.values():
             node.destroy_node()
@@ -592,7 +597,8 @@ def run_graph(scenario=None, nodes=("plant", "actuators", "controller"), process
     floor: the floor nodes instead (wires_bringup.floor: rclpy's cost of the same message
     pattern, callbacks that only answer; the plant steps for simulation.duration_s).
     bag: False, in one process with the recorder among the nodes: no recorder node and no
-    bag; the RunResult's `recording` holds what the recorder would have taken.
+    bag; the RunResult's `recording` holds what the recorder would have taken, and its
+    `write_bag(bag_dir)` writes the bag of those messages.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)

@@ -20,6 +20,9 @@ class RunResult:
     recording: object = None      # the Recording (wires_msgs.recording) built as it flew: the
                                   # bare loop's, the graph's without a bag
     cpu_time_s: float | None = None   # this process's CPU time over wall_time_s (one process only)
+    # bag_dir -> None: writes the bag of a run flown without one from the messages it kept (the
+    # bare loop's, the graph's taps in one process)
+    write_bag: object = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:

@@ -562,6 +562,17 @@ def scenario_bag(bag_dir, scenario, chunk_duration_ns: int = 1_000_000_000) -> B
                         chunk_bytes=scenario.recording.chunk_size_bytes)
 
 
+def bag_of_sent(bag_dir, scenario, messages):
+    """Write the contract bag of a run of `scenario` from the messages it sent, (topic name,
+    CDR bytes) in the order sent, each at its own stamp: what the recorder writes of them, once
+    the flight is over (a graph run in one process without a recorder keeps them)."""
+    from wires_msgs.cdr import stamps_from_cdr
+    with scenario_bag(bag_dir, scenario) as writer:
+        if messages:
+            names, data = zip(*messages)
+            writer.write_many(tuple(zip(names, data, stamps_from_cdr(data))))
+
+
 # ---------------------------------------------------------------- reading a killed recording
 
 def read_messages_tolerant(mcap_path):

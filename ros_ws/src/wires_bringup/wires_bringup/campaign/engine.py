@@ -15,9 +15,11 @@ DEFAULT_ENGINE = "graph"
 KEEP_BAGS = ("failed", "all", "none")     # which runs keep their bag (campaign.task.fly_task)
 
 
-def fly_run(scenario, run_dir: Path, engine: str = DEFAULT_ENGINE, bag: bool = True) -> dict:
+def fly_run(scenario, run_dir: Path, engine: str = DEFAULT_ENGINE, bag: bool = True,
+            bag_when=None) -> dict:
     """Fly `scenario` with `engine` into `run_dir`; the run's summary (summary.json).
-    bag=False: the bare loop writes no bag (the graph always records one: its summary is read
-    from it)."""
+    bag=False: no bag (the recording kept in memory), unless bag_when(summary) is true: then
+    run_dir/bag is written after the flight from the messages it sent (wires_bringup.fly)."""
     from wires_bringup.fly import fly
-    return fly(scenario, run_dir, progress=False, report=False, engine=engine, bag=bag)
+    return fly(scenario, run_dir, progress=False, report=False, engine=engine, bag=bag,
+               bag_when=bag_when)

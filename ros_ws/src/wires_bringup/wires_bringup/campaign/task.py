@@ -49,8 +49,10 @@ def fly_task(index: int, scenario_text: str, engine: str, criteria: dict, keep_b
     """Fly run `index` (its scenario file's text) and return its result for the driver.
 
     Either engine writes a bag only for a run whose bag is kept: with keep_bags "failed" a
-    failed run is flown a second time with its bag (the flight is deterministic; a second
-    flight that differs from the first is an error)."""
+    failed run's bag is written after its flight from the messages the run kept. A run that
+    kept none (it raised before its summary, or its bag could not be written) is flown a
+    second time with its bag (the flight is deterministic; a second flight that differs from
+    the first is an error)."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     started, cpu_started = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="wires_campaign_") as scratch:
@@ -58,12 +60,18 @@ def fly_task(index: int, scenario_text: str, engine: str, criteria: dict, keep_b
         (scratch / "scenario.yaml").write_text(scenario_text)
         with _captured_output(scratch / "log.txt"):
             bagged = keep_bags == "all"
-            summary, error = _fly(scratch, "run", engine, bagged)
-            failed = Criteria(**criteria).failures(None if error else summary)
+            failures = Criteria(**criteria).failures
+            bag_when = (lambda summary: bool(failures(summary))) if keep_bags == "failed" else None
+            summary, error = _fly(scratch, "run", engine, bagged, bag_when)
+            failed = failures(None if error else summary)
             keep = keep_bags == "all" or (keep_bags == "failed" and failed)
             run_dir = scratch / "run"
-            if keep and not bagged:
-                print(f"campaign: run {index} failed: flown again for its bag", file=sys.stderr)
+            if keep and not bagged and summary is not None and (run_dir / "bag").is_dir():
+                print(f"campaign: run {index} failed: its bag written from its flight",
+                      file=sys.stderr)
+            elif keep and not bagged:
+                print(f"campaign: run {index} failed and kept no bag: flown again for its bag",
+                      file=sys.stderr)
                 again, _ = _fly(scratch, "run_with_bag", engine, True)
                 error = error or bag_flight_difference(summary, again)
                 run_dir = scratch / "run_with_bag"
@@ -76,12 +84,13 @@ def fly_task(index: int, scenario_text: str, engine: str, criteria: dict, keep_b
                 "bag": _bag_files(bag_dir) if keep and bag_dir.is_dir() else {}}
 
 
-def _fly(scratch: Path, name: str, engine: str, bag: bool) -> tuple:
+def _fly(scratch: Path, name: str, engine: str, bag: bool, bag_when=None) -> tuple:
     """(summary or None, error traceback or "") of the scenario in `scratch` flown into
-    scratch/name."""
+    scratch/name (fly_run's bag and bag_when)."""
     from wires_msgs.scenario import load_scenario
     try:
-        return fly_run(load_scenario(scratch / "scenario.yaml"), scratch / name, engine, bag), ""
+        return fly_run(load_scenario(scratch / "scenario.yaml"), scratch / name, engine, bag,
+                       bag_when), ""
     except Exception:       # a crashed run is a result: recorded as error
         error = traceback.format_exc()
         print(error, file=sys.stderr)
