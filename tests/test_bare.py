@@ -184,6 +184,24 @@ def test_a_failing_core_ends_the_bare_run_with_an_error_naming_it(monkeypatch):
     assert result.terminated_reason.startswith("error: controller: ValueError('inversion failed')")
 
 
+def test_a_failing_bare_loop_leaves_the_bag_of_what_it_sent(monkeypatch, tmp_path):
+    import wires_bringup.bare as bare
+    calls = []
+
+    def failing(key, values):
+        calls.append(key)
+        if len(calls) > 50:
+            raise RuntimeError("the loop fails")
+        return original(key, values)
+
+    original = bare._deliver
+    monkeypatch.setattr(bare, "_deliver", failing)
+    with pytest.raises(RuntimeError, match="the loop fails"):
+        run_bare(load_scenario(None, ["simulation.duration_s=1"]), tmp_path, bag=True)
+    counts = load_recording(tmp_path / "bag").counts
+    assert 5 <= counts[TOPICS["odometry"].name] <= 10 and counts[TOPICS["plan"].name] == 1
+
+
 def test_fly_refuses_the_bare_engine_with_processes(tmp_path):
     result = subprocess.run([sys.executable, "-m", "wires_bringup.fly", "--engine", "bare",
                              "--processes", "--quiet", "--out", str(tmp_path / "run")],

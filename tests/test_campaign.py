@@ -221,9 +221,12 @@ def test_a_failed_run_keeps_the_bag_of_its_one_flight(local_ray, tmp_path, engin
     assert recording.diagnostics["plant"][0][1]["terminated_reason"].startswith("diverged")
 
 
-def _fly_task(*args) -> dict:
+def _fly_task(monkeypatch, *args) -> dict:
     """fly_task with sys.stdout and sys.stderr writing to file descriptors 1 and 2, as in a Ray
-    worker (the task captures its run's log at the descriptors; pytest's streams bypass them)."""
+    worker (the task captures its run's log at the descriptors; pytest's streams bypass them),
+    and the discovery range it sets kept to the test."""
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE",
+                       os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"))
     saved = sys.stdout, sys.stderr
     sys.stdout, sys.stderr = open(1, "w", closefd=False), open(2, "w", closefd=False)
     try:
@@ -241,11 +244,11 @@ def _task_bag(result: dict, bag_dir: Path) -> Path:
 
 
 @pytest.mark.parametrize("engine", ["bare", "graph"])
-def test_a_failed_flight_sends_back_the_bag_of_its_flight(tmp_path, engine):
+def test_a_failed_flight_sends_back_the_bag_of_its_flight(tmp_path, engine, monkeypatch):
     """fly_task (no Ray): a 2 s guided flight failing its 1 m miss criterion sends back the bag
     written from the messages it kept: every topic it sent, the first plan included."""
     text = scenario_text(load_scenario(None, ["simulation.duration_s=2"]))
-    result = _fly_task(7, text, engine, {"miss_distance_m": 1.0}, "failed")
+    result = _fly_task(monkeypatch, 7, text, engine, {"miss_distance_m": 1.0}, "failed")
     assert result["error"] == "" and "its bag written from its flight" in result["log"]
     assert "flown again" not in result["log"]
     recording = load_recording(_task_bag(result, tmp_path / "bag"))
@@ -268,7 +271,7 @@ def test_a_run_that_kept_no_bag_is_flown_again_for_it(tmp_path, monkeypatch):
     real = task.fly_run
     monkeypatch.setattr(task, "fly_run", raising_first)
     text = scenario_text(load_scenario(None, ["simulation.duration_s=1"]))
-    result = _fly_task(3, text, "bare", {"miss_distance_m": 1.0}, "failed")
+    result = _fly_task(monkeypatch, 3, text, "bare", {"miss_distance_m": 1.0}, "failed")
     assert calls == [False, True] and "flown again for its bag" in result["log"]
     assert "the first flight fails" in result["error"]
     assert load_recording(_task_bag(result, tmp_path / "bag")).counts[

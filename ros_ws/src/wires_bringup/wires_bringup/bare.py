@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import array
 import functools
+import shutil
 import time
 from pathlib import Path
 
@@ -168,6 +169,8 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
     bag_dir = Path(out_dir) / "bag" if bag else None
     if bag and out_dir is None:
         raise ValueError("bag: a bag needs out_dir")
+    if bag and bag_dir.is_dir() and any(bag_dir.iterdir()):    # before the flight, not after
+        raise ValueError(f"bag: {bag_dir} exists and is not empty")
     plant, guidance = PlantLoop(scenario), GuidanceLoop(scenario)
     controller, actuators = ControllerLoop(scenario), ActuatorsLoop(scenario)
     cores = {"plant": plant, "guidance": guidance, "controller": controller,
@@ -240,9 +243,13 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
     except _Stop as stop:
         reason = str(stop)
         plant.stop(reason)
-    except BaseException:           # a failure of the loop itself: the bag of what it sent
+    except Exception as failure:    # a failure of the loop itself: the bag of what it sent
         if bag_dir is not None:
-            recorder.write_bag(bag_dir)
+            try:
+                recorder.write_bag(bag_dir)
+            except Exception as error:
+                shutil.rmtree(bag_dir, ignore_errors=True)
+                failure.add_note(f"the bag of what was sent could not be written: {error!r}")
         raise
     wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     final = plant.diagnostic_values()

@@ -114,12 +114,14 @@ def run_summary(scenario, result, preflight=None) -> dict:
 
 
 def _write_bag_after(result, bag_dir: Path):
-    """The run's bag from the messages it kept; a failure to write it leaves no bag folder and
-    is reported (the flight and its summary stand)."""
+    """The run's bag from the messages it kept; a failure to write it is reported and leaves
+    no new bag folder (the flight and its summary stand)."""
+    existed = bag_dir.exists()
     try:
         result.write_bag(bag_dir)
     except Exception as error:
-        shutil.rmtree(bag_dir, ignore_errors=True)
+        if not existed:
+            shutil.rmtree(bag_dir, ignore_errors=True)
         print(f"fly: error: the bag of the flight could not be written: {error!r}",
               file=sys.stderr)
 

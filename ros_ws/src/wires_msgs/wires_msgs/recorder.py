@@ -567,10 +567,10 @@ def bag_of_sent(bag_dir, scenario, messages):
     CDR bytes) in the order sent, each at its own stamp: what the recorder writes of them, once
     the flight is over (a graph run in one process without a recorder keeps them)."""
     from wires_msgs.cdr import stamps_from_cdr
+    names, data = zip(*messages) if messages else ((), ())
+    records = tuple(zip(names, data, stamps_from_cdr(data)))   # a bad message: before the bag
     with scenario_bag(bag_dir, scenario) as writer:
-        if messages:
-            names, data = zip(*messages)
-            writer.write_many(tuple(zip(names, data, stamps_from_cdr(data))))
+        writer.write_many(records)
 
 
 # ---------------------------------------------------------------- reading a killed recording
