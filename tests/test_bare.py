@@ -202,6 +202,33 @@ def test_a_failing_bare_loop_leaves_the_bag_of_what_it_sent(monkeypatch, tmp_pat
     assert 5 <= counts[TOPICS["odometry"].name] <= 10 and counts[TOPICS["plan"].name] == 1
 
 
+def test_fly_writes_the_bag_after_the_flight_when_its_summary_asks(tmp_path, monkeypatch,
+                                                                    capsys):
+    """bag_when(summary): the bag of the messages kept (none when it says no); a bag that
+    cannot be written is reported and leaves the summary and no bag folder."""
+    import wires_bringup.bare as bare
+    scenario = load_scenario(None, ["simulation.duration_s=1"])
+    asked = fly(scenario, tmp_path / "asked", progress=False, report=False, engine="bare",
+                bag=False, bag_when=lambda summary: summary["flight_time_s"] > 0.5)
+    recording = load_recording(tmp_path / "asked" / "bag")
+    assert recording.counts == asked["message_counts"]
+    assert recording.counts[TOPICS["odometry"].name] == 101
+    fly(scenario, tmp_path / "not", progress=False, report=False, engine="bare", bag=False,
+        bag_when=lambda summary: False)
+    assert not (tmp_path / "not" / "bag").exists()
+
+    def full_disk(self, writer):
+        writer.close()
+        raise OSError("no space left on device")
+
+    monkeypatch.setattr(bare._Recorder, "write_to", full_disk)
+    failed = fly(scenario, tmp_path / "failed", progress=False, report=False, engine="bare",
+                 bag=False, bag_when=lambda summary: True)
+    assert json.loads((tmp_path / "failed" / "summary.json").read_text()) == failed
+    assert not (tmp_path / "failed" / "bag").exists()
+    assert "the bag of the flight could not be written" in capsys.readouterr().err
+
+
 def test_fly_refuses_the_bare_engine_with_processes(tmp_path):
     result = subprocess.run([sys.executable, "-m", "wires_bringup.fly", "--engine", "bare",
                              "--processes", "--quiet", "--out", str(tmp_path / "run")],

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import array
 import functools
-import shutil
 import time
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from wires_guidance.guidance_loop import GuidanceLoop
 from wires_msgs.contract import (TOPICS, ContractError, NamedValues, PlanData, deliver,
                                  encode_diagnostics, encode_plan, encode_wire, format_value,
                                  named_wire, wire, wire_receiver)
+from wires_msgs.recorder import scenario_bag
 from wires_msgs.recording import RecordingBuilder
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns
@@ -93,9 +93,17 @@ class _Recorder:
             encode_diagnostics, stamp_ns, node_name, "ok", message, dict(values)))
 
     def write_bag(self, bag_dir):
-        """Write the run's bag into `bag_dir`: the recorder's MCAP writer, every message in the
-        order sent, a per-step one encoded from the floats its sample kept (float64, exact)."""
-        from wires_msgs.recorder import scenario_bag
+        """Write the run's bag into `bag_dir` (the recorder's MCAP writer)."""
+        self.write_to(scenario_bag(bag_dir, self.scenario))
+
+    def write_to(self, writer):
+        """Write every message sent, in the order sent, into a BagWriter and close it."""
+        with writer:
+            writer.write_many(self._encoded())
+
+    def _encoded(self) -> list:
+        """(topic, CDR bytes, stamp_ns) of every message sent, in the order sent; a per-step
+        message encoded from the floats its sample kept (float64, exact)."""
         keys = sorted(self.codes, key=self.codes.get)
         topics = [(key, TOPICS[key].name, *self.builder.samples[key]) for key in keys]
         taken, others = [0] * len(keys), iter(self.others)
@@ -111,8 +119,7 @@ class _Recorder:
             stamp_ns = stamps[i]
             messages.append((name, encode_wire(key, stamp_ns, floats[i * count:(i + 1) * count]),
                              stamp_ns))
-        with scenario_bag(bag_dir, self.scenario) as bag:
-            bag.write_many(messages)
+        return messages
 
 
 class _Stop(Exception):
@@ -169,8 +176,6 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
     bag_dir = Path(out_dir) / "bag" if bag else None
     if bag and out_dir is None:
         raise ValueError("bag: a bag needs out_dir")
-    if bag and bag_dir.is_dir() and any(bag_dir.iterdir()):    # before the flight, not after
-        raise ValueError(f"bag: {bag_dir} exists and is not empty")
     plant, guidance = PlantLoop(scenario), GuidanceLoop(scenario)
     controller, actuators = ControllerLoop(scenario), ActuatorsLoop(scenario)
     cores = {"plant": plant, "guidance": guidance, "controller": controller,
@@ -178,6 +183,7 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
     if isinstance(until, (int, float)):
         plant.end_ns = min(plant.end_ns, seconds_to_ns(float(until)))
     recorder = _Recorder(scenario)
+    writer = scenario_bag(bag_dir, scenario) if bag else None   # checked before the flight
     period_ns = seconds_to_ns(scenario.simulation.diagnostics_period_s)
     next_diagnostics_ns = 0
     # the plant's outputs that a node subscribes to (accel: the controller with laws sas and
@@ -244,19 +250,18 @@ def run_bare(scenario=None, out_dir=None, progress=None, until=None, bag=False) 
         reason = str(stop)
         plant.stop(reason)
     except Exception as failure:    # a failure of the loop itself: the bag of what it sent
-        if bag_dir is not None:
+        if writer is not None:
             try:
-                recorder.write_bag(bag_dir)
+                recorder.write_to(writer)
             except Exception as error:
-                shutil.rmtree(bag_dir, ignore_errors=True)
                 failure.add_note(f"the bag of what was sent could not be written: {error!r}")
         raise
     wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     final = plant.diagnostic_values()
     final.update({"finished": True, "terminated_reason": reason})
     recorder.diagnostics("plant", plant.stamp_ns, final, f"finished: {reason}")
-    if bag_dir is not None:
-        recorder.write_bag(bag_dir)
+    if writer is not None:
+        recorder.write_to(writer)
     diagnostics = {name: core.diagnostic_values() for name, core in cores.items()}
     diagnostics["plant"] = final
     recording = recorder.builder.build()

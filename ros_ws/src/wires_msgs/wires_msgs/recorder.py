@@ -562,13 +562,19 @@ def scenario_bag(bag_dir, scenario, chunk_duration_ns: int = 1_000_000_000) -> B
                         chunk_bytes=scenario.recording.chunk_size_bytes)
 
 
+def stamped_records(messages) -> tuple:
+    """BagWriter.write_many's (topic, data, stamp_ns) of (topic name, CDR bytes) messages, each
+    at the stamp its CDR holds (one batch)."""
+    from wires_msgs.cdr import stamps_from_cdr
+    names, data = zip(*messages) if messages else ((), ())
+    return tuple(zip(names, data, stamps_from_cdr(data)))
+
+
 def bag_of_sent(bag_dir, scenario, messages):
     """Write the contract bag of a run of `scenario` from the messages it sent, (topic name,
     CDR bytes) in the order sent, each at its own stamp: what the recorder writes of them, once
     the flight is over (a graph run in one process without a recorder keeps them)."""
-    from wires_msgs.cdr import stamps_from_cdr
-    names, data = zip(*messages) if messages else ((), ())
-    records = tuple(zip(names, data, stamps_from_cdr(data)))   # a bad message: before the bag
+    records = stamped_records(messages)          # a bad message is refused before the bag opens
     with scenario_bag(bag_dir, scenario) as writer:
         writer.write_many(records)
 

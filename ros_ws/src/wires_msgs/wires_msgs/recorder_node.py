@@ -33,9 +33,9 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from wires_msgs.cdr import stamp_from_cdr, stamps_from_cdr
+from wires_msgs.cdr import stamp_from_cdr
 from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
-from wires_msgs.recorder import contract_bag
+from wires_msgs.recorder import contract_bag, stamped_records
 from wires_msgs.scenario import Scenario, load_scenario, scenario_text as resolved_scenario_text
 from wires_msgs.timebase import seconds_to_ns
 
@@ -140,9 +140,8 @@ class RecorderNode(Node):
             if not batch:
                 return
             self._handled += len(batch)
-            names, messages = zip(*batch)
             try:
-                self.writer.write_many(tuple(zip(names, messages, stamps_from_cdr(messages))))
+                self.writer.write_many(stamped_records(batch))
             except ValueError:
                 for name, data in batch:
                     self._write(name, data)
