@@ -1,17 +1,21 @@
 """The harness: wiring table, command lines, termination reasons, executors, real-time mode and
 rclpy's floor (the reference of `bench fly`)."""
+import struct
 import subprocess
 import sys
 
 import domain_coordinator
 import pytest
+import rclpy
+from rclpy.context import Context
 from rosbags.rosbag2 import Reader
 
-from wires_bringup.floor import message_templates
+from wires_bringup.floor import FloorActuators, message_templates
 from wires_bringup.graph import (NODE_NAMES, WIRING, DomainLease, expected_endpoints,
                                  message_pattern, node_command, run_graph, wiring)
 from wires_msgs.contract import TOPICS
 from wires_msgs.scenario import load_scenario
+from wires_msgs.timebase import NS_PER_S
 
 LOOP = ("plant", "actuators", "controller")
 
@@ -61,7 +65,12 @@ def test_the_floor_flies_the_graphs_message_pattern(tmp_path):
                         out_dir=tmp_path / f"floor_{processes}") for processes in (False, True)]
     for floor in floors:
         assert (floor.terminated_reason, floor.steps) == ("duration", graph.steps)
-        assert floor.message_counts == graph.message_counts
+        # a step the floor's plant re-sent (a message lost while the processes' readers were
+        # still matching its writers, as the graph's plant does) goes out again, once per node
+        retransmits = int(floor.diagnostics["plant"]["retransmits"])
+        assert floor.message_counts.keys() == graph.message_counts.keys()
+        for topic, count in graph.message_counts.items():
+            assert count <= floor.message_counts[topic] <= count + retransmits, topic
     assert graph.steps == 300 and graph.message_counts[TOPICS["odometry"].name] == 301
     sizes = {}
     with Reader(tmp_path / "bag") as reader:
@@ -72,6 +81,38 @@ def test_the_floor_flies_the_graphs_message_pattern(tmp_path):
                               if topic.name in sizes and not key.startswith("diagnostics")}
     for key, data in templates.items():
         assert sizes[TOPICS[key].name] == {len(data)}, key
+
+
+def test_an_unanswered_floor_step_is_sent_again_once_then_ends_the_run(tmp_path):
+    """The floor's plant keeps the plant's lockstep retry (wires_plant.plant_node): a step left
+    unanswered for half of input_timeout_s goes out once more, and at input_timeout_s the run
+    ends with the plant's error instead of waiting for ever (here nobody answers)."""
+    run = run_graph(_scenario("simulation.input_timeout_s=0.4"), nodes=("plant",), floor=True,
+                    out_dir=tmp_path)
+    assert run.terminated_reason == "error: no surface_state stamped 0.000000 s within 0.4 s"
+    assert run.steps == 0 and run.diagnostics["plant"]["retransmits"] == 1
+    assert run.message_counts[TOPICS["odometry"].name] == 2
+
+
+def test_a_floor_node_answers_a_repeated_step_again_once():
+    """As a WIRES node (WiresNode.resend_answer): the repeats of the step answered last get
+    that answer once more, a new step its own answer."""
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        actuators = FloorActuators(_scenario(), context=context)
+        sent = []
+        actuators.send = lambda key, stamp_ns: sent.append((key, stamp_ns))
+        receive, = (sub.callback for sub in actuators.subscriptions
+                    if sub.topic_name == TOPICS["surface_command"].name)
+        command = message_templates()["surface_command"]
+        for stamp_s in (0, 0, 0, 1):
+            struct.pack_into("<iI", command, 4, stamp_s, 0)
+            receive(bytes(command))
+        assert sent == [("surface_state", 0)] * 2 + [("surface_state", NS_PER_S)]
+        actuators.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
 
 
 def test_node_command_lines_carry_the_scenario():

@@ -75,6 +75,9 @@ def _flown(run, what: str) -> dict:
     nothing)."""
     if not run.ok or not run.steps:
         raise RuntimeError(f"bench fly: the {what} run failed: {run.terminated_reason!r}")
+    if not run.wall_time_s > 0.0:
+        raise RuntimeError(f"bench fly: the {what} run has no wall time (as processes: fewer "
+                           "than two of the plant's diagnostics reached the harness)")
     return _run_figures(run)
 
 

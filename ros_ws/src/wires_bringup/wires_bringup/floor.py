@@ -59,14 +59,19 @@ class FloorNode(WiresNode):
         self.templates = message_templates()
         self.held = {}                      # input key -> stamp of its last message
         self.answered = -1                  # stamp of the last answer
+        self._answer = None                 # its topic key, and whether it was sent again
+        self._resent = False
 
     def listen(self, keys, callback):
         for key in keys:
             topic = TOPICS[key]
 
             def receive(data, key=key):
-                self.held[key] = stamp_from_cdr(data)
-                callback()
+                stamp = self.held[key] = stamp_from_cdr(data)
+                if stamp == self.answered:      # a repeat of the step answered last
+                    self.resend_answer()
+                else:
+                    callback()
             self.create_subscription(topic.msg_type, topic.name, receive,
                                      self.input_qos(topic), raw=True)
 
@@ -79,8 +84,15 @@ class FloorNode(WiresNode):
     def answer_once(self, key: str, stamp_ns: int):
         """Answer step `stamp_ns` (once) and advance the node's time (diagnostics)."""
         self.send(key, stamp_ns)
-        self.answered = stamp_ns
+        self.answered, self._answer, self._resent = stamp_ns, key, False
         self.advance(stamp_ns)
+
+    def resend_answer(self):
+        """A repeated input of the step answered last (the plant's lockstep retry) gets that
+        answer again, once, as a WIRES node's (WiresNode.resend_answer)."""
+        if self._answer is not None and not self._resent:
+            self._resent = True
+            self.send(self._answer, self.answered)
 
 
 class FloorPlant(FloorNode):
@@ -95,6 +107,8 @@ class FloorPlant(FloorNode):
         self.ready_check = self.on_progress = self.on_finish = None
         self._ready_since, self._created = None, time.monotonic()
         self.k, self.stamp_ns, self.started, self.finished = 0, 0, False, False
+        self.timeout_s = self.scenario.simulation.input_timeout_s
+        self._sent_wall, self._resent_ns, self.retransmits = 0.0, None, 0
         self.terminated_reason = ""
         self.loop = self                    # graph.run_graph sets loop.end_ns for `until`
         self.end_ns = seconds_to_ns(self.scenario.simulation.duration_s)
@@ -105,9 +119,19 @@ class FloorPlant(FloorNode):
         self.create_timer(POLL_S, self._poll)
 
     def _poll(self):
-        if self.started or self.finished:
+        if self.finished:
             return
         now = time.monotonic()
+        if self.started:        # the plant's lockstep retry and timeout (wires_plant.plant_node)
+            waited = now - self._sent_wall
+            if waited > self.timeout_s:
+                self.finish(f"error: no surface_state stamped {self.stamp_ns * 1e-9:.6f} s "
+                            f"within {self.timeout_s} s")
+            elif waited > 0.5 * self.timeout_s and self._resent_ns != self.stamp_ns:
+                self._resent_ns = self.stamp_ns
+                self.retransmits += 1
+                self._send_outputs(final=False)
+            return
         ready = all(self.count_publishers(name) >= pubs and self.count_subscribers(name) >= subs
                     for name, (pubs, subs) in self.expected.items())
         if ready and self.publishers_matched(self.expected) and (
@@ -127,10 +151,8 @@ class FloorPlant(FloorNode):
 
     def _publish_step(self):
         final = self.stamp_ns >= self.end_ns
-        for key in OUTPUT_KEYS:
-            every = self.sample_every.get(key)
-            if every is None or final or self.k % every == 0:
-                self.send(key, self.stamp_ns)
+        self._send_outputs(final)
+        self._sent_wall = time.monotonic()
         if final:
             self.finish("duration")
         else:
@@ -147,9 +169,15 @@ class FloorPlant(FloorNode):
         if self.on_finish is not None:
             self.on_finish(self)
 
+    def _send_outputs(self, final: bool):
+        for key in OUTPUT_KEYS:
+            every = self.sample_every.get(key)
+            if every is None or final or self.k % every == 0:
+                self.send(key, self.stamp_ns)
+
     def diagnostic_values(self) -> dict:
-        return {"time_s": self.stamp_ns * 1e-9, "step": self.k, "finished": self.finished,
-                "terminated_reason": self.terminated_reason}
+        return {"time_s": self.stamp_ns * 1e-9, "step": self.k, "retransmits": self.retransmits,
+                "finished": self.finished, "terminated_reason": self.terminated_reason}
 
     def result_code(self) -> int:
         return 1 if self.terminated_reason.startswith("error") else 0

@@ -410,6 +410,7 @@ class _Observer(Node):
         super().__init__("wires_harness", context=context)
         self.health = {}                 # node name -> last diagnostics values
         self.finished_values = None
+        self.plant_sent_ns = []          # DDS source timestamps of the plant's first, last diagnostics
         self._diagnostics = {key: self.create_subscription(
             topic.msg_type, topic.name, self._receive, qos_profile(topic))
             for key, topic in TOPICS.items() if key.startswith("diagnostics_")}
@@ -433,10 +434,12 @@ class _Observer(Node):
     def plant(self) -> dict:
         return self.health.get("plant", {})
 
-    def _receive(self, msg):
+    def _receive(self, msg, info):
         for name, values in decode_diagnostics(msg).items():
             values = _progress_values(values)
             self.health[name.split("/", 1)[-1]] = values
+            if name == "wires/plant":
+                self.plant_sent_ns[1:] = [info["source_timestamp"]]
             if name == "wires/plant" and values.get("finished") == "True":
                 self.finished_values = values
 
@@ -488,7 +491,6 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
             if code is not None and not (name == "plant" and code == 0):
                 raise RuntimeError(f"{name} exited at start-up with code "
                                    f"{processes[name].returncode} (log {log_dir / (name + '.log')})")
-        start = end = None
         last_progress = -1.0
         plant = processes["plant"]
         while plant.poll() is None:
@@ -496,7 +498,6 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
             values = observer.plant
             if values and values.get("time_s", -1.0) > last_progress:
                 last_progress = values["time_s"]
-                start = start or time.perf_counter()
                 while pending and pending[0].time_s <= last_progress and (
                         pending[0].when is None or pending[0].when(last_progress, values)):
                     applied.append(_apply_event(pending.pop(0), last_progress, processes,
@@ -505,7 +506,6 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
                     progress(values["time_s"], values.get("altitude_m", float("nan")), values)
                 if callable(until) and until(values["time_s"], values):
                     plant.send_signal(signal.SIGINT)
-        end = time.perf_counter()
         alive = {name: p.poll() is None for name, p in processes.items() if name != "plant"}
         _stop(processes, executor)
         drain_end = time.monotonic() + DRAIN_S
@@ -520,7 +520,7 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
         return RunResult(
             final_time_s=float(final.get("time_s", 0.0)) if final else 0.0,
             terminated_reason=str(reason), message_counts=observer.message_counts(),
-            wall_time_s=(end - start) if start else 0.0,
+            wall_time_s=_sent_interval_s(observer.plant_sent_ns),
             steps=int(final.get("step", 0)) if final else 0, domain_id=domain_id,
             mode="processes", diagnostics={**observer.health, "plant": final or {}},
             bag_dir=str(bag_dir) if "recorder" in nodes and not floor else "", events=applied,
@@ -531,6 +531,13 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
             log.close()
         observer.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def _sent_interval_s(sent_ns: list) -> float:
+    """Wall time [s] between the plant's first and last diagnostics received (their DDS source
+    timestamps: when the plant sent them, however late the harness read them), 0 for fewer
+    than two."""
+    return (sent_ns[-1] - sent_ns[0]) * 1e-9 if len(sent_ns) == 2 else 0.0
 
 
 def _apply_event(event, time_s, processes, logs, launch) -> dict:
