@@ -27,7 +27,8 @@ from wires_msgs.recorder_node import (DIAGNOSTICS_PERIOD_S, RecorderNode, record
 from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import NS_PER_S, seconds_to_ns
 from wires_plant.plant_loop import OUTPUT_KEYS
-from wires_plant.plant_node import POLL_S, STARTUP_TIMEOUT_S, start_parameters
+from wires_plant.plant_node import (POLL_S, RESEND, STARTUP_TIMEOUT_S, StepRetry,
+                                    start_parameters)
 
 PLAN_POSES = 56   # predicted points of the default flight's first plan (6 s steps)
 
@@ -107,8 +108,7 @@ class FloorPlant(FloorNode):
         self.ready_check = self.on_progress = self.on_finish = None
         self._ready_since, self._created = None, time.monotonic()
         self.k, self.stamp_ns, self.started, self.finished = 0, 0, False, False
-        self.timeout_s = self.scenario.simulation.input_timeout_s
-        self._sent_wall, self._resent_ns, self.retransmits = 0.0, None, 0
+        self.retry = StepRetry(self.scenario.simulation.input_timeout_s)
         self.terminated_reason = ""
         self.loop = self                    # graph.run_graph sets loop.end_ns for `until`
         self.end_ns = seconds_to_ns(self.scenario.simulation.duration_s)
@@ -122,15 +122,12 @@ class FloorPlant(FloorNode):
         if self.finished:
             return
         now = time.monotonic()
-        if self.started:        # the plant's lockstep retry and timeout (wires_plant.plant_node)
-            waited = now - self._sent_wall
-            if waited > self.timeout_s:
-                self.finish(f"error: no surface_state stamped {self.stamp_ns * 1e-9:.6f} s "
-                            f"within {self.timeout_s} s")
-            elif waited > 0.5 * self.timeout_s and self._resent_ns != self.stamp_ns:
-                self._resent_ns = self.stamp_ns
-                self.retransmits += 1
+        if self.started:        # the plant's lockstep retry and timeout
+            verdict = self.retry.verdict(self.stamp_ns, now)
+            if verdict == RESEND:
                 self._send_outputs(final=False)
+            elif verdict:
+                self.finish(verdict)
             return
         ready = all(self.count_publishers(name) >= pubs and self.count_subscribers(name) >= subs
                     for name, (pubs, subs) in self.expected.items())
@@ -152,7 +149,7 @@ class FloorPlant(FloorNode):
     def _publish_step(self):
         final = self.stamp_ns >= self.end_ns
         self._send_outputs(final)
-        self._sent_wall = time.monotonic()
+        self.retry.sent_wall = time.monotonic()
         if final:
             self.finish("duration")
         else:
@@ -176,7 +173,7 @@ class FloorPlant(FloorNode):
                 self.send(key, self.stamp_ns)
 
     def diagnostic_values(self) -> dict:
-        return {"time_s": self.stamp_ns * 1e-9, "step": self.k, "retransmits": self.retransmits,
+        return {"time_s": self.stamp_ns * 1e-9, "step": self.k, "retransmits": self.retry.count,
                 "finished": self.finished, "terminated_reason": self.terminated_reason}
 
     def result_code(self) -> int:

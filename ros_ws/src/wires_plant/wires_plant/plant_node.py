@@ -29,6 +29,7 @@ from wires_plant.plant_loop import OUTPUT_KEYS, PlantLoop
 
 POLL_S = 0.02              # wall period of the start / timeout / retransmit checks
 STARTUP_TIMEOUT_S = 30.0   # wall time allowed for the graph to wire up
+RESEND = "resend"          # StepRetry's verdict: the step goes out once more
 
 
 def parse_endpoints(entries) -> dict:
@@ -38,6 +39,30 @@ def parse_endpoints(entries) -> dict:
         name, pubs, subs = entry.rsplit(":", 2)
         result[name] = (int(pubs), int(subs))
     return result
+
+
+class StepRetry:
+    """The lockstep retry of a plant (this node's and the floor's, wires_bringup.floor): a step
+    unanswered for half of `timeout_s` of wall time since it went out (`sent_wall`) goes out
+    once more, one unanswered for `timeout_s` ends the run with an error."""
+
+    def __init__(self, timeout_s: float):
+        self.timeout_s = timeout_s
+        self.sent_wall = time.monotonic()
+        self.resent_ns = None               # the step re-sent last
+        self.count = 0                      # steps re-sent
+
+    def verdict(self, stamp_ns: int, now: float) -> str:
+        """"" (wait on), RESEND (send step `stamp_ns` once more; counted) or the error."""
+        waited = now - self.sent_wall
+        if waited > self.timeout_s:
+            return (f"error: no surface_state stamped {stamp_ns * 1e-9:.6f} s "
+                    f"within {self.timeout_s} s")
+        if waited > 0.5 * self.timeout_s and self.resent_ns != stamp_ns:
+            self.resent_ns = stamp_ns
+            self.count += 1
+            return RESEND
+        return ""
 
 
 def start_parameters(node, expected_endpoints, start_delay_s) -> tuple:
@@ -79,10 +104,8 @@ class PlantNode(WiresNode):
         self.on_progress = None                 # callable(PlantNode) at each diagnostics period
         self.on_finish = None                   # callable(PlantNode) once at the end
         self._surface_hold = (np.zeros(3), np.zeros(3))
-        self._retransmitted_ns = None           # the step re-sent last
-        self._retransmits = 0
-        self._created_wall = self._sent_wall = time.monotonic()
-        self._timeout_s = self.scenario.simulation.input_timeout_s
+        self._created_wall = time.monotonic()
+        self._retry = StepRetry(self.scenario.simulation.input_timeout_s)
         for key in self.OUTPUT_KEYS:
             self.publisher(key)
         self.surface = self.subscribe("surface_state", DECODERS["surface_state"], self._on_surface)
@@ -131,16 +154,13 @@ class PlantNode(WiresNode):
             return
         if not self.lockstep:
             return
-        waited = now - self._sent_wall
-        if waited > self._timeout_s:
-            self.finish(f"error: no surface_state stamped {self.stamp_ns * 1e-9:.6f} s "
-                        f"within {self._timeout_s} s")
-        elif waited > 0.5 * self._timeout_s and self._retransmitted_ns != self.stamp_ns:
-            self._retransmitted_ns = self.stamp_ns
-            self._retransmits += 1
-            sent = self._sent_wall
+        verdict = self._retry.verdict(self.stamp_ns, now)
+        if verdict == RESEND:
+            sent = self._retry.sent_wall
             self._publish_messages()
-            self._sent_wall = sent                      # the timeout counts from the first send
+            self._retry.sent_wall = sent                # the timeout counts from the first send
+        elif verdict:
+            self.finish(verdict)
 
     def _realtime_step(self):
         if not self.finished:
@@ -174,7 +194,7 @@ class PlantNode(WiresNode):
         loop = self.loop
         for key in loop.due_outputs():
             self.publish(key, encode_wire(key, *loop.output_wire(key)))
-        self._sent_wall = time.monotonic()
+        self._retry.sent_wall = time.monotonic()
 
     def advance(self, now_ns):
         due = self.DIAGNOSTICS_KEY and now_ns >= self._next_diag_ns
@@ -200,7 +220,7 @@ class PlantNode(WiresNode):
             self.on_finish(self)
 
     def diagnostic_values(self) -> dict:
-        values = {"time_s": self.stamp_ns * 1e-9, "step": self.k, "retransmits": self._retransmits,
+        values = {"time_s": self.stamp_ns * 1e-9, "step": self.k, "retransmits": self._retry.count,
                   "finished": self.finished, "terminated_reason": self.terminated_reason}
         values.update(self.loop.diagnostic_values())
         return values
