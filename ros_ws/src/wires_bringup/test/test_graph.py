@@ -59,7 +59,7 @@ def test_the_floor_flies_the_graphs_message_pattern(tmp_path):
     processes, publishes what the graph publishes in one process: per topic as many messages
     for as many steps, each data topic at the size of the graph's messages (read back from its
     bag by rosbags)."""
-    scenario = _scenario("simulation.duration_s=3.0")
+    scenario = _scenario("simulation.duration_s=2.95")   # the last step off navsat's 10 Hz
     graph = run_graph(scenario, nodes=NODE_NAMES, out_dir=tmp_path)
     floors = [run_graph(scenario, nodes=NODE_NAMES, floor=True, processes=processes,
                         out_dir=tmp_path / f"floor_{processes}") for processes in (False, True)]
@@ -71,7 +71,7 @@ def test_the_floor_flies_the_graphs_message_pattern(tmp_path):
         assert floor.message_counts.keys() == graph.message_counts.keys()
         for topic, count in graph.message_counts.items():
             assert count <= floor.message_counts[topic] <= count + retransmits, topic
-    assert graph.steps == 300 and graph.message_counts[TOPICS["odometry"].name] == 301
+    assert graph.steps == 295 and graph.message_counts[TOPICS["odometry"].name] == 296
     sizes = {}
     with Reader(tmp_path / "bag") as reader:
         for connection, _time, raw in reader.messages():

@@ -68,11 +68,13 @@ class FloorNode(WiresNode):
             topic = TOPICS[key]
 
             def receive(data, key=key):
-                stamp = self.held[key] = stamp_from_cdr(data)
-                if stamp == self.answered:      # a repeat of the step answered last
-                    self.resend_answer()
-                else:
-                    callback()
+                stamp = stamp_from_cdr(data)
+                if stamp == self.held.get(key):     # a repeat of this input (a step re-sent)
+                    if stamp == self.answered:
+                        self.resend_answer()
+                    return
+                self.held[key] = stamp
+                callback()
             self.create_subscription(topic.msg_type, topic.name, receive,
                                      self.input_qos(topic), raw=True)
 

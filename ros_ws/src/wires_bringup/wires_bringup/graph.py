@@ -438,7 +438,7 @@ class _Observer(Node):
         for name, values in decode_diagnostics(msg).items():
             values = _progress_values(values)
             self.health[name.split("/", 1)[-1]] = values
-            if name == "wires/plant":
+            if name == "wires/plant" and self.finished_values is None:   # up to the finished one
                 self.plant_sent_ns[1:] = [info["source_timestamp"]]
             if name == "wires/plant" and values.get("finished") == "True":
                 self.finished_values = values
@@ -534,9 +534,9 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
 
 
 def _sent_interval_s(sent_ns: list) -> float:
-    """Wall time [s] between the plant's first and last diagnostics received (their DDS source
-    timestamps: when the plant sent them, however late the harness read them), 0 for fewer
-    than two."""
+    """Wall time [s] between the plant's first diagnostics received and its finished one (their
+    DDS source timestamps: when the plant sent them, however late the harness read them), 0 for
+    fewer than two."""
     return (sent_ns[-1] - sent_ns[0]) * 1e-9 if len(sent_ns) == 2 else 0.0
 
 
