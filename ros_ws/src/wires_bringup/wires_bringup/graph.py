@@ -410,7 +410,7 @@ class _Observer(Node):
         super().__init__("wires_harness", context=context)
         self.health = {}                 # node name -> last diagnostics values
         self.finished_values = None
-        self.plant_sent_ns = []          # DDS source timestamps of the plant's first, last diagnostics
+        self.plant_sent_ns = []          # DDS source stamps: the plant's first, last diagnostics
         self._diagnostics = {key: self.create_subscription(
             topic.msg_type, topic.name, self._receive, qos_profile(topic))
             for key, topic in TOPICS.items() if key.startswith("diagnostics_")}
