@@ -86,10 +86,11 @@ def test_the_floor_flies_the_graphs_message_pattern(tmp_path):
 def test_an_unanswered_floor_step_is_sent_again_once_then_ends_the_run(tmp_path):
     """The floor's plant keeps the plant's lockstep retry (wires_plant.plant_node): a step left
     unanswered for half of input_timeout_s goes out once more, and at input_timeout_s the run
-    ends with the plant's error instead of waiting for ever (here nobody answers)."""
-    run = run_graph(_scenario("simulation.input_timeout_s=0.4"), nodes=("plant",), floor=True,
+    ends with the plant's error instead of waiting for ever (here nobody answers). 2 s: a
+    loaded machine's poll timer cannot skip the half-way re-send."""
+    run = run_graph(_scenario("simulation.input_timeout_s=2"), nodes=("plant",), floor=True,
                     out_dir=tmp_path)
-    assert run.terminated_reason == "error: no surface_state stamped 0.000000 s within 0.4 s"
+    assert run.terminated_reason == "error: no surface_state stamped 0.000000 s within 2.0 s"
     assert run.steps == 0 and run.diagnostics["plant"]["retransmits"] == 1
     assert run.message_counts[TOPICS["odometry"].name] == 2
 
