@@ -198,8 +198,11 @@ def test_a_failing_bare_loop_leaves_the_bag_of_what_it_sent(monkeypatch, tmp_pat
     monkeypatch.setattr(bare, "_deliver", failing)
     with pytest.raises(RuntimeError, match="the loop fails"):
         run_bare(load_scenario(None, ["simulation.duration_s=1"]), tmp_path, bag=True)
+    # deliveries: 7 at step 0 (navsat and wind too), 5 a step after it: the 51st, step 9's
+    # surface_command, raises once steps 0-9 went out and steps 0-8 were answered
     counts = load_recording(tmp_path / "bag").counts
-    assert 5 <= counts[TOPICS["odometry"].name] <= 10 and counts[TOPICS["plan"].name] == 1
+    assert counts[TOPICS["odometry"].name] == 10 and counts[TOPICS["plan"].name] == 1
+    assert counts[TOPICS["surface_state"].name] == 9
 
 
 def test_fly_writes_the_bag_after_the_flight_when_its_summary_asks(tmp_path, monkeypatch,

@@ -410,7 +410,8 @@ class _Observer(Node):
         super().__init__("wires_harness", context=context)
         self.health = {}                 # node name -> last diagnostics values
         self.finished_values = None
-        self.plant_sent_ns = []          # DDS source stamps: the plant's first, last diagnostics
+        # DDS source timestamps [ns] of the plant's first diagnostics and of its finished one
+        self.plant_first_ns = self.plant_last_ns = None
         self._diagnostics = {key: self.create_subscription(
             topic.msg_type, topic.name, self._receive, qos_profile(topic))
             for key, topic in TOPICS.items() if key.startswith("diagnostics_")}
@@ -430,6 +431,13 @@ class _Observer(Node):
             self._plant_go = self.create_subscription(topic.msg_type, topic.name,
                                                       lambda msg: None, qos_profile(topic))
 
+    def plant_wall_time_s(self) -> float:
+        """Wall time [s] between the plant's first diagnostics received and its finished one, by
+        when the plant sent them (however late they were read); 0 with fewer than two."""
+        if self.plant_first_ns is None:
+            return 0.0
+        return (self.plant_last_ns - self.plant_first_ns) * 1e-9
+
     @property
     def plant(self) -> dict:
         return self.health.get("plant", {})
@@ -438,8 +446,9 @@ class _Observer(Node):
         for name, values in decode_diagnostics(msg).items():
             values = _progress_values(values)
             self.health[name.split("/", 1)[-1]] = values
-            if name == "wires/plant" and self.finished_values is None:   # up to the finished one
-                self.plant_sent_ns[1:] = [info["source_timestamp"]]
+            if name == "wires/plant" and self.finished_values is None:
+                self.plant_last_ns = info["source_timestamp"]
+                self.plant_first_ns = self.plant_first_ns or self.plant_last_ns
             if name == "wires/plant" and values.get("finished") == "True":
                 self.finished_values = values
 
@@ -520,7 +529,7 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
         return RunResult(
             final_time_s=float(final.get("time_s", 0.0)) if final else 0.0,
             terminated_reason=str(reason), message_counts=observer.message_counts(),
-            wall_time_s=_sent_interval_s(observer.plant_sent_ns),
+            wall_time_s=observer.plant_wall_time_s(),
             steps=int(final.get("step", 0)) if final else 0, domain_id=domain_id,
             mode="processes", diagnostics={**observer.health, "plant": final or {}},
             bag_dir=str(bag_dir) if "recorder" in nodes and not floor else "", events=applied,
@@ -531,13 +540,6 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
             log.close()
         observer.destroy_node()
         rclpy.shutdown(context=context)
-
-
-def _sent_interval_s(sent_ns: list) -> float:
-    """Wall time [s] between the plant's first diagnostics received and its finished one (their
-    DDS source timestamps: when the plant sent them, however late the harness read them), 0 for
-    fewer than two."""
-    return (sent_ns[-1] - sent_ns[0]) * 1e-9 if len(sent_ns) == 2 else 0.0
 
 
 def _apply_event(event, time_s, processes, logs, launch) -> dict:

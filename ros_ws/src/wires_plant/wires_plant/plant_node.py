@@ -156,9 +156,7 @@ class PlantNode(WiresNode):
             return
         verdict = self._retry.verdict(self.stamp_ns, now)
         if verdict == RESEND:
-            sent = self._retry.sent_wall
-            self._publish_messages()
-            self._retry.sent_wall = sent                # the timeout counts from the first send
+            self._publish_messages()                    # the timeout counts from the first send
         elif verdict:
             self.finish(verdict)
 
@@ -183,6 +181,7 @@ class PlantNode(WiresNode):
         loop = self.loop
         if loop.sent:
             self._publish_messages()
+            self._retry.sent_wall = time.monotonic()
         if loop.end_reason:
             self.finish(loop.end_reason)
         else:
@@ -194,7 +193,6 @@ class PlantNode(WiresNode):
         loop = self.loop
         for key in loop.due_outputs():
             self.publish(key, encode_wire(key, *loop.output_wire(key)))
-        self._retry.sent_wall = time.monotonic()
 
     def advance(self, now_ns):
         due = self.DIAGNOSTICS_KEY and now_ns >= self._next_diag_ns
