@@ -152,14 +152,18 @@ def test_graph_without_a_bag_keeps_what_the_recorder_takes(two_engines, tmp_path
                for node in ("plant", "guidance", "control", "actuators"))
 
 
-def test_bare_loop_imports_no_rclpy(tmp_path):
+def test_bare_flight_imports_no_rclpy_and_of_scipy_only_linalg(tmp_path):
+    # the rest of scipy (optimize, signal, stats, integrate: about 1 s of every node process's
+    # start-up) is imported where it is used, by trims, analyses and tools the flight never runs
     code = ("import sys\n"
             "from wires_bringup.fly import fly\n"
             "from wires_msgs.scenario import load_scenario\n"
             "summary = fly(load_scenario(None, ['simulation.duration_s=0.5']), "
             f"{str(tmp_path)!r}, progress=False, report=False, engine='bare')\n"
             "assert summary['terminated_reason'] == 'timeout', summary\n"
-            "assert not [m for m in sys.modules if m.split('.')[0] == 'rclpy'], 'rclpy imported'\n")
+            "assert not [m for m in sys.modules if m.split('.')[0] == 'rclpy'], 'rclpy imported'\n"
+            "scipy = {m.split('.')[1] for m in sys.modules if m.startswith('scipy.')}\n"
+            "assert not scipy & {'optimize', 'signal', 'stats', 'integrate'}, sorted(scipy)\n")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             timeout=300)
     assert result.returncode == 0, result.stderr

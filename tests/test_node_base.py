@@ -1,5 +1,6 @@
 """WiresNode: safe decoding (contract errors, old and future stamps, duplicates, callback faults),
 staleness, sim-time diagnostics and the scenario parameter."""
+import fcntl
 import functools
 import math
 import time
@@ -10,6 +11,7 @@ from rclpy.parameter import Parameter
 
 from wires_msgs.contract import (TOPICS, decode_diagnostics, decode_named_values,
                                  encode_named_values, qos_profile, to_message)
+from wires_msgs import node_base
 from wires_msgs.node_base import INPUT_DEPTH, WiresNode
 from wires_msgs.scenario import SCENARIO_DIR, load_scenario
 
@@ -217,3 +219,60 @@ def test_real_time_sim_time_runs_on_with_the_wall_clock(ros):
     time.sleep(0.5)                                  # 2 s of sim time at factor 4
     assert realtime.sim_time_ns() >= 14 * S > 12 * S == lockstep.sim_time_ns()
     assert realtime.sim_time_ns() < 12 * S + 4 * S   # not beyond 1 s of wall at factor 4
+
+
+def _inputs(node) -> list:
+    return [subscription.topic_name for subscription in node.subscriptions]
+
+
+def _spin_for(ros, seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        ros.executor.spin_once(timeout_sec=0.01)
+
+
+def test_a_node_process_takes_its_inputs_once_its_outputs_reach_their_readers(ros):
+    """With expected_endpoints (a node process of a multi-process run), a node subscribes to its
+    inputs only once each of its publishers has matched the subscribers expected on its topic:
+    the plant, which waits for every expected subscriber, starts only when every answer can
+    reach every reader. A node started by hand subscribes at once."""
+    diagnostics, air = TOPICS["diagnostics_control"], TOPICS["air_data"].name
+    waiting = ros.add(Probe(scenario=load_scenario(), context=ros.context,
+                            expected_endpoints={diagnostics.name: (0, 1)}))
+    by_hand = ros.add(Probe(scenario=load_scenario(), context=ros.context, node_name="by_hand"))
+    _spin_for(ros, 0.5)
+    assert _inputs(by_hand) == [air] and _inputs(waiting) == []
+    reader = ros.add(Node("reader", context=ros.context))
+    reader.create_subscription(diagnostics.msg_type, diagnostics.name, lambda _: None,
+                               qos_profile(diagnostics))
+    ros.spin_until(lambda: _inputs(waiting) == [air])
+    assert waiting.unmatched_publishers(waiting.expected) == []
+    assert waiting.air is waiting.inputs["air_data"] and waiting.air.received == 0
+
+
+def test_a_node_whose_readers_never_come_takes_its_inputs_after_the_wiring_timeout(
+        ros, monkeypatch):
+    monkeypatch.setattr(node_base, "WIRING_TIMEOUT_S", 0.3)
+    diagnostics = TOPICS["diagnostics_control"]
+    probe = ros.add(Probe(scenario=load_scenario(), context=ros.context,
+                          expected_endpoints={diagnostics.name: (0, 2)}))
+    assert probe.unmatched_publishers(probe.expected) == [diagnostics.name]
+    ros.spin_until(lambda: _inputs(probe) == [TOPICS["air_data"].name])
+    assert probe.unmatched_publishers(probe.expected) == [diagnostics.name]
+
+
+def test_the_node_processes_of_a_run_create_their_participants_one_at_a_time(
+        tmp_path, monkeypatch):
+    """Fast DDS participants created at the same moment in several processes could match and
+    still never deliver (a run as processes lost a node's messages to the recorder and the
+    harness): a node process holds the run's start lock while it creates its participant."""
+    lock = tmp_path / "start.lock"
+    monkeypatch.setenv("WIRES_START_LOCK", str(lock))
+    with node_base.participant_start():
+        with open(lock) as other, pytest.raises(BlockingIOError):
+            fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    with open(lock) as other:
+        fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)          # released
+    monkeypatch.delenv("WIRES_START_LOCK")
+    with node_base.participant_start():                          # started by hand: no lock
+        pass

@@ -12,7 +12,8 @@ from rosbags.rosbag2 import Reader
 
 from wires_bringup.floor import FloorActuators, message_templates
 from wires_bringup.graph import (NODE_NAMES, WIRING, DomainLease, expected_endpoints,
-                                 message_pattern, node_command, run_graph, wiring)
+                                 message_pattern, node_command, process_endpoints, run_graph,
+                                 wiring)
 from wires_msgs.contract import TOPICS
 from wires_msgs.scenario import load_scenario
 from wires_msgs.timebase import NS_PER_S
@@ -128,6 +129,23 @@ def test_node_command_lines_carry_the_scenario():
     controller = node_command("controller", scenario, LOOP, None)
     assert "wait_for_guidance:=false" in controller
     assert plant[0].endswith("lib/wires_plant/plant_node")
+    # every node but the recorder knows the graph: its inputs wait for its outputs' readers
+    assert any(f"'{TOPICS['diagnostics_control'].name}:0:1'" in arg for arg in controller)
+    recorder = node_command("recorder", scenario, LOOP + ("recorder",), "bag")
+    assert not any(arg.startswith("expected_endpoints") for arg in recorder)
+
+
+def test_a_run_as_processes_expects_the_harness_and_the_recorder_to_read_each_diagnostics():
+    scenario = _scenario()
+    endpoints = process_endpoints(scenario, LOOP + ("recorder",))
+    assert endpoints[TOPICS["diagnostics_plant"].name] == (0, 3)   # the observer twice
+    assert endpoints[TOPICS["diagnostics_actuators"].name] == (0, 2)
+    assert endpoints[TOPICS["surface_state"].name] == (1, 2)       # the plant, the recorder
+    assert process_endpoints(scenario, LOOP)[TOPICS["diagnostics_plant"].name] == (0, 2)
+    # a node restarted after the recorder was killed expects the readers still running only
+    guidance = node_command("guidance", scenario, LOOP + ("guidance", "recorder"), "bag",
+                            running=LOOP + ("guidance",))
+    assert any(f"'{TOPICS['diagnostics_guidance'].name}:0:1'" in arg for arg in guidance)
 
 
 def test_bad_node_sets_are_rejected():

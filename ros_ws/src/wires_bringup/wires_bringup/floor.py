@@ -21,14 +21,14 @@ from rclpy.node import Node
 from wires_msgs.cdr import stamp_from_cdr
 from wires_msgs.contract import (TOPICS, AccelData, NamedValues, NavSatData, OdometryData,
                                  PlanData, encode, encode_plan)
-from wires_msgs.node_base import WiresNode, run_standalone
+from wires_msgs.node_base import WiresNode, participant_start, run_standalone
 from wires_msgs.recorder_node import (DIAGNOSTICS_PERIOD_S, RecorderNode, recorder_qos,
                                       run_batches, take_all)
 from wires_msgs.scenario import sample_steps
 from wires_msgs.timebase import NS_PER_S, seconds_to_ns
 from wires_plant.plant_loop import OUTPUT_KEYS
 from wires_plant.plant_node import (POLL_S, RESEND, STARTUP_TIMEOUT_S, StepRetry,
-                                    start_parameters)
+                                    start_delay)
 
 PLAN_POSES = 56   # predicted points of the default flight's first plan (6 s steps)
 
@@ -75,8 +75,7 @@ class FloorNode(WiresNode):
                     return
                 self.held[key] = stamp
                 callback()
-            self.create_subscription(topic.msg_type, topic.name, receive,
-                                     self.input_qos(topic), raw=True)
+            self.add_input(topic, receive)
 
     def send(self, key: str, stamp_ns: int):
         """Publish the template of `key` stamped `stamp_ns`."""
@@ -101,14 +100,14 @@ class FloorNode(WiresNode):
 class FloorPlant(FloorNode):
     NODE_NAME = "plant"
     DIAGNOSTICS_KEY = "diagnostics_plant"
+    INPUTS_WAIT_FOR_READERS = False
 
     def __init__(self, scenario=None, context=None, expected_endpoints=None, start_delay_s=None,
                  **kwargs):
-        super().__init__(scenario, context, **kwargs)
-        self.expected, self.start_delay_s = start_parameters(self, expected_endpoints,
-                                                             start_delay_s)
+        super().__init__(scenario, context, expected_endpoints=expected_endpoints, **kwargs)
+        self.start_delay_s = start_delay(self, start_delay_s)
         self.ready_check = self.on_progress = self.on_finish = None
-        self._ready_since, self._created = None, time.monotonic()
+        self._ready_since = None
         self.k, self.stamp_ns, self.started, self.finished = 0, 0, False, False
         self.retry = StepRetry(self.scenario.simulation.input_timeout_s)
         self.terminated_reason = ""
@@ -131,15 +130,12 @@ class FloorPlant(FloorNode):
             elif verdict:
                 self.finish(verdict)
             return
-        ready = all(self.count_publishers(name) >= pubs and self.count_subscribers(name) >= subs
-                    for name, (pubs, subs) in self.expected.items())
-        if ready and self.publishers_matched(self.expected) and (
-                self.ready_check is None or self.ready_check()):
+        if self.graph_ready() and (self.ready_check is None or self.ready_check()):
             self._ready_since = self._ready_since or now
             if now - self._ready_since >= self.start_delay_s:
                 self.started = True
                 self._publish_step()
-        elif now - self._created > STARTUP_TIMEOUT_S:
+        elif now - self._created_wall > STARTUP_TIMEOUT_S:
             self.finish("error: floor graph not wired")
 
     def _on_surface(self):
@@ -252,7 +248,8 @@ class FloorRecorder(Node):
     message only counted."""
 
     def __init__(self, context=None, subscribe=True, **_ignored):
-        super().__init__("recorder", context=context)
+        with participant_start():
+            super().__init__("recorder", context=context)
         self.count = 0
         self._tapped = []
         self.tap = self._tapped.append

@@ -7,7 +7,10 @@ ROS_AUTOMATIC_DISCOVERY_RANGE = LOCALHOST, so parallel runs never cross-talk. Th
 once every expected endpoint of the node set is discovered (WIRING), then the lockstep
 handshake drives the run; the run ends when the plant finishes (terminal altitude, duration,
 error) or `until` says so. The node processes start at once; the plant's start also waits for
-the harness's go (its reader of the plant's diagnostics matched, _Observer.confirm_plant).
+the harness's go (its reader of the plant's diagnostics matched, _Observer.confirm_plant), and
+every other node subscribes to its inputs only once its own outputs reach their readers (the
+recorder's and the harness's included: `process_endpoints`, wires_msgs.node_base); the node
+processes create their DDS participants one at a time (the run's start lock).
 A multi-process run can kill, stop and restart node processes mid-flight: `events` is a list
 of NodeEvent(time_s, action, node) (or plain tuples), applied when the plant's diagnostics first
 report a simulation time >= time_s (so their resolution is simulation.diagnostics_period_s);
@@ -72,6 +75,7 @@ PROCESS_START_DELAY_S = 0.5   # wall time the plant waits after discovery for th
 DISCOVERY_TIMEOUT_S = 20.0  # wall time for a node process to appear in the graph
 DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
 STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
+START_LOCK = "start.lock"  # (in the run's log folder while it runs) see node_base.participant_start
 _run_counter = itertools.count()
 
 
@@ -155,6 +159,19 @@ def expected_endpoints(nodes, extra_subscribers=(), wires=WIRING) -> dict:
     the wiring `wires`, default WIRING)."""
     counts = _topic_counts(nodes, wires, extra_subscribers)
     return {TOPICS[key].name: value for key, value in counts.items() if value[0] or value[1]}
+
+
+def process_endpoints(scenario, nodes) -> dict:
+    """expected_endpoints of a run as processes: the data topics (wiring), and every node's
+    diagnostics, read by the harness's observer and the recorder. The observer reads the
+    plant's twice: the plant's last diagnostics (its terminated_reason) must reach it even when
+    a short run ends within a second; a writer can match a reader seconds before that reader
+    matches it (and a volatile reader drops what came before), so the second subscription is
+    its go, made once the first has matched the plant's writer (_Observer.confirm_plant)."""
+    diagnostics = [key for key in TOPICS if key.startswith("diagnostics_")]
+    readers = diagnostics * (2 if "recorder" in nodes else 1) + ["diagnostics_plant"]
+    return expected_endpoints(nodes, extra_subscribers=readers,
+                              wires=wiring(scenario, in_process=False))
 
 
 def _topic_counts(nodes, wires, extra_subscribers=()) -> dict:
@@ -376,8 +393,10 @@ def _yaml_list(items) -> str:
 
 
 def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=(),
-                 floor=False) -> list:
-    """Command line of one node process (floor: its floor node, wires_bringup.floor)."""
+                 floor=False, running=None) -> list:
+    """Command line of one node process (floor: its floor node, wires_bringup.floor); running:
+    the nodes whose readers it expects (default `nodes`; a node restarted mid-flight, the
+    processes alive then)."""
     program = ([sys.executable, "-m", "wires_bringup.floor", name] if floor
                else [str(executable(name))])
     command = program + ["--ros-args", "-p", f"scenario_file:={scenario.source}"]
@@ -386,17 +405,13 @@ def node_command(name, scenario: Scenario, nodes, bag_dir, extra_overrides=(),
         command += ["-p", f"overrides:={_yaml_list(overrides)}"]
     if name == "recorder":
         return command + ["-p", f"output_dir:={bag_dir}"]
+    # the plant starts once every endpoint is there, the others subscribe to their inputs once
+    # their outputs reach their readers (wires_msgs.node_base)
+    command += ["-p", "expected_endpoints:=" + _yaml_list(
+        f"{topic}:{p}:{s}"
+        for topic, (p, s) in process_endpoints(scenario, running or nodes).items())]
     if name == "plant":
-        # the harness's observer: the plant's last diagnostics (its terminated_reason) must
-        # reach it even when a short run ends within a second. A writer can match a reader
-        # seconds before that reader matches it (and a volatile reader drops what came before),
-        # so the observer subscribes twice: the second subscription is its go, made once the
-        # first has matched the plant's writer (_Observer.confirm_plant)
-        endpoints = expected_endpoints(nodes, extra_subscribers=("diagnostics_plant",) * 2,
-                                       wires=wiring(scenario, in_process=False))
-        command += ["-p", "expected_endpoints:=" + _yaml_list(
-            f"{topic}:{p}:{s}" for topic, (p, s) in endpoints.items()),
-                    "-p", f"start_delay_s:={PROCESS_START_DELAY_S}"]
+        command += ["-p", f"start_delay_s:={PROCESS_START_DELAY_S}"]
     if name == "controller":
         command += ["-p", f"wait_for_guidance:={'true' if 'guidance' in nodes else 'false'}"]
     return command
@@ -464,13 +479,13 @@ class _Observer(Node):
 
 def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir, events=(),
                    floor=False):
+    log_dir.mkdir(parents=True, exist_ok=True)
+    start_lock = log_dir / START_LOCK
+    # the node processes create their DDS participants one at a time
+    # (wires_msgs.node_base.participant_start)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
-    if any(event.action == "kill" for event in events):
-        # Fast DDS 2.14's shared-memory transport can go on writing to the port segment of a
-        # SIGKILLed process, which its restarted successor then never reads
-        # (eProsima/Fast-DDS#5053, #5469): a run that kills a node talks over UDP only
-        env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
+               WIRES_START_LOCK=str(start_lock))
     until_s = _until_time(until)
     extra = [f"simulation.duration_s={until_s}"] if until_s is not None else []
     context = Context()
@@ -478,14 +493,17 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
     observer = _Observer(context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(observer)
-    log_dir.mkdir(parents=True, exist_ok=True)
     processes, logs = {}, {}
     pending, applied = list(events), []
 
     def launch(name):
-        logs[name] = open(log_dir / f"{name}.log", "a" if name in logs else "w")
+        restart = name in logs
+        # a restarted node expects the readers of the processes alive (a killed one's are gone)
+        running = tuple(n for n in nodes if n == name or processes[n].poll() is None) \
+            if restart else nodes
+        logs[name] = open(log_dir / f"{name}.log", "a" if restart else "w")
         processes[name] = subprocess.Popen(
-            node_command(name, scenario, nodes, bag_dir, extra, floor), env=env,
+            node_command(name, scenario, nodes, bag_dir, extra, floor, running), env=env,
             stdout=logs[name], stderr=subprocess.STDOUT)
 
     try:
@@ -538,6 +556,7 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
         _stop(processes, executor)
         for log in logs.values():
             log.close()
+        start_lock.unlink(missing_ok=True)
         observer.destroy_node()
         rclpy.shutdown(context=context)
 

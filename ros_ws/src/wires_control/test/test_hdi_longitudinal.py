@@ -9,9 +9,10 @@ import pytest
 
 from wires_control.analysis import cli
 from wires_control.analysis.atf import chapter4_atf
-from wires_control.analysis.hdi_longitudinal import (Experiment, analyse, eigenvalue_history,
+from wires_control.analysis.hdi_longitudinal import (analyse, eigenvalue_history,
                                                      simulate_continuous, simulate_discrete,
                                                      step_metrics, sweep)
+from wires_control.chapter4_experiment import Experiment
 from wires_control.hdi_longitudinal import LongitudinalHDI
 from wires_control.pseudo_inputs import PDPseudoInput
 from wires_plant.longitudinal import LongitudinalModel

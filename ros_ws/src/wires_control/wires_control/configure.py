@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from wires_control.analysis.hdi_longitudinal import Experiment
+from wires_control.chapter4_experiment import Experiment
 from wires_control.hdi import AttitudeController, AttitudeControllerConfig
 from wires_control.hdi_longitudinal import LongitudinalHDI
 from wires_control.incremental import IncrementalCorrection

@@ -19,7 +19,6 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.stats import qmc
 
 from wires_guidance.genetic import Target, wrap_angle
 from wires_guidance.node_program import NodeProgram
@@ -126,6 +125,7 @@ def _sweep(problem, node_times_s):
     turns = [np.clip((tau - node_times_s) / (span / (nodes - 1)) + 0.5, 0.0, 1.0) * fraction
              for fraction in TURN_FRACTIONS
              for tau in np.linspace(span / TURN_TIMES, span, TURN_TIMES)]
+    from scipy.stats import qmc   # on use: the guidance node imports this module, rarely sweeps
     sobol = 2.0 * qmc.Sobol(nodes, scramble=False).random_base2(SOBOL_LOG2) - 1.0
     return np.vstack([np.zeros((1, nodes)), np.array(turns)]), sobol
 

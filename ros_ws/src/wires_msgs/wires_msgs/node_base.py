@@ -14,20 +14,33 @@ node's last `answer` once per step (the plant re-sends a step once, with all its
 An exception raised by the node's own callback is a fault: logged, reported as an error in the
 diagnostics and kept in `fault`.
 
+Start-up of a node process (`expected_endpoints` given: {topic: (publishers, subscribers)} of the
+whole graph, the harness's readers included): a node other than the plant subscribes to its
+inputs only once each of its own publishers has matched (as the writer sees it) the subscribers
+expected on its topic (at most WIRING_TIMEOUT_S). The plant, whose first step waits for every
+expected subscriber, so starts only once every node's writers have matched every reader: a
+participant that missed another's first discovery announcements finds it at the next periodic
+one, seconds later, and a volatile reader drops what was written before. The processes of a run
+create their DDS participants one at a time (`participant_start`).
+
 Time is the simulation time of the stamps (integer ns): `advance(now_ns)` tells the base the
 node's current step, which drives staleness and the periodic diagnostics (no wall timers, so
 diagnostics are identical run to run in lockstep).
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import functools
 import gc
+import os
 import signal
 import threading
 import time
 import traceback
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -43,6 +56,10 @@ FUTURE_TOLERANCE_S = 1.0
 SPIN_SLICE_S = 0.1        # standalone: wall period of the stop checks
 FINAL_FLUSH_S = 0.2       # standalone: wall time for the last diagnostics to go out
 REJECT_LOG_PERIOD_S = 5.0  # wall period of the (throttled) rejection warnings in the log
+WIRING_POLL_S = 0.02      # wall period of a node's check that its outputs reach their readers
+# wall time a node's inputs wait for its outputs' readers at most (shorter than the plant's
+# start-up timeout, plant_node.STARTUP_TIMEOUT_S: the warning naming the topics comes first)
+WIRING_TIMEOUT_S = 20.0
 # Lockstep reader-side history of an input: deep, so that a burst (e.g. a flood of bad messages
 # on a keyless topic) queues instead of pushing the step's own message out of a depth-10 queue.
 # Real time keeps the contract depth: a starved node should drop old samples, not work through
@@ -53,6 +70,35 @@ INPUT_DEPTH = 100
 # (shared: a node never changes a decoded value in place).
 _DECODED = {}
 _NEVER_STALE = 1 << 62                    # [ns] (a node without inputs)
+
+
+def parse_endpoints(entries) -> dict:
+    """['/topic:publishers:subscribers', ...] -> {topic: (publishers, subscribers)}."""
+    result = {}
+    for entry in entries:
+        name, pubs, subs = entry.rsplit(":", 2)
+        result[name] = (int(pubs), int(subs))
+    return result
+
+
+@contextlib.contextmanager
+def participant_start():
+    """Hold the run's start lock (the file WIRES_START_LOCK names, when set: a node process of
+    a multi-process run) while this process creates its DDS participant (rmw_fastrtps creates
+    it with the context's first node: around rclpy's Node constructor). Fast DDS 2.14 opens
+    and checks its shared-memory ports under timeouts (eProsima/Fast-DDS#6117): participants
+    created at the same moment by processes that load the CPU (imports at start-up) could
+    match and never deliver to each other; created one at a time they do."""
+    path = os.environ.get("WIRES_START_LOCK")
+    if not path:
+        yield
+        return
+    with open(path, "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 def stamp_of(data) -> int:
@@ -97,17 +143,31 @@ class InputState:
 
 class WiresNode(Node):
     """A WIRES node. Subclasses set NODE_NAME and DIAGNOSTICS_KEY (a contract topic key);
-    STANDARD_PUBLISH: every message through rclpy's Publisher.publish (see `publisher`)."""
+    STANDARD_PUBLISH: every message through rclpy's Publisher.publish (see `publisher`);
+    INPUTS_WAIT_FOR_READERS: with expected endpoints, inputs only once the outputs reach their
+    readers (`add_input`; False for the plant: its start waits for the whole graph)."""
     NODE_NAME = "wires_node"
     DIAGNOSTICS_KEY = ""
     STANDARD_PUBLISH = False
+    INPUTS_WAIT_FOR_READERS = True
 
     def __init__(self, scenario: Scenario | None = None, context=None, parameter_overrides=None,
-                 node_name: str | None = None):
-        super().__init__(node_name or self.NODE_NAME, context=context,
-                         parameter_overrides=parameter_overrides)
+                 node_name: str | None = None, expected_endpoints=None):
+        with participant_start():
+            super().__init__(node_name or self.NODE_NAME, context=context,
+                             parameter_overrides=parameter_overrides)
         self.declare_parameter("scenario_file", "")
         self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY)
+        self.declare_parameter("expected_endpoints", [""])
+        if expected_endpoints is None:
+            expected_endpoints = [e for e in self.get_parameter("expected_endpoints").value if e]
+        # {topic name: (publishers, subscribers)} of the graph (none: a node started by hand)
+        self.expected = (dict(expected_endpoints) if isinstance(expected_endpoints, dict)
+                         else parse_endpoints(expected_endpoints))
+        self._created_wall = time.monotonic()
+        # the subscriptions waiting for this node's outputs to reach their readers (add_input)
+        self._waiting_inputs = [] if self.expected and self.INPUTS_WAIT_FOR_READERS else None
+        self._wiring_timer = None
         if scenario is None:
             path = self.get_parameter("scenario_file").value or None
             try:
@@ -159,12 +219,22 @@ class WiresNode(Node):
             self.published[key] = 0
         return self._contract_publishers[key][0]
 
+    def graph_ready(self) -> bool:
+        """Every expected endpoint is discovered and this node's own publishers are matched."""
+        for name, (pubs, subs) in self.expected.items():
+            if self.count_publishers(name) < pubs or self.count_subscribers(name) < subs:
+                return False
+        return self.publishers_matched(self.expected)
+
     def publishers_matched(self, endpoints: dict) -> bool:
         """Each of this node's contract publishers reaches the subscribers `endpoints`
         ({topic name: (publishers, subscribers)}) expects on its topic."""
-        return all(
-            publisher.get_subscription_count() >= endpoints.get(name, (0, 0))[1]
-            for publisher, name, _ in self._contract_publishers.values())
+        return not self.unmatched_publishers(endpoints)
+
+    def unmatched_publishers(self, endpoints: dict) -> list:
+        """The topics of this node's contract publishers short of their expected subscribers."""
+        return [name for publisher, name, _ in self._contract_publishers.values()
+                if publisher.get_subscription_count() < endpoints.get(name, (0, 0))[1]]
 
     def publish(self, key: str, msg):
         entry = self._contract_publishers.get(key)
@@ -236,9 +306,39 @@ class WiresNode(Node):
                 except Exception:                   # a core failure must not kill the executor
                     self._fault()
 
-        self.create_subscription(topic.msg_type, topic.name, receive, self.input_qos(topic),
-                                 raw=True)
+        self.add_input(topic, receive)
         return state
+
+    def add_input(self, topic, receive):
+        """Subscribe `receive` to the raw messages of contract topic `topic` at the input QoS:
+        at once, or (a node process of a multi-process run, INPUTS_WAIT_FOR_READERS) once
+        every publisher of this node has matched its expected subscribers."""
+        args = (topic.msg_type, topic.name, receive, self.input_qos(topic))
+        if self._waiting_inputs is None:
+            self.create_subscription(*args, raw=True)
+            return
+        self._waiting_inputs.append(args)
+        if self._wiring_timer is None:
+            self._wiring_timer = self.create_timer(WIRING_POLL_S, self._subscribe_when_wired,
+                                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _subscribe_when_wired(self):
+        """The wiring timer: the waiting inputs are subscribed once the outputs reach their
+        readers, or after WIRING_TIMEOUT_S with a warning naming the topics short of them."""
+        waited = time.monotonic() - self._created_wall
+        unmatched = self.unmatched_publishers(self.expected)
+        if unmatched and waited < WIRING_TIMEOUT_S:
+            return
+        if unmatched:
+            self.get_logger().warning(f"{unmatched} short of their expected subscribers after "
+                                      f"{waited:.1f} s: inputs subscribed anyway")
+        else:
+            self.get_logger().info(f"outputs matched by their readers after {waited:.2f} s: "
+                                   "inputs subscribed")
+        self.destroy_timer(self._wiring_timer)
+        for args in self._waiting_inputs:
+            self.create_subscription(*args, raw=True)
+        self._waiting_inputs = None
 
     def _accepted(self, state: InputState, stamp: int, value, on_duplicate) -> bool:
         """Whether a decoded input is new (else it is rejected or counted as a duplicate)."""

@@ -38,6 +38,7 @@ from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
 from wires_msgs.recorder import contract_bag, stamped_records
 from wires_msgs.scenario import Scenario, load_scenario, scenario_text as resolved_scenario_text
 from wires_msgs.timebase import seconds_to_ns
+from wires_msgs.node_base import participant_start
 
 NODE_NAME = "recorder"
 # Reader-side history: deep, so a momentarily slow recorder queues instead of dropping.
@@ -74,9 +75,10 @@ class RecorderNode(Node):
         overrides = {"output_dir": _text(output_dir), "scenario_file": _text(scenario_file),
                      "use_sim_time": use_sim_time, "diagnostics_period_s": diagnostics_period_s,
                      "chunk_duration_s": chunk_duration_s}
-        super().__init__(NODE_NAME, context=context, parameter_overrides=[
-            Parameter(name, value=value) for name, value in overrides.items()
-            if value is not None])
+        with participant_start():
+            super().__init__(NODE_NAME, context=context, parameter_overrides=[
+                Parameter(name, value=value) for name, value in overrides.items()
+                if value is not None])
         self.declare_parameter("output_dir", "")
         self.declare_parameter("scenario_file", "")
         self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY)

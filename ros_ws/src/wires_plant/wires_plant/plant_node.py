@@ -32,15 +32,6 @@ STARTUP_TIMEOUT_S = 30.0   # wall time allowed for the graph to wire up
 RESEND = "resend"          # StepRetry's verdict: the step goes out once more
 
 
-def parse_endpoints(entries) -> dict:
-    """['/topic:publishers:subscribers', ...] -> {topic: (publishers, subscribers)}."""
-    result = {}
-    for entry in entries:
-        name, pubs, subs = entry.rsplit(":", 2)
-        result[name] = (int(pubs), int(subs))
-    return result
-
-
 class StepRetry:
     """The lockstep retry of a plant (this node's and the floor's, wires_bringup.floor): a step
     unanswered for half of `timeout_s` of wall time since it went out (`sent_wall`) goes out
@@ -65,18 +56,13 @@ class StepRetry:
         return ""
 
 
-def start_parameters(node, expected_endpoints, start_delay_s) -> tuple:
-    """(expected endpoints {topic: (publishers, subscribers)}, start delay [s]) of a plant node:
-    the arguments, or else its ROS parameters (declared here)."""
-    node.declare_parameter("expected_endpoints", [""])
+def start_delay(node, start_delay_s) -> float:
+    """The start delay [s] of a plant node: the argument, or else its ROS parameter (declared
+    here)."""
     node.declare_parameter("start_delay_s", 0.0)
     if start_delay_s is None:
         start_delay_s = node.get_parameter("start_delay_s").value
-    if expected_endpoints is None:
-        expected_endpoints = [e for e in node.get_parameter("expected_endpoints").value if e]
-    expected = (parse_endpoints(expected_endpoints)
-                if not isinstance(expected_endpoints, dict) else dict(expected_endpoints))
-    return expected, float(start_delay_s)
+    return float(start_delay_s)
 
 
 class PlantNode(WiresNode):
@@ -85,12 +71,12 @@ class PlantNode(WiresNode):
     NODE_NAME = "plant"
     DIAGNOSTICS_KEY = "diagnostics_plant"
     OUTPUT_KEYS = OUTPUT_KEYS
+    INPUTS_WAIT_FOR_READERS = False     # the root: its first step waits for the whole graph
 
     def __init__(self, scenario=None, context=None, expected_endpoints=None, start_delay_s=None,
                  **kwargs):
-        super().__init__(scenario, context, **kwargs)
-        self.expected, self.start_delay_s = start_parameters(self, expected_endpoints,
-                                                             start_delay_s)
+        super().__init__(scenario, context, expected_endpoints=expected_endpoints, **kwargs)
+        self.start_delay_s = start_delay(self, start_delay_s)
         self.ready_check = None                 # optional callable() -> bool (in-process harness)
         self._ready_since = None
         self._startup_timeout = STARTUP_TIMEOUT_S if self.expected else math.inf
@@ -104,7 +90,6 @@ class PlantNode(WiresNode):
         self.on_progress = None                 # callable(PlantNode) at each diagnostics period
         self.on_finish = None                   # callable(PlantNode) once at the end
         self._surface_hold = (np.zeros(3), np.zeros(3))
-        self._created_wall = time.monotonic()
         self._retry = StepRetry(self.scenario.simulation.input_timeout_s)
         for key in self.OUTPUT_KEYS:
             self.publisher(key)
@@ -121,13 +106,6 @@ class PlantNode(WiresNode):
         return self.loop.stamp_ns
 
     # ------------------------------------------------------------ start, timeout, real time
-
-    def graph_ready(self) -> bool:
-        """Every expected endpoint is discovered and the plant's own publishers are matched."""
-        for name, (pubs, subs) in self.expected.items():
-            if self.count_publishers(name) < pubs or self.count_subscribers(name) < subs:
-                return False
-        return self.publishers_matched(self.expected)       # its outputs and diagnostics
 
     def start(self):
         """Publish step 0 (lockstep) or start the wall timer (real time)."""

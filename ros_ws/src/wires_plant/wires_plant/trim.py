@@ -19,7 +19,6 @@ import pathlib
 import numpy as np
 import yaml
 from numpy.polynomial import polynomial as npoly
-from scipy.optimize import root
 
 from wires_plant.aero_database import CHAPTER4_FILE, AeroDatabase
 from wires_plant.airframe import PLANT_OPTIONS, AirPoint, airframe_derivative
@@ -130,6 +129,7 @@ def sixdof_trim(alpha_rad, altitude_m, vehicle=None, db=None, gravity_mps2=G0, a
     guess_v = math.sqrt(-2.0 * vehicle.mass_kg * air.gravity * math.sin(gamma)
                         / (air.density * vehicle.wing_area_m2 * c.CD))
     guess = [guess_v, gamma + alpha_rad, 0.0, -c.Cm / c.Cm_de, 0.0, 0.0]
+    from scipy.optimize import root   # on use: most node processes never trim
     solution = root(residual, guess, method="hybr", options={"xtol": 1e-14})
     airspeed, pitch, da, de, dr, roll = solution.x
     norm = float(np.linalg.norm(residual(solution.x)))
@@ -161,6 +161,7 @@ def moment_trim(x1, air, vehicle=None, db=None):
     free = residual(np.zeros(3))
     columns = np.column_stack([residual(np.eye(3)[i]) - free for i in range(3)])
     guess = np.linalg.lstsq(columns, -free, rcond=None)[0]
+    from scipy.optimize import root   # on use: most node processes never trim
     solution = root(residual, guess, method="hybr", options={"xtol": 1e-14})
     if not (solution.success or np.linalg.norm(residual(solution.x)) < 1e-12):
         raise ValueError(f"x1 {x1.tolist()}: no moment trim found ({solution.message})")

@@ -12,7 +12,6 @@ rates, alpha_dot = 0). The reach tool flies it for the truth (what the physics a
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from wires_plant.aerodynamics import body_force, body_moment, force_coefficients
 
@@ -53,6 +52,7 @@ class VehicleTrimmedPolar:
         low, high = moment(-SEARCH_LIMIT_RAD), moment(SEARCH_LIMIT_RAD)
         if low * high > 0.0:
             return -SEARCH_LIMIT_RAD if abs(low) < abs(high) else SEARCH_LIMIT_RAD
+        from scipy.optimize import brentq   # on use: only the reach tool flies this polar
         return brentq(moment, -SEARCH_LIMIT_RAD, SEARCH_LIMIT_RAD, xtol=1e-12)
 
     def flown(self, alpha_rad, mach) -> tuple:
@@ -67,6 +67,7 @@ class VehicleTrimmedPolar:
         low = min(self.alpha_min_rad, float(alpha_rad))
         if moment(low) * moment(alpha_rad) > 0.0:
             return low, stop
+        from scipy.optimize import brentq   # on use: only the reach tool flies this polar
         return brentq(moment, low, float(alpha_rad), xtol=1e-12), stop
 
     def trimmed_lift_drag(self, alpha_rad, mach):

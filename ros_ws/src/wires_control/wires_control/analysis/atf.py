@@ -14,11 +14,9 @@ Polynomials are coefficient arrays in descending powers of s.
 import math
 
 import numpy as np
-from scipy import linalg, optimize, signal
 
+from wires_control.chapter4_experiment import ZETA_DEFAULT
 from wires_control.pseudo_inputs import PDPseudoInput, PIDPseudoInput, PID_POLE_RATIO
-
-ZETA_DEFAULT = 1.0 / math.sqrt(2.0)
 
 
 def layered_transfer(layers):
@@ -91,11 +89,13 @@ def marginal_ratio(zeta_att=ZETA_DEFAULT, zeta_act=ZETA_DEFAULT, pid=False, omeg
     Routh-Hurwitz value zeta_att/zeta_act + zeta_act/zeta_att)."""
     def abscissa(ratio):
         return spectral_abscissa(chapter4_atf(omega_att, ratio * omega_att, zeta_att, zeta_act, pid)[1])
+    from scipy import optimize   # on use: the preflight of every flight needs none of it
     return float(optimize.brentq(abscissa, *bracket, xtol=1e-12))
 
 
 def step_overshoot(num, den, horizon_s=None):
     """Peak overshoot of the unit-step response above its final value, in percent."""
+    from scipy import linalg, optimize, signal   # on use: the preflight needs none of these
     a, b, c, d = signal.tf2ss(num, den)
     final = float(np.polyval(num, 0.0) / np.polyval(den, 0.0))
     slowest = np.min(np.abs(np.roots(den)))
