@@ -1,8 +1,10 @@
 """The harness: wiring table, command lines, termination reasons, executors, real-time mode and
 rclpy's floor (the reference of `bench fly`)."""
+import os
 import struct
 import subprocess
 import sys
+import xml.etree.ElementTree as ElementTree
 
 import domain_coordinator
 import pytest
@@ -11,9 +13,9 @@ from rclpy.context import Context
 from rosbags.rosbag2 import Reader
 
 from wires_bringup.floor import FloorActuators, message_templates
-from wires_bringup.graph import (NODE_NAMES, WIRING, DomainLease, expected_endpoints,
-                                 message_pattern, node_command, process_endpoints, run_graph,
-                                 wiring)
+from wires_bringup.graph import (FASTDDS_PROFILE, NODE_NAMES, WIRING, DomainLease,
+                                 expected_endpoints, message_pattern, node_command,
+                                 process_endpoints, run_graph, wiring)
 from wires_msgs.contract import TOPICS
 from wires_msgs.scenario import load_scenario
 from wires_msgs.timebase import NS_PER_S
@@ -146,6 +148,32 @@ def test_a_run_as_processes_expects_the_harness_and_the_recorder_to_read_each_di
     guidance = node_command("guidance", scenario, LOOP + ("guidance", "recorder"), "bag",
                             running=LOOP + ("guidance",))
     assert any(f"'{TOPICS['diagnostics_guidance'].name}:0:1'" in arg for arg in guidance)
+
+
+def test_the_harness_has_fast_dds_announce_its_participants_through_start_up():
+    """The harness's Fast DDS profile (this process's and the node processes'): initial
+    announcements every 100 ms for 5 s, so that the node processes of a run, created over a few
+    seconds, find each other without waiting for the 3 s periodic announcement; Fast DDS reads
+    it without a parser error (it reports one for a malformed file and goes on with defaults)."""
+    xmlns = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    announcements = ElementTree.parse(FASTDDS_PROFILE).find(".//p:initialAnnouncements", xmlns)
+    period_ns = int(announcements.find("p:period/p:nanosec", xmlns).text)
+    assert period_ns == 100_000_000
+    assert int(announcements.find("p:count", xmlns).text) * period_ns == 5 * NS_PER_S
+    lease = DomainLease()
+    try:
+        env = {k: v for k, v in os.environ.items() if k != "FASTRTPS_DEFAULT_PROFILES_FILE"}
+        created = subprocess.run(
+            [sys.executable, "-c", "import os, rclpy, wires_bringup.graph; "
+             "print(os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']); rclpy.init(); "
+             "rclpy.create_node('profile_probe').destroy_node(); rclpy.shutdown()"],
+            env=dict(env, ROS_DOMAIN_ID=str(lease.id)), capture_output=True, text=True,
+            timeout=60)
+    finally:
+        lease.release()
+    assert created.returncode == 0, created.stderr
+    assert created.stdout.splitlines()[0] == str(FASTDDS_PROFILE)       # set by the harness
+    assert "XMLPARSER" not in created.stdout + created.stderr
 
 
 def test_bad_node_sets_are_rejected():

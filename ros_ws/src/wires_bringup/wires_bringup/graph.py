@@ -77,6 +77,11 @@ DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
 STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
 START_LOCK = "start.lock"  # (in the run's log folder while it runs) see node_base.participant_start
 _run_counter = itertools.count()
+# Fast DDS's start-up discovery of this process's participants and of the node processes'
+# (announcing for 5 s: see the file); set before any participant exists (Fast DDS reads it once
+# per process). A profile file the user has set wins.
+FASTDDS_PROFILE = Path(__file__).parent / "data" / "fastdds_profile.xml"
+os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
 
 
 EVENT_ACTIONS = ("kill", "stop", "start")
