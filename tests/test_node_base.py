@@ -262,7 +262,7 @@ def test_a_node_whose_readers_never_come_takes_its_inputs_after_the_wiring_timeo
 
 
 def test_the_node_processes_of_a_run_create_their_participants_one_at_a_time(
-        tmp_path, monkeypatch):
+        ros, tmp_path, monkeypatch):
     """Fast DDS participants created at the same moment in several processes could match and
     still never deliver (a run as processes lost a node's messages to the recorder and the
     harness): a node process holds the run's start lock while it creates its participant."""
@@ -273,6 +273,21 @@ def test_the_node_processes_of_a_run_create_their_participants_one_at_a_time(
             fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
     with open(lock) as other:
         fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)          # released
+    # a WIRES node takes it around its participant's creation
+    calls = []
+    real_flock = fcntl.flock
+    monkeypatch.setattr(node_base.fcntl, "flock",
+                        lambda fd, op: calls.append(op) or real_flock(fd, op))
+    node_base.WiresNode(scenario=load_scenario(), context=ros.context, node_name="locked")
+    assert calls == [fcntl.LOCK_EX | fcntl.LOCK_NB, fcntl.LOCK_UN]
+    # a holder stuck for the lock's timeout does not stall the others
+    monkeypatch.setattr(node_base, "START_LOCK_TIMEOUT_S", 0.2)
+    with open(lock) as holder:
+        real_flock(holder, fcntl.LOCK_EX)
+        with node_base.participant_start():
+            pass
     monkeypatch.delenv("WIRES_START_LOCK")
+    calls.clear()
     with node_base.participant_start():                          # started by hand: no lock
         pass
+    assert calls == []

@@ -15,7 +15,7 @@ from rosbags.rosbag2 import Reader
 from wires_bringup.floor import FloorActuators, message_templates
 from wires_bringup.graph import (FASTDDS_PROFILE, NODE_NAMES, WIRING, DomainLease,
                                  expected_endpoints, message_pattern, node_command,
-                                 process_endpoints, run_graph, wiring)
+                                 process_endpoints, process_env, run_graph, wiring)
 from wires_msgs.contract import TOPICS
 from wires_msgs.scenario import load_scenario
 from wires_msgs.timebase import NS_PER_S
@@ -148,6 +148,13 @@ def test_a_run_as_processes_expects_the_harness_and_the_recorder_to_read_each_di
     guidance = node_command("guidance", scenario, LOOP + ("guidance", "recorder"), "bag",
                             running=LOOP + ("guidance",))
     assert any(f"'{TOPICS['diagnostics_guidance'].name}:0:1'" in arg for arg in guidance)
+
+
+def test_node_processes_get_the_run_domain_the_start_lock_and_the_fast_dds_profile(tmp_path):
+    env = process_env(41, tmp_path / "start.lock")
+    assert env["ROS_DOMAIN_ID"] == "41" and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert env["WIRES_START_LOCK"] == str(tmp_path / "start.lock")
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"]
 
 
 def test_the_harness_has_fast_dds_announce_its_participants_through_start_up():

@@ -482,15 +482,20 @@ class _Observer(Node):
         return counts
 
 
+def process_env(domain_id: int, start_lock: Path) -> dict:
+    """The environment of a run's node processes: this one's (the Fast DDS profile included),
+    the run's domain, localhost discovery, and the start lock under which they create their DDS
+    participants one at a time (wires_msgs.node_base.participant_start)."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
+                WIRES_START_LOCK=str(start_lock))
+
+
 def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir, events=(),
                    floor=False):
     log_dir.mkdir(parents=True, exist_ok=True)
     start_lock = log_dir / START_LOCK
-    # the node processes create their DDS participants one at a time
-    # (wires_msgs.node_base.participant_start)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
-               WIRES_START_LOCK=str(start_lock))
+    env = process_env(domain_id, start_lock)
     until_s = _until_time(until)
     extra = [f"simulation.duration_s={until_s}"] if until_s is not None else []
     context = Context()

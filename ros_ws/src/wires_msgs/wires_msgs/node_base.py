@@ -42,6 +42,7 @@ import traceback
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
+from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -57,8 +58,11 @@ SPIN_SLICE_S = 0.1        # standalone: wall period of the stop checks
 FINAL_FLUSH_S = 0.2       # standalone: wall time for the last diagnostics to go out
 REJECT_LOG_PERIOD_S = 5.0  # wall period of the (throttled) rejection warnings in the log
 WIRING_POLL_S = 0.02      # wall period of a node's check that its outputs reach their readers
-# wall time a node's inputs wait for its outputs' readers at most (shorter than the plant's
-# start-up timeout, plant_node.STARTUP_TIMEOUT_S: the warning naming the topics comes first)
+START_LOCK_POLL_S = 0.01  # wall period of a node process's tries for the run's start lock
+START_LOCK_TIMEOUT_S = 20.0  # wall time it waits for the lock at most (participant_start)
+# wall time a node's inputs wait for its outputs' readers at most, from its construction
+# (shorter than the plant's start-up timeout from its own, plant_node.STARTUP_TIMEOUT_S: a node
+# built within seconds of the plant warns, naming the topics, before the plant gives up)
 WIRING_TIMEOUT_S = 20.0
 # Lockstep reader-side history of an input: deep, so that a burst (e.g. a flood of bad messages
 # on a keyless topic) queues instead of pushing the step's own message out of a depth-10 queue.
@@ -88,13 +92,27 @@ def participant_start():
     it with the context's first node: around rclpy's Node constructor). Fast DDS 2.14 opens
     and checks its shared-memory ports under timeouts (eProsima/Fast-DDS#6117): participants
     created at the same moment by processes that load the CPU (imports at start-up) could
-    match and never deliver to each other; created one at a time they do."""
+    match and never deliver to each other; created one at a time they do. A holder stuck for
+    START_LOCK_TIMEOUT_S does not stall the others: they go on without the lock, with a
+    warning."""
     path = os.environ.get("WIRES_START_LOCK")
     if not path:
         yield
         return
     with open(path, "a") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+        deadline = time.monotonic() + START_LOCK_TIMEOUT_S
+        while True:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    get_logger("participant_start").warning(
+                        f"start lock {path} held for {START_LOCK_TIMEOUT_S} s: going on "
+                        "without it")
+                    yield
+                    return
+                time.sleep(START_LOCK_POLL_S)
         try:
             yield
         finally:
