@@ -8,9 +8,10 @@ once every expected endpoint of the node set is discovered (WIRING), then the lo
 handshake drives the run; the run ends when the plant finishes (terminal altitude, duration,
 error) or `until` says so. The node processes start at once; the plant's start also waits for
 the harness's go (its reader of the plant's diagnostics matched, _Observer.confirm_plant), and
-every other node subscribes to its inputs only once its own outputs reach their readers (the
-recorder's and the harness's included: `process_endpoints`, wires_msgs.node_base); the node
-processes create their DDS participants one at a time (the run's start lock).
+every other node but the recorder subscribes to its inputs only once its own outputs reach
+their readers (the recorder's and the harness's included: `process_endpoints`,
+wires_msgs.node_base); the node processes create their DDS participants one at a time (the
+run's start lock).
 A multi-process run can kill, stop and restart node processes mid-flight: `events` is a list
 of NodeEvent(time_s, action, node) (or plain tuples), applied when the plant's diagnostics first
 report a simulation time >= time_s (so their resolution is simulation.diagnostics_period_s);

@@ -100,23 +100,28 @@ def participant_start():
         yield
         return
     with open(path, "a") as lock:
-        deadline = time.monotonic() + START_LOCK_TIMEOUT_S
-        while True:
-            try:
-                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                break
-            except BlockingIOError:
-                if time.monotonic() > deadline:
-                    get_logger("participant_start").warning(
-                        f"start lock {path} held for {START_LOCK_TIMEOUT_S} s: going on "
-                        "without it")
-                    yield
-                    return
-                time.sleep(START_LOCK_POLL_S)
+        locked = _take_lock(lock, path)
         try:
             yield
         finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)
+            if locked:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _take_lock(lock, path) -> bool:
+    """Take the start lock `lock` (file `path`) within START_LOCK_TIMEOUT_S: True, else False
+    with a warning."""
+    deadline = time.monotonic() + START_LOCK_TIMEOUT_S
+    while True:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+        except BlockingIOError:
+            if time.monotonic() > deadline:
+                get_logger("participant_start").warning(
+                    f"start lock {path} held for {START_LOCK_TIMEOUT_S} s: going on without it")
+                return False
+            time.sleep(START_LOCK_POLL_S)
 
 
 def stamp_of(data) -> int:
