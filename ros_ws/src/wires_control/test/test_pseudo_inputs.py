@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from wires_control.pseudo_inputs import (PDPseudoInput, PIDPseudoInput, pd_gains, pid_gains,
+from wires_control.pseudo_inputs import (PDPseudoInput, PIDPseudoInput, pid_gains,
                                          ziegler_nichols_gains)
 
 ZETA = 1.0 / math.sqrt(2.0)

@@ -33,7 +33,6 @@ import math
 
 import numpy as np
 
-from wires_control.servo import exact_discretization
 
 PID_POLE_RATIO = 0.161  # T / omega for 20 % step overshoot with zeta = 1/sqrt(2) (appendix D)
 

@@ -13,7 +13,6 @@ import numpy as np
 
 from wires_guidance import kernels
 from wires_guidance.kernels import series_value, series_values
-from wires_guidance.point_mass import CHI, EAST, NORTH
 
 
 @dataclasses.dataclass(frozen=True)

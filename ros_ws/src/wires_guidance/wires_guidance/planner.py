@@ -539,9 +539,10 @@ class Planner:
         if self.plan is not None and isinstance(self.plan.bank_series, NodeProgram):
             flown = self.plan
 
-            def previous(times):       # the flown program's bank at times from now
+            def flown_bank(times):     # the flown program's bank at times from now
                 return flown.bank_series.bank(flown.genes[None, :],
                                               np.asarray(times) + (t - flown.start_time_s))[:, 0]
+            previous = flown_bank
         problem = ReachProblem(
             model, self.schedule, state, self.target, c.bank_limit_rad, c.heading_tolerance_rad,
             reach_tolerance_m=c.reach_tolerance_m,

@@ -621,7 +621,8 @@ def diagnostics_of_cdr(data):
         for _ in range(count()):
             level = data[position]
             position += 1
-            name, message, _hardware = text(), text(), text()
+            name, message = text(), text()
+            text()                                       # hardware_id
             statuses.append((name, level, message,
                              [(text(), text()) for _ in range(count())]))
     except (ValueError, IndexError, struct.error):
