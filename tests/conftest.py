@@ -1,5 +1,6 @@
 """Fixtures shared by the integration tests."""
 import time
+from pathlib import Path
 from typing import Callable, NamedTuple
 
 import pytest
@@ -43,3 +44,14 @@ def ros():
         node.destroy_node()
     rclpy.shutdown(context=context)
     lease.release()
+
+
+@pytest.fixture
+def process_running():
+    """pid -> whether that process runs (a zombie, dead and not yet reaped, does not)."""
+    def running(pid) -> bool:
+        try:
+            return "State:\tZ" not in Path(f"/proc/{pid}/status").read_text()
+        except FileNotFoundError:
+            return False
+    return running

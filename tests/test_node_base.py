@@ -3,6 +3,10 @@ staleness, sim-time diagnostics and the scenario parameter."""
 import fcntl
 import functools
 import math
+import os
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -291,3 +295,48 @@ def test_the_node_processes_of_a_run_create_their_participants_one_at_a_time(
     with node_base.participant_start():                          # started by hand: no lock
         pass
     assert calls == []
+
+
+# A harness stand-in: starts a "node" process (exit_with_harness, then sleeps) with its pid in
+# WIRES_HARNESS_PID when told to, prints the node's pid and sleeps.
+_HARNESS = """
+import os, subprocess, sys, time
+env = dict(os.environ, WIRES_HARNESS_PID=str(os.getpid())) if sys.argv[1] == "linked" else None
+node = subprocess.Popen([sys.executable, "-c", "import time; from wires_msgs.node_base import "
+                         "exit_with_harness; exit_with_harness(); print(flush=True); time.sleep(60)"],
+                        env=env, stdout=subprocess.PIPE, text=True)
+if node.stdout.readline() != "\\n" or node.poll() is not None:
+    sys.exit("the node did not start")
+print(node.pid, flush=True)
+time.sleep(60)
+"""
+
+
+@pytest.mark.parametrize("linked", [True, False])
+def test_a_node_process_ends_with_its_harness_however_the_harness_ends(linked, process_running):
+    """A harness killed (SIGKILL: no clean-up of its own) takes its node processes with it, a
+    node stuck in Fast DDS included (it gets SIGKILL); a process not started as a run's node
+    (no WIRES_HARNESS_PID) outlives its parent, as any process does."""
+    harness = subprocess.Popen([sys.executable, "-c", _HARNESS, "linked" if linked else "alone"],
+                               stdout=subprocess.PIPE, text=True)
+    node = int(harness.stdout.readline())
+    harness.kill()
+    harness.wait()
+    deadline = time.monotonic() + 3.0          # the kernel kills it as the harness dies
+    while process_running(node) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    outlived = process_running(node)
+    if outlived:
+        os.kill(node, signal.SIGKILL)
+    assert outlived is not linked
+
+
+def test_a_node_process_whose_harness_has_ended_exits_at_once():
+    """Its harness (the WIRES_HARNESS_PID) is not its parent any more: it ended before the node
+    could ask to end with it."""
+    ended = subprocess.run([sys.executable, "-c", "from wires_msgs.node_base import "
+                            "exit_with_harness; exit_with_harness()"],
+                           env=dict(os.environ, WIRES_HARNESS_PID=str(os.getpid() + 1_000_000)),
+                           capture_output=True, text=True, timeout=60)
+    assert ended.returncode == 1
+    assert "its harness (pid" in ended.stderr and "has ended" in ended.stderr

@@ -3,11 +3,15 @@ run stops with an error naming the missing input, a killed recorder leaves a rea
 and the run is reported incomplete."""
 import json
 import math
+import os
+from pathlib import Path
+import signal
 import time
 
 import numpy as np
 import pytest
 
+from wires_bringup import graph
 from wires_bringup.fly import fly
 from wires_bringup.graph import NodeEvent, check_events, run_graph
 from wires_bringup.summary import termination
@@ -171,6 +175,60 @@ def test_lockstep_stops_with_an_error_naming_the_missing_input(tmp_path):
     assert 0.5 <= result.final_time_s < 30.0
     assert result.alive_at_end == {"actuators": True, "controller": False}
     assert time.monotonic() - started < 120.0           # bounded: the run did not hang
+
+
+def _child_process(name: str) -> int:
+    """The pid of this process's child whose command line names `name`."""
+    for status in Path("/proc").glob("[0-9]*/status"):
+        try:
+            ppid = int(next(line.split()[1] for line in status.read_text().splitlines()
+                            if line.startswith("PPid:")))
+            command = (status.parent / "cmdline").read_bytes()
+        except (OSError, StopIteration, ValueError):
+            continue
+        if ppid == os.getpid() and name.encode() in command:
+            return int(status.parent.name)
+    raise LookupError(name)
+
+
+def test_a_hung_plant_process_is_killed_and_the_run_ends_with_an_error(
+        tmp_path, monkeypatch, process_running):
+    """A plant that sends nothing any more (here stopped with SIGSTOP at 1 s, as a Fast DDS call
+    that never returns would leave it) is taken as hung after graph.plant_silence_s of wall time
+    (2 s here): killed, the run ends with an error saying so, and nothing is left running. (Over
+    loopback UDP: a plant killed in a shared-memory call could hang the others.)"""
+    monkeypatch.setattr(graph, "plant_silence_s", lambda scenario: 2.0)
+    usual_env = graph.process_env
+    monkeypatch.setattr(graph, "process_env", lambda domain_id, start_lock, **_: usual_env(
+        domain_id, start_lock, shared_memory=False))
+    stopped = []
+
+    def stop_the_plant(time_s, _altitude_m, _values):
+        if time_s >= 1.0 and not stopped:
+            stopped.append(_child_process("plant_node"))
+            os.kill(stopped[0], signal.SIGSTOP)
+
+    scenario = load_scenario(None, ["simulation.duration_s=30"])
+    result = run_graph(scenario, nodes=LOOP, processes=True, out_dir=tmp_path,
+                       progress=stop_the_plant)
+    assert not process_running(stopped[0])                               # killed
+    assert result.terminated_reason.startswith(
+        "error: the plant process sent no progress for 2 s of wall time")
+    assert 1.0 <= result.final_time_s < 30.0
+    assert result.alive_at_end == {"actuators": True, "controller": True}
+
+
+def test_the_plant_is_taken_as_hung_only_after_its_own_timeouts():
+    """plant_silence_s: at least PLANT_SILENCE_S, three lockstep input timeouts and ten
+    diagnostics periods in wall time (real time at its factor, lockstep at 0.25x)."""
+    assert graph.plant_silence_s(load_scenario()) == graph.PLANT_SILENCE_S
+    slow = load_scenario(None, ["simulation.input_timeout_s=40"])
+    assert graph.plant_silence_s(slow) == 120.0
+    sparse = load_scenario(None, ["simulation.diagnostics_period_s=2"])
+    assert graph.plant_silence_s(sparse) == 80.0
+    real_time = load_scenario(None, ["simulation.diagnostics_period_s=4", "simulation.mode=realtime",
+                                     "simulation.realtime_factor=0.5"])
+    assert graph.plant_silence_s(real_time) == 80.0
 
 
 def test_killed_recorder_leaves_a_readable_recording_and_an_incomplete_run(tmp_path):

@@ -13,8 +13,8 @@ from rclpy.context import Context
 from rosbags.rosbag2 import Reader
 
 from wires_bringup.floor import FloorActuators, message_templates
-from wires_bringup.graph import (FASTDDS_PROFILE, NODE_NAMES, WIRING, DomainLease,
-                                 expected_endpoints, message_pattern, node_command,
+from wires_bringup.graph import (FASTDDS_LOOPBACK_UDP_PROFILE, FASTDDS_PROFILE, NODE_NAMES,
+                                 WIRING, DomainLease, expected_endpoints, message_pattern, node_command,
                                  process_endpoints, process_env, run_graph, wiring)
 from wires_msgs.contract import TOPICS
 from wires_msgs.scenario import load_scenario
@@ -154,19 +154,25 @@ def test_node_processes_get_the_run_domain_the_start_lock_and_the_fast_dds_profi
     env = process_env(41, tmp_path / "start.lock")
     assert env["ROS_DOMAIN_ID"] == "41" and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     assert env["WIRES_START_LOCK"] == str(tmp_path / "start.lock")
+    assert env["WIRES_HARNESS_PID"] == str(os.getpid())      # they end with this process
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"]
 
 
 def test_the_harness_has_fast_dds_announce_its_participants_through_start_up():
     """The harness's Fast DDS profile (this process's and the node processes'): initial
     announcements every 100 ms for 5 s, so that the node processes of a run, created over a few
-    seconds, find each other without waiting for the 3 s periodic announcement; Fast DDS reads
+    seconds, find each other without waiting for the periodic announcement, which comes every
+    1 s instead of Fast DDS's 3 s (what a node restarted mid-flight waits for); Fast DDS reads
     it without a parser error (it reports one for a malformed file and goes on with defaults)."""
     xmlns = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
-    announcements = ElementTree.parse(FASTDDS_PROFILE).find(".//p:initialAnnouncements", xmlns)
+    discovery = ElementTree.parse(FASTDDS_PROFILE).find(".//p:discovery_config", xmlns)
+    announcements = discovery.find("p:initialAnnouncements", xmlns)
     period_ns = int(announcements.find("p:period/p:nanosec", xmlns).text)
     assert period_ns == 100_000_000
     assert int(announcements.find("p:count", xmlns).text) * period_ns == 5 * NS_PER_S
+    periodic = discovery.find("p:leaseAnnouncement", xmlns)
+    assert int(periodic.find("p:sec", xmlns).text) * NS_PER_S + int(
+        periodic.find("p:nanosec", xmlns).text) == NS_PER_S
     lease = DomainLease()
     try:
         env = {k: v for k, v in os.environ.items() if k != "FASTRTPS_DEFAULT_PROFILES_FILE"}
@@ -181,6 +187,55 @@ def test_the_harness_has_fast_dds_announce_its_participants_through_start_up():
     assert created.returncode == 0, created.stderr
     assert created.stdout.splitlines()[0] == str(FASTDDS_PROFILE)       # set by the harness
     assert "XMLPARSER" not in created.stdout + created.stderr
+
+
+# a fresh process's node with a publisher and a subscriber of one topic: its mapped Fast DDS
+# shared-memory segments (ports, segment) and the Fast DDS XML parser errors it printed
+_SHARED_MEMORY_PROBE = """
+import rclpy
+from std_msgs.msg import String
+rclpy.init()
+node = rclpy.create_node("transport_probe")
+node.create_subscription(String, "/transport_probe", lambda msg: None, 10)
+node.create_publisher(String, "/transport_probe", 10).publish(String(data="probe"))
+rclpy.spin_once(node, timeout_sec=0.2)
+maps = {line.split()[-1] for line in open("/proc/self/maps") if "/dev/shm/fastrtps" in line}
+print(len(maps))
+node.destroy_node()
+rclpy.shutdown()
+"""
+
+
+def _shared_memory_segments(env) -> tuple:
+    """(segments mapped, XML parser error printed) of the probe in a process with `env`."""
+    lease = DomainLease()
+    try:
+        probe = subprocess.run([sys.executable, "-c", _SHARED_MEMORY_PROBE],
+                               env=dict(env, ROS_DOMAIN_ID=str(lease.id)), capture_output=True,
+                               text=True, timeout=60)
+    finally:
+        lease.release()
+    assert probe.returncode == 0, probe.stderr
+    return int(probe.stdout.split()[-1]), "XMLPARSER" in probe.stdout + probe.stderr
+
+
+def test_the_node_processes_of_a_run_that_kills_one_use_no_shared_memory(tmp_path):
+    """A process killed while it holds one of its Fast DDS shared-memory ports' locks can hang
+    another's writer for ever (fastdds_loopback_udp.xml): the node processes of a run that kills
+    get loopback UDP only. The probe maps shared-memory segments with the processes' usual
+    environment and none with that one; the profile announces as the usual one."""
+    usual = process_env(41, tmp_path / "start.lock")
+    killing = process_env(41, tmp_path / "start.lock", shared_memory=False)
+    assert killing["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
+    assert killing["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(FASTDDS_LOOPBACK_UDP_PROFILE)
+    assert _shared_memory_segments(usual)[0] > 0
+    assert _shared_memory_segments(killing) == (0, False)
+    xmlns = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    first, second = (ElementTree.parse(path).find(".//p:discovery_config", xmlns)
+                     for path in (FASTDDS_PROFILE, FASTDDS_LOOPBACK_UDP_PROFILE))
+    first.tail = second.tail = None
+    assert ElementTree.canonicalize(ElementTree.tostring(first), strip_text=True) == \
+        ElementTree.canonicalize(ElementTree.tostring(second), strip_text=True)
 
 
 def test_bad_node_sets_are_rejected():

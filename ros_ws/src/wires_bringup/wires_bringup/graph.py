@@ -76,6 +76,7 @@ PROCESS_START_DELAY_S = 0.5   # wall time the plant waits after discovery for th
 DISCOVERY_TIMEOUT_S = 20.0  # wall time for a node process to appear in the graph
 DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
 STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
+PLANT_SILENCE_S = 60.0   # wall time without news of the plant after which it is taken as hung
 START_LOCK = "start.lock"  # (in the run's log folder while it runs) see node_base.participant_start
 _run_counter = itertools.count()
 # Fast DDS's start-up discovery of this process's participants and of the node processes'
@@ -83,6 +84,8 @@ _run_counter = itertools.count()
 # per process). A profile file the user has set wins.
 FASTDDS_PROFILE = Path(__file__).parent / "data" / "fastdds_profile.xml"
 os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
+# the node processes' profile in a run that kills one: loopback UDP, no shared memory (see it)
+FASTDDS_LOOPBACK_UDP_PROFILE = FASTDDS_PROFILE.with_name("fastdds_loopback_udp.xml")
 
 
 EVENT_ACTIONS = ("kill", "stop", "start")
@@ -483,20 +486,33 @@ class _Observer(Node):
         return counts
 
 
-def process_env(domain_id: int, start_lock: Path) -> dict:
+def process_env(domain_id: int, start_lock: Path, shared_memory: bool = True) -> dict:
     """The environment of a run's node processes: this one's (the Fast DDS profile included),
     the run's domain, localhost discovery, and the start lock under which they create their DDS
-    participants one at a time (wires_msgs.node_base.participant_start)."""
-    return dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
-                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
-                WIRES_START_LOCK=str(start_lock))
+    participants one at a time (wires_msgs.node_base.participant_start); this process's pid, so
+    that they end with it (node_base.exit_with_harness: the harness starts them from the thread
+    that runs the flight, which the kernel takes as their parent).
+
+    shared_memory=False (a run with node events: a kill, or a stop that can end in one): Fast
+    DDS over loopback UDP only, through FASTDDS_LOOPBACK_UDP_PROFILE, which replaces any other
+    profile (its discovery confined to 127.0.0.1 as localhost discovery is; that range would
+    have rmw_fastrtps add shared memory again)."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
+               WIRES_START_LOCK=str(start_lock), WIRES_HARNESS_PID=str(os.getpid()))
+    if not shared_memory:
+        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="SYSTEM_DEFAULT",
+                   FASTRTPS_DEFAULT_PROFILES_FILE=str(FASTDDS_LOOPBACK_UDP_PROFILE))
+    return env
 
 
 def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir, events=(),
                    floor=False):
     log_dir.mkdir(parents=True, exist_ok=True)
     start_lock = log_dir / START_LOCK
-    env = process_env(domain_id, start_lock)
+    # a killed process can leave a shared-memory port locked for ever: none in a run with events
+    # (a kill, or a stop that ends in one after STOP_TIMEOUT_S)
+    env = process_env(domain_id, start_lock, shared_memory=not events)
     until_s = _until_time(until)
     extra = [f"simulation.duration_s={until_s}"] if until_s is not None else []
     context = Context()
@@ -529,13 +545,15 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
             if code is not None and not (name == "plant" and code == 0):
                 raise RuntimeError(f"{name} exited at start-up with code "
                                    f"{processes[name].returncode} (log {log_dir / (name + '.log')})")
-        last_progress = -1.0
+        last_progress, heard = -1.0, time.monotonic()
         plant = processes["plant"]
+        silence_s = plant_silence_s(scenario)
+        hung = ""
         while plant.poll() is None:
             executor.spin_once(timeout_sec=0.05)
             values = observer.plant
             if values and values.get("time_s", -1.0) > last_progress:
-                last_progress = values["time_s"]
+                last_progress, heard = values["time_s"], time.monotonic()
                 while pending and pending[0].time_s <= last_progress and (
                         pending[0].when is None or pending[0].when(last_progress, values)):
                     applied.append(_apply_event(pending.pop(0), last_progress, processes,
@@ -544,13 +562,18 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
                     progress(values["time_s"], values.get("altitude_m", float("nan")), values)
                 if callable(until) and until(values["time_s"], values):
                     plant.send_signal(signal.SIGINT)
+            elif time.monotonic() - heard > silence_s and plant.poll() is None:
+                hung = (f"error: the plant process sent no progress for {silence_s:g} s of wall "
+                        f"time (taken as hung and killed at t = {max(last_progress, 0.0):.3f} s)")
+                plant.kill()
+                plant.wait()
         alive = {name: p.poll() is None for name, p in processes.items() if name != "plant"}
         _stop(processes, executor)
         drain_end = time.monotonic() + DRAIN_S
         while time.monotonic() < drain_end:
             executor.spin_once(timeout_sec=0.02)
         final = observer.finished_values or observer.plant
-        reason = final.get("terminated_reason", "") if final else ""
+        reason = hung or (final.get("terminated_reason", "") if final else "")
         if not reason:
             reason = "until" if callable(until) else (
                 f"error: plant exited with code {plant.returncode} "
@@ -570,6 +593,18 @@ def _run_processes(scenario, nodes, bag_dir, progress, until, domain_id, log_dir
         start_lock.unlink(missing_ok=True)
         observer.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def plant_silence_s(scenario) -> float:
+    """Wall time without news of the plant (its diagnostics' simulation time moving on) after
+    which a run as processes takes the plant as hung (a Fast DDS call that never returns): it is
+    killed and the run ends with an error. The largest of PLANT_SILENCE_S, three of the plant's
+    lockstep input timeouts and ten diagnostics periods (in wall time at the real-time factor;
+    lockstep at a quarter of real time or faster)."""
+    simulation = scenario.simulation
+    speed = simulation.realtime_factor if simulation.mode == "realtime" else 0.25
+    return max(PLANT_SILENCE_S, 3.0 * simulation.input_timeout_s,
+               10.0 * simulation.diagnostics_period_s / speed)
 
 
 def _apply_event(event, time_s, processes, logs, launch) -> dict:

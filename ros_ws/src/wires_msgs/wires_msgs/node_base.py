@@ -30,11 +30,13 @@ diagnostics are identical run to run in lockstep).
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import fcntl
 import functools
 import gc
 import os
 import signal
+import sys
 import threading
 import time
 import traceback
@@ -83,6 +85,27 @@ def parse_endpoints(entries) -> dict:
         name, pubs, subs = entry.rsplit(":", 2)
         result[name] = (int(pubs), int(subs))
     return result
+
+
+PR_SET_PDEATHSIG = 1         # prctl(2): the signal this process gets when its parent ends
+
+
+def exit_with_harness():
+    """A node process of a run (WIRES_HARNESS_PID: the harness's pid, wires_bringup.graph) is
+    killed (SIGKILL) when the harness ends, however it ends (prctl PR_SET_PDEATHSIG: a SIGTERM
+    would not stop a node stuck in a Fast DDS call), so that no node outlives its run; it exits
+    at once when the harness has already ended. A node started by hand is left alone."""
+    harness = os.environ.get("WIRES_HARNESS_PID", "")
+    if not harness.isdigit():
+        return
+    prctl = ctypes.CDLL(None, use_errno=True).prctl
+    prctl.argtypes = (ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong)
+    if prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG)")
+    if os.getppid() != int(harness):
+        print(f"node process: its harness (pid {harness}) has ended: exiting", file=sys.stderr,
+              flush=True)
+        os._exit(1)
 
 
 @contextlib.contextmanager
@@ -498,6 +521,7 @@ def run_standalone(node_class, args=None):
     halt it, publish a last diagnostics (final state and counters: nothing changes them while
     it goes out) and clean up; returns the exit code."""
     from rclpy.experimental import EventsExecutor
+    exit_with_harness()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):

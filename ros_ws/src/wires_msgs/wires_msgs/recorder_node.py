@@ -35,7 +35,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from wires_msgs.cdr import stamp_from_cdr
 from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
-from wires_msgs.node_base import participant_start
+from wires_msgs.node_base import exit_with_harness, participant_start
 from wires_msgs.recorder import contract_bag, stamped_records
 from wires_msgs.scenario import Scenario, load_scenario, scenario_text as resolved_scenario_text
 from wires_msgs.timebase import seconds_to_ns
@@ -239,6 +239,7 @@ def run_batches(node_class, args=None):
     loop; a wake-up per message would take CPU from the loop's processes). SIGINT/SIGTERM stop
     the loop between batches (own handlers, not rclpy's, whose shutdown can race the executor's
     wait set); the last batch is taken, then the node destroyed. `node_class()` has `drain`."""
+    exit_with_harness()
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
