@@ -15,7 +15,7 @@ from rclpy.parameter import Parameter
 
 from wires_msgs.contract import (TOPICS, decode_diagnostics, decode_named_values,
                                  encode_named_values, qos_profile, to_message)
-from wires_msgs import node_base
+from wires_msgs import node_base, node_process
 from wires_msgs.node_base import INPUT_DEPTH, WiresNode
 from wires_msgs.scenario import SCENARIO_DIR, load_scenario
 
@@ -272,7 +272,7 @@ def test_the_node_processes_of_a_run_create_their_participants_one_at_a_time(
     harness): a node process holds the run's start lock while it creates its participant."""
     lock = tmp_path / "start.lock"
     monkeypatch.setenv("WIRES_START_LOCK", str(lock))
-    with node_base.participant_start():
+    with node_process.participant_start():
         with open(lock) as other, pytest.raises(BlockingIOError):
             fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
     with open(lock) as other:
@@ -280,19 +280,19 @@ def test_the_node_processes_of_a_run_create_their_participants_one_at_a_time(
     # a WIRES node takes it around its participant's creation
     calls = []
     real_flock = fcntl.flock
-    monkeypatch.setattr(node_base.fcntl, "flock",
+    monkeypatch.setattr(node_process.fcntl, "flock",
                         lambda fd, op: calls.append(op) or real_flock(fd, op))
     node_base.WiresNode(scenario=load_scenario(), context=ros.context, node_name="locked")
     assert calls == [fcntl.LOCK_EX | fcntl.LOCK_NB, fcntl.LOCK_UN]
     # a holder stuck for the lock's timeout does not stall the others
-    monkeypatch.setattr(node_base, "START_LOCK_TIMEOUT_S", 0.2)
+    monkeypatch.setattr(node_process, "START_LOCK_TIMEOUT_S", 0.2)
     with open(lock) as holder:
         real_flock(holder, fcntl.LOCK_EX)
-        with node_base.participant_start():
+        with node_process.participant_start():
             pass
     monkeypatch.delenv("WIRES_START_LOCK")
     calls.clear()
-    with node_base.participant_start():                          # started by hand: no lock
+    with node_process.participant_start():                          # started by hand: no lock
         pass
     assert calls == []
 
@@ -302,7 +302,7 @@ def test_the_node_processes_of_a_run_create_their_participants_one_at_a_time(
 _HARNESS = """
 import os, subprocess, sys, time
 env = dict(os.environ, WIRES_HARNESS_PID=str(os.getpid())) if sys.argv[1] == "linked" else None
-node = subprocess.Popen([sys.executable, "-c", "import time; from wires_msgs.node_base import "
+node = subprocess.Popen([sys.executable, "-c", "import time; from wires_msgs.node_process import "
                          "exit_with_harness; exit_with_harness(); print(flush=True); time.sleep(60)"],
                         env=env, stdout=subprocess.PIPE, text=True)
 if node.stdout.readline() != "\\n" or node.poll() is not None:
@@ -334,7 +334,7 @@ def test_a_node_process_ends_with_its_harness_however_the_harness_ends(linked, p
 def test_a_node_process_whose_harness_has_ended_exits_at_once():
     """Its harness (the WIRES_HARNESS_PID) is not its parent any more: it ended before the node
     could ask to end with it."""
-    ended = subprocess.run([sys.executable, "-c", "from wires_msgs.node_base import "
+    ended = subprocess.run([sys.executable, "-c", "from wires_msgs.node_process import "
                             "exit_with_harness; exit_with_harness()"],
                            env=dict(os.environ, WIRES_HARNESS_PID=str(os.getpid() + 1_000_000)),
                            capture_output=True, text=True, timeout=60)

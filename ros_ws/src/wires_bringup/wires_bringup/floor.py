@@ -21,7 +21,8 @@ from rclpy.node import Node
 from wires_msgs.cdr import stamp_from_cdr
 from wires_msgs.contract import (TOPICS, AccelData, NamedValues, NavSatData, OdometryData,
                                  PlanData, encode, encode_plan)
-from wires_msgs.node_base import WiresNode, participant_start, run_standalone
+from wires_msgs.node_base import WiresNode, run_standalone
+from wires_msgs.node_process import participant_start
 from wires_msgs.recorder_node import (DIAGNOSTICS_PERIOD_S, RecorderNode, recorder_qos,
                                       run_batches, take_all)
 from wires_msgs.scenario import sample_steps

@@ -77,7 +77,7 @@ DISCOVERY_TIMEOUT_S = 20.0  # wall time for a node process to appear in the grap
 DRAIN_S = 0.3            # wall time to let the last messages reach the recorder
 STOP_TIMEOUT_S = 10.0    # wall time a node process gets to exit after SIGINT
 PLANT_SILENCE_S = 60.0   # wall time without news of the plant after which it is taken as hung
-START_LOCK = "start.lock"  # (in the run's log folder while it runs) see node_base.participant_start
+START_LOCK = "start.lock"  # (in the run's log folder while it runs) see node_process.participant_start
 _run_counter = itertools.count()
 # Fast DDS's start-up discovery of this process's participants and of the node processes'
 # (announcing for 5 s: see the file); set before any participant exists (Fast DDS reads it once
@@ -489,8 +489,8 @@ class _Observer(Node):
 def process_env(domain_id: int, start_lock: Path, shared_memory: bool = True) -> dict:
     """The environment of a run's node processes: this one's (the Fast DDS profile included),
     the run's domain, localhost discovery, and the start lock under which they create their DDS
-    participants one at a time (wires_msgs.node_base.participant_start); this process's pid, so
-    that they end with it (node_base.exit_with_harness: the harness starts them from the thread
+    participants one at a time (wires_msgs.node_process.participant_start); this process's pid, so
+    that they end with it (node_process.exit_with_harness: the harness starts them from the thread
     that runs the flight, which the kernel takes as their parent).
 
     shared_memory=False (a run with node events: a kill, or a stop that can end in one): Fast

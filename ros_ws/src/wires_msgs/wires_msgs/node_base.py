@@ -21,7 +21,7 @@ expected on its topic (at most WIRING_TIMEOUT_S). The plant, whose first step wa
 expected subscriber, so starts only once every node's writers have matched every reader: a
 participant that missed another's first discovery announcements finds it at the next periodic
 one, seconds later, and a volatile reader drops what was written before. The processes of a run
-create their DDS participants one at a time (`participant_start`).
+create their DDS participants one at a time and end with their harness (wires_msgs.node_process).
 
 Time is the simulation time of the stamps (integer ns): `advance(now_ns)` tells the base the
 node's current step, which drives staleness and the periodic diagnostics (no wall timers, so
@@ -29,14 +29,9 @@ diagnostics are identical run to run in lockstep).
 """
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import fcntl
 import functools
 import gc
-import os
 import signal
-import sys
 import threading
 import time
 import traceback
@@ -44,13 +39,13 @@ import traceback
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
-from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rclpy.parameter import Parameter
 
 from wires_msgs.contract import DECODERS, TOPICS, ContractError, encode_diagnostics, qos_profile
+from wires_msgs.node_process import exit_with_harness, participant_start
 from wires_msgs.scenario import Scenario, load_scenario
 from wires_msgs.timebase import seconds_to_ns, step_ns
 
@@ -60,8 +55,6 @@ SPIN_SLICE_S = 0.1        # standalone: wall period of the stop checks
 FINAL_FLUSH_S = 0.2       # standalone: wall time for the last diagnostics to go out
 REJECT_LOG_PERIOD_S = 5.0  # wall period of the (throttled) rejection warnings in the log
 WIRING_POLL_S = 0.02      # wall period of a node's check that its outputs reach their readers
-START_LOCK_POLL_S = 0.01  # wall period of a node process's tries for the run's start lock
-START_LOCK_TIMEOUT_S = 20.0  # wall time it waits for the lock at most (participant_start)
 # wall time a node's inputs wait for its outputs' readers at most, from its construction
 # (shorter than the plant's start-up timeout from its own, plant_node.STARTUP_TIMEOUT_S: a node
 # built within seconds of the plant warns, naming the topics, before the plant gives up)
@@ -85,66 +78,6 @@ def parse_endpoints(entries) -> dict:
         name, pubs, subs = entry.rsplit(":", 2)
         result[name] = (int(pubs), int(subs))
     return result
-
-
-PR_SET_PDEATHSIG = 1         # prctl(2): the signal this process gets when its parent ends
-
-
-def exit_with_harness():
-    """A node process of a run (WIRES_HARNESS_PID: the harness's pid, wires_bringup.graph) is
-    killed (SIGKILL) when the harness ends, however it ends (prctl PR_SET_PDEATHSIG: a SIGTERM
-    would not stop a node stuck in a Fast DDS call), so that no node outlives its run; it exits
-    at once when the harness has already ended. A node started by hand is left alone."""
-    harness = os.environ.get("WIRES_HARNESS_PID", "")
-    if not harness.isdigit():
-        return
-    prctl = ctypes.CDLL(None, use_errno=True).prctl
-    prctl.argtypes = (ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong)
-    if prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
-        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG)")
-    if os.getppid() != int(harness):
-        print(f"node process: its harness (pid {harness}) has ended: exiting", file=sys.stderr,
-              flush=True)
-        os._exit(1)
-
-
-@contextlib.contextmanager
-def participant_start():
-    """Hold the run's start lock (the file WIRES_START_LOCK names, when set: a node process of
-    a multi-process run) while this process creates its DDS participant (rmw_fastrtps creates
-    it with the context's first node: around rclpy's Node constructor). Fast DDS 2.14 opens
-    and checks its shared-memory ports under timeouts (eProsima/Fast-DDS#6117): participants
-    created at the same moment by processes that load the CPU (imports at start-up) could
-    match and never deliver to each other; created one at a time they do. A holder stuck for
-    START_LOCK_TIMEOUT_S does not stall the others: they go on without the lock, with a
-    warning."""
-    path = os.environ.get("WIRES_START_LOCK")
-    if not path:
-        yield
-        return
-    with open(path, "a") as lock:
-        locked = _take_lock(lock, path)
-        try:
-            yield
-        finally:
-            if locked:
-                fcntl.flock(lock, fcntl.LOCK_UN)
-
-
-def _take_lock(lock, path) -> bool:
-    """Take the start lock `lock` (file `path`) within START_LOCK_TIMEOUT_S: True, else False
-    with a warning."""
-    deadline = time.monotonic() + START_LOCK_TIMEOUT_S
-    while True:
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            return True
-        except BlockingIOError:
-            if time.monotonic() > deadline:
-                get_logger("participant_start").warning(
-                    f"start lock {path} held for {START_LOCK_TIMEOUT_S} s: going on without it")
-                return False
-            time.sleep(START_LOCK_POLL_S)
 
 
 def stamp_of(data) -> int:

@@ -35,7 +35,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from wires_msgs.cdr import stamp_from_cdr
 from wires_msgs.contract import TOPICS, encode_diagnostics, qos_profile
-from wires_msgs.node_base import exit_with_harness, participant_start
+from wires_msgs.node_process import exit_with_harness, participant_start
 from wires_msgs.recorder import contract_bag, stamped_records
 from wires_msgs.scenario import Scenario, load_scenario, scenario_text as resolved_scenario_text
 from wires_msgs.timebase import seconds_to_ns
