@@ -114,7 +114,9 @@ def bench_fly(args) -> dict:
 
     --repeats rounds, each the bare loop, then graph and floor in one process, then as
     processes (this machine's speed drifts within minutes): each layout reports its median
-    round (layout_figures), `bare` the bare run of the one-process median round."""
+    round (layout_figures), `bare` the bare run of the one-process median round. --breakdown:
+    in_process.breakdown, the parts of the one-process step (wires_bringup.glue_breakdown)
+    against the median round's floor."""
     import tempfile
     from wires_bringup.bare import run_bare
     from wires_bringup.graph import NODE_NAMES, message_pattern, run_graph
@@ -147,6 +149,11 @@ def bench_fly(args) -> dict:
                                     message_pattern(scenario, NODE_NAMES, not processes))
               for label, processes in FLY_LAYOUTS}
     bare = rounds["in_process"][result["in_process"]["round"]][0]
+    if args.breakdown:
+        from wires_bringup.glue_breakdown import breakdown
+        _progress("breakdown: bare loop and graph in one process, with clocks")
+        result["in_process"]["breakdown"] = breakdown(scenario,
+                                                      result["in_process"]["floor_us"])
     return {"bare": bare, "steps": bare["steps"], "repeats": count, **result}
 
 
@@ -235,6 +242,9 @@ def main(argv=None):
                         "flights' simulated time (default 60 s)")
     parser.add_argument("--flights", type=int, default=4,
                         help="campaign: flights per measurement (serial, parallel)")
+    parser.add_argument("--breakdown", action="store_true",
+                        help="fly: also where the one-process graph's time per step goes "
+                        "(in_process.breakdown: one more bare and graph flight, with clocks)")
     args = parser.parse_args(argv)
     print_result(BENCHES[args.what](args), args.json)
     return 0
