@@ -1,5 +1,5 @@
 """`bench fly --breakdown` (wires_bringup.glue_breakdown): clocks that count each part once,
-leave no patch behind and change no flight."""
+within the flight's window, leave no patch behind and change no flight."""
 import itertools
 from types import SimpleNamespace
 
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from wires_bringup import glue_breakdown
-from wires_bringup.glue_breakdown import CORE_CALLS, Clocks, breakdown, timed_flights
-from wires_msgs.node_base import WiresNode
+from wires_bringup.glue_breakdown import (Clocks, bare_patches, breakdown, graph_patches,
+                                          patched, timed_flights)
 from wires_msgs.recording import load_recording
 from wires_msgs.scenario import load_scenario
 
@@ -24,7 +24,14 @@ def test_a_core_call_inside_another_counts_once():
     assert send(b"abc") == 3 and clocks.ns["sends"] == 1
 
 
-def test_a_failing_call_is_counted_and_raises():
+def test_calls_outside_the_window_go_untimed_or_to_their_own_part():
+    clocks = Clocks(clock=itertools.count().__next__, active=False)
+    assert clocks.timed_core(lambda: 7)() == 7 and clocks.timed("sends", len)(b"ab") == 2
+    clocks.timed("recorder", lambda: None, otherwise="recorder_after")()
+    assert clocks.ns == dict.fromkeys(glue_breakdown.PARTS, 0) | {"recorder_after": 1}
+
+
+def test_a_failing_call_is_counted_and_raises_and_the_patches_come_off():
     clocks = Clocks(clock=iter(range(10)).__next__)
 
     def fail():
@@ -32,16 +39,21 @@ def test_a_failing_call_is_counted_and_raises():
     with pytest.raises(ValueError):
         clocks.timed_core(fail)()
     assert clocks.ns["cores"] == 1 and clocks.timed_core(lambda: 7)() == 7
+    owner = SimpleNamespace(method="original")
+    with pytest.raises(KeyError), patched([(owner, "method", "patched")]):
+        assert owner.method == "patched"
+        raise KeyError("inside")
+    assert owner.method == "original"
 
 
 def test_the_timed_flights_are_the_untimed_ones_and_their_parts_add_up(tmp_path):
-    originals = [owner.__dict__[name] for owner, name in CORE_CALLS]
-    add_input, publisher = WiresNode.__dict__["add_input"], WiresNode.__dict__["publisher"]
+    targets = [(owner, name) for owner, name, _ in bare_patches(Clocks())
+               + graph_patches(Clocks())]
+    originals = [vars(owner)[name] for owner, name in targets]
     scenario = load_scenario(None, ["simulation.duration_s=3"])
     bare, bare_clocks, graph, clocks = timed_flights(scenario, tmp_path)
-    assert [owner.__dict__[name] for owner, name in CORE_CALLS] == originals
-    assert (WiresNode.__dict__["add_input"], WiresNode.__dict__["publisher"]) == (add_input,
-                                                                                  publisher)
+    assert [vars(owner)[name] for owner, name in targets] == originals
+    assert not clocks.active                                  # closed after the drain
     # the same flight through both, bit for bit (the graph's bag against the bare recording)
     assert graph.steps == bare.steps == 300
     recorded = load_recording(tmp_path / "bag")
@@ -52,25 +64,23 @@ def test_the_timed_flights_are_the_untimed_ones_and_their_parts_add_up(tmp_path)
     # every part was timed; the callbacks hold the publishes and the cores they ran
     ns = clocks.ns
     assert 0 < ns["sends"] and 0 < ns["cores"] and ns["sends"] + ns["cores"] < ns["callbacks"]
+    assert ns["recorder"] + ns["recorder_after"] > 0 and ns["recording"] == 0
     assert bare_clocks.ns["callbacks"] == bare_clocks.ns["sends"] == 0
-    assert 0 < bare_clocks.ns["cores"] < bare.wall_time_s * 1e9
+    assert 0 < bare_clocks.ns["recording"] and 0 < bare_clocks.ns["cores"]
+    assert bare_clocks.ns["recording"] + bare_clocks.ns["cores"] < bare.wall_time_s * 1e9
 
 
 def test_the_breakdown_figures(monkeypatch):
     scenario = load_scenario(None, ["simulation.duration_s=3"])
     figures = breakdown(scenario, floor_us=100.0)
-    parts = ("rclpy_us", "cores_us", "shell_us", "recorder_us")
-    assert all(figures[part] > 0 for part in ("rclpy_us", "cores_us", "shell_us",
-                                              "bare_cores_us", "bare_shell_us"))
-    assert figures["recorder_us"] >= 0.0                  # its timer: once per second of wall
-    assert sum(figures[part] for part in parts) == pytest.approx(figures["graph_us"])
-    assert figures["bare_cores_us"] + figures["bare_shell_us"] == pytest.approx(
-        figures["bare_us"])
-    assert figures["glue_ratio"] == pytest.approx(
-        (figures["graph_us"] - figures["bare_us"]) / 100.0)
-    assert figures["glue_ratio_shell_free"] == pytest.approx(
-        (figures["rclpy_us"] + figures["recorder_us"] + figures["cores_us"]
-         - figures["bare_cores_us"]) / 100.0)
+    assert all(figures[part] > 0 for part in (
+        "rclpy_us", "cores_us", "shell_us", "recorder_us", "bare_cores_us",
+        "bare_recording_us", "bare_shell_us"))
+    assert 0.0 <= figures["recorder_window_us"] <= figures["recorder_us"]
+    shell_free = figures["glue_ratio_shell_free"] * 100.0     # us above the bare loop
+    assert shell_free == pytest.approx(
+        figures["graph_us"] - figures["bare_us"] - figures["shell_us"] + figures["bare_shell_us"])
+
     # a graph flight that is not the bare loop's is an error, not a breakdown
     def flights(scenario, out_dir):
         bare = SimpleNamespace(steps=300, terminated_reason="duration", wall_time_s=1.0)

@@ -1,22 +1,29 @@
 """Where the one-process graph's time per step goes (`./scripts/bench fly --breakdown`).
 
-One flight through the bare loop and one through the graph in one process, each with clocks
-around the cores' entry points (CORE_CALLS, the calls both make), and in the graph also around
-every subscription callback (WiresNode.add_input), every DDS publish of a per-step message (the
-contract publishers' send) and the recorder's timer (its batch writes, once per second). Per step [us]:
+One flight through the bare loop and one through the graph in one process, each with wall
+clocks (time.perf_counter_ns) around the cores' entry points (CORE_CALLS, the calls both make);
+in the bare loop also around its recording (the in-memory Recording it builds as it goes), in
+the graph around every subscription callback (WiresNode.add_input), every contract publisher's
+send (the per-step messages' DDS publishes; diagnostics and plans) and the recorder's batch
+writes into the bag. The graph's clocks run from the plant's start to the last step's answers
+(the drain), the window of its wall_time_s. Per step [us]:
 
-- rclpy_us: the executor outside every callback, plus the DDS publishes;
+- rclpy_us: the executor outside every callback (and outside the recorder's writes), plus the
+  publishes;
 - cores_us: the cores inside the graph (bare_cores_us: in the bare loop, the same calls);
-- shell_us: our per-message code, what the callbacks take besides the cores and publishes
-  (bare_shell_us: the bare loop's own, its wire floats, deliveries and recording);
-- recorder_us: the recorder's timer (the batches it writes into the bag during the flight).
+- shell_us: our per-message code, what the callbacks take besides the cores and publishes;
+- recorder_us: the recorder's writes of the flight's messages into the bag, during the flight
+  and at its close (recorder_window_us: those during the flight, in the wall time);
+- bare_recording_us, bare_shell_us: the bare loop's recording, and its own code besides that
+  and the cores (its wire floats, the decoders' value checks and conversions).
 
-The graph's glue above the bare loop is then rclpy_us + recorder_us + (cores_us -
-bare_cores_us) + (shell_us - bare_shell_us). `glue_ratio_shell_free` is the glue_ratio the
-graph would have if its shell cost no more than the bare loop's own code: a lower bound for
-any shell, which needs at least the bare loop's conversions. The cores run slower beside DDS
-than alone (cores_us > bare_cores_us: caches and branch predictors shared with rclpy's code).
-Each clock costs about 0.1 us per call; the instrumented flights are the same bit for bit.
+glue_ratio_shell_free = (rclpy_us + recorder_window_us + cores_us - bare_cores_us -
+bare_recording_us) / floor_us is the glue_ratio of a graph whose shell cost what the bare
+loop's own conversions cost (shell_us = bare_shell_us), which any shell needs: its distance to
+a target is what a thinner shell could win at most. The cores run slower beside DDS than alone
+(cores_us > bare_cores_us: the caches, branch predictors and the two cores shared with rclpy's
+and Fast DDS's threads); the GA's re-plans are a large and variable part of them. The clocks
+add about 0.1-1 us per call; the instrumented flights are the same bit for bit.
 """
 from __future__ import annotations
 
@@ -24,38 +31,47 @@ import contextlib
 import tempfile
 import time
 
+from wires_bringup import bare as bare_module, graph as graph_module
 from wires_control.actuators_loop import ActuatorsLoop
 from wires_control.controller_loop import ControllerLoop
 from wires_guidance.guidance_loop import GuidanceLoop
 from wires_msgs.node_base import WiresNode
 from wires_msgs.recorder_node import RecorderNode
 from wires_plant.plant_loop import PlantLoop
+from wires_plant.plant_node import PlantNode
 
 # the core calls of both loops (wires_bringup.bare and the nodes): (class, method)
 CORE_CALLS = ((PlantLoop, "step"), (PlantLoop, "output_wire"), (GuidanceLoop, "replan"),
               (GuidanceLoop, "command"), (ControllerLoop, "prepare"),
               (ControllerLoop, "compute"), (ActuatorsLoop, "answer"))
+# what the bare loop records as it goes (its _Recorder's entries)
+BARE_RECORDING = ("send", "plan", "diagnostics")
+PARTS = ("callbacks", "sends", "cores", "recording", "recorder", "recorder_after")
 
 
 class Clocks:
-    """Nanoseconds spent in each part; a core call inside another (compute's prepare) counts
-    once, in the outer one."""
+    """Nanoseconds spent in each part while `active` (a call that starts while it is not runs
+    untimed); a core call inside another (compute's prepare) counts once, in the outer one."""
 
-    def __init__(self, clock=time.perf_counter_ns):
-        self.ns = {"callbacks": 0, "sends": 0, "cores": 0, "recorder": 0}
+    def __init__(self, clock=time.perf_counter_ns, active=True):
+        self.ns = dict.fromkeys(PARTS, 0)
         self.clock = clock
+        self.active = active
         self._core_depth = 0
 
-    def timed(self, part: str, function):
-        """`function` with its time added to `part`."""
+    def timed(self, part: str, function, otherwise=None):
+        """`function` with its time added to `part` (while inactive: to `otherwise`, if any)."""
         clock, spent = self.clock, self.ns
 
         def call(*args, **kwargs):
+            into = part if self.active else otherwise
+            if into is None:
+                return function(*args, **kwargs)
             start = clock()
             try:
                 return function(*args, **kwargs)
             finally:
-                spent[part] += clock() - start
+                spent[into] += clock() - start
         return call
 
     def timed_core(self, function):
@@ -63,6 +79,8 @@ class Clocks:
         clock, spent = self.clock, self.ns
 
         def call(*args, **kwargs):
+            if not self.active:
+                return function(*args, **kwargs)
             self._core_depth += 1
             start = clock()
             try:
@@ -75,9 +93,10 @@ class Clocks:
 
 
 @contextlib.contextmanager
-def _patched(patches):
-    """Set (owner, name, value) attributes for the block, then restore them."""
-    saved = [(owner, name, owner.__dict__[name]) for owner, name, _ in patches]
+def patched(patches):
+    """Set (owner, name, value) attributes (of classes or modules) for the block, then restore
+    them."""
+    saved = [(owner, name, vars(owner)[name]) for owner, name, _ in patches]
     try:
         for owner, name, value in patches:
             setattr(owner, name, value)
@@ -88,11 +107,23 @@ def _patched(patches):
 
 
 def _core_patches(clocks: Clocks) -> list:
-    return [(owner, name, clocks.timed_core(owner.__dict__[name])) for owner, name in CORE_CALLS]
+    return [(owner, name, clocks.timed_core(vars(owner)[name])) for owner, name in CORE_CALLS]
 
 
-def _graph_patches(clocks: Clocks) -> list:
+def bare_patches(clocks: Clocks) -> list:
+    """The clocks of a bare flight: its cores and its recording."""
+    recorder = bare_module._Recorder
+    return _core_patches(clocks) + [
+        (recorder, name, clocks.timed("recording", vars(recorder)[name]))
+        for name in BARE_RECORDING]
+
+
+def graph_patches(clocks: Clocks) -> list:
+    """The clocks of an in-process graph flight, active from the plant's start to the end of
+    the harness's drain (the window of the run's wall_time_s)."""
     add_input, publisher = WiresNode.add_input, WiresNode.publisher
+    start, drain = PlantNode.start, graph_module._drain
+    clocks.active = False
 
     def timed_input(node, topic, receive):
         return add_input(node, topic, clocks.timed("callbacks", receive))
@@ -105,22 +136,33 @@ def _graph_patches(clocks: Clocks) -> list:
             node._contract_publishers[key] = (*entry[:2], clocks.timed("sends", entry[2]))
         return result
 
-    return [(WiresNode, "add_input", timed_input), (WiresNode, "publisher", timed_publisher),
-            (RecorderNode, "publish_diagnostics",
-             clocks.timed("recorder", RecorderNode.__dict__["publish_diagnostics"]))]
+    def opening_start(node):
+        clocks.active = True
+        return start(node)
+
+    def closing_drain(*args):
+        try:
+            return drain(*args)
+        finally:
+            clocks.active = False
+
+    return _core_patches(clocks) + [
+        (WiresNode, "add_input", timed_input), (WiresNode, "publisher", timed_publisher),
+        (PlantNode, "start", opening_start), (graph_module, "_drain", closing_drain),
+        (RecorderNode, "write_tapped",
+         clocks.timed("recorder", RecorderNode.write_tapped, otherwise="recorder_after"))]
 
 
 def timed_flights(scenario, out_dir) -> tuple:
     """(bare RunResult, its Clocks, graph RunResult, its Clocks): the bare loop and the graph in
     one process (its recorder writing out_dir/bag, as bench fly's graph), with the clocks."""
-    from wires_bringup.bare import run_bare
-    from wires_bringup.graph import NODE_NAMES, run_graph
     bare_clocks = Clocks()
-    with _patched(_core_patches(bare_clocks)):
-        bare = run_bare(scenario)
+    with patched(bare_patches(bare_clocks)):
+        bare = bare_module.run_bare(scenario)
     clocks = Clocks()
-    with _patched(_core_patches(clocks) + _graph_patches(clocks)):
-        graph = run_graph(scenario, nodes=NODE_NAMES, processes=False, out_dir=out_dir)
+    with patched(graph_patches(clocks)):
+        graph = graph_module.run_graph(scenario, nodes=graph_module.NODE_NAMES,
+                                       processes=False, out_dir=out_dir)
     return bare, bare_clocks, graph, clocks
 
 
@@ -133,22 +175,25 @@ def breakdown(scenario, floor_us: float) -> dict:
         raise RuntimeError(f"breakdown: the graph's flight ({graph.steps} steps, "
                            f"{graph.terminated_reason}) is not the bare loop's ({bare.steps}, "
                            f"{bare.terminated_reason})")
-    per_step = 1e-3 / graph.steps                  # ns in all -> us per step
+    per_step = 1e-3 / graph.steps                  # ns in all -> us per step (as many steps)
     part = {name: ns * per_step for name, ns in clocks.ns.items()}
+    bare_part = {name: ns * per_step for name, ns in bare_clocks.ns.items()}
     graph_us, bare_us = graph.wall_time_s * 1e6 / graph.steps, bare.wall_time_s * 1e6 / bare.steps
-    bare_cores_us = bare_clocks.ns["cores"] * per_step
     result = {
         "graph_us": graph_us,
         "rclpy_us": graph_us - part["callbacks"] - part["recorder"] + part["sends"],
         "cores_us": part["cores"],
         "shell_us": part["callbacks"] - part["sends"] - part["cores"],
-        "recorder_us": part["recorder"],
+        "recorder_us": part["recorder"] + part["recorder_after"],
+        "recorder_window_us": part["recorder"],
         "bare_us": bare_us,
-        "bare_cores_us": bare_cores_us,
-        "bare_shell_us": bare_us - bare_cores_us,
+        "bare_cores_us": bare_part["cores"],
+        "bare_recording_us": bare_part["recording"],
+        "bare_shell_us": bare_us - bare_part["cores"] - bare_part["recording"],
         "floor_us": floor_us,
     }
     result["glue_ratio"] = (graph_us - bare_us) / floor_us
-    result["glue_ratio_shell_free"] = (result["rclpy_us"] + result["recorder_us"]
-                                       + result["cores_us"] - bare_cores_us) / floor_us
+    result["glue_ratio_shell_free"] = (
+        result["rclpy_us"] + part["recorder"] + part["cores"] - bare_part["cores"]
+        - bare_part["recording"]) / floor_us
     return result

@@ -301,17 +301,21 @@ def _make_executor(kind: str, context):
     raise ValueError(f"executor: {kind!r} not one of ['events', 'single']")
 
 
-def _drain(executor, created):
+def _drain(executor, created) -> bool:
     """Run the events still queued after the plant's end until every node that answers the
     plant's steps has answered its last one (so that the recorder holds the flight's last
-    messages), at most DRAIN_S (a run that ended on an error, the floor's nodes)."""
+    messages), at most DRAIN_S (a run that ended on an error, the floor's nodes); whether they
+    all answered."""
     plant = created["plant"]
     answering = [node for node in created.values()
                  if isinstance(node, WiresNode) and node is not plant]
+
+    def answered():
+        return all(node.answered_ns == plant.stamp_ns for node in answering)
     end = time.monotonic() + DRAIN_S
-    while time.monotonic() < end and not all(node.answered_ns == plant.stamp_ns
-                                             for node in answering):
+    while time.monotonic() < end and not answered():
         executor.spin_once(timeout_sec=0.02)
+    return answered()
 
 
 def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, domain_id,
@@ -357,7 +361,8 @@ def _run_in_process(scenario, nodes, bag_dir, progress, until, executor_kind, do
         plant.on_progress, plant.on_finish = on_progress, on_finish
         while not done.done():      # EventsExecutor runs no timers when given no timeout
             executor.spin_until_future_complete(done, timeout_sec=1.0)
-        _drain(executor, created)
+        if _drain(executor, created):   # the wall time holds the last step's answers, as the
+            clock["end"] = (time.perf_counter(), time.process_time())   # bare loop's does
         reason = plant.terminated_reason
         if reason.startswith("error: no surface_state"):
             waiting = {n: node.waiting_for(plant.stamp_ns) for n, node in created.items()

@@ -9,7 +9,7 @@ class RunResult:
     final_time_s: float
     terminated_reason: str
     message_counts: dict          # topic name -> messages published (recorded in process mode)
-    wall_time_s: float            # from the plant's start to its end
+    wall_time_s: float            # plant start to end (one process: to the last step's answers)
     steps: int
     domain_id: int | None         # the ROS domain (None: the bare loop)
     mode: str                     # "in-process (EventsExecutor)" / "processes" / "bare"
