@@ -6,11 +6,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from wires_bringup import glue_breakdown
+from wires_bringup import bench, glue_breakdown
 from wires_bringup.glue_breakdown import (Clocks, bare_patches, breakdown, graph_patches,
                                           patched, timed_flights)
 from wires_msgs.recording import load_recording
-from wires_msgs.scenario import load_scenario
+from wires_msgs.scenario import ScenarioError, load_scenario
 
 
 def test_a_core_call_inside_another_counts_once():
@@ -89,3 +89,13 @@ def test_the_breakdown_figures(monkeypatch):
     monkeypatch.setattr(glue_breakdown, "timed_flights", flights)
     with pytest.raises(RuntimeError, match="is not the bare loop's"):
         breakdown(scenario, floor_us=100.0)
+    with pytest.raises(ScenarioError, match="simulation.mode: 'realtime'"):
+        breakdown(load_scenario(None, ["simulation.mode=realtime"]), floor_us=100.0)
+
+
+def test_bench_refuses_a_bad_scenario_before_flying(capsys):
+    """Exit 2 with the field named: a real-time breakdown, a value out of its range."""
+    assert bench.main(["fly", "--breakdown", "--set", "simulation.mode=realtime"]) == 2
+    assert "bench: bad scenario: simulation.mode: 'realtime'" in capsys.readouterr().err
+    assert bench.main(["fly", "--set", "simulation.duration_s=-1"]) == 2
+    assert "simulation.duration_s: -1 outside" in capsys.readouterr().err

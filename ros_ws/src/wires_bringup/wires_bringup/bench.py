@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from wires_control.analysis.cli import print_result
+from wires_msgs.scenario import ScenarioError
 
 
 def bench_plant(args) -> dict:
@@ -125,6 +126,9 @@ def bench_fly(args) -> dict:
     if args.duration_s:
         overrides.append(f"simulation.duration_s={args.duration_s}")
     scenario = load_scenario(args.scenario, overrides)
+    if args.breakdown:
+        from wires_bringup.glue_breakdown import check_scenario
+        check_scenario(scenario)                 # before the rounds, not after
     count = max(1, args.repeats)
     rounds = {label: [] for label, _ in FLY_LAYOUTS}
     floor_scenario = None
@@ -246,7 +250,12 @@ def main(argv=None):
                         help="fly: also where the one-process graph's time per step goes "
                         "(in_process.breakdown: one more bare and graph flight, with clocks)")
     args = parser.parse_args(argv)
-    print_result(BENCHES[args.what](args), args.json)
+    try:
+        result = BENCHES[args.what](args)
+    except (ScenarioError, FileNotFoundError) as error:
+        print(f"bench: bad scenario: {error}", file=sys.stderr)
+        return 2
+    print_result(result, args.json)
     return 0
 
 

@@ -37,6 +37,7 @@ from wires_control.controller_loop import ControllerLoop
 from wires_guidance.guidance_loop import GuidanceLoop
 from wires_msgs.node_base import WiresNode
 from wires_msgs.recorder_node import RecorderNode
+from wires_msgs.scenario import ScenarioError
 from wires_plant.plant_loop import PlantLoop
 from wires_plant.plant_node import PlantNode
 
@@ -153,6 +154,14 @@ def graph_patches(clocks: Clocks) -> list:
          clocks.timed("recorder", RecorderNode.write_tapped, otherwise="recorder_after"))]
 
 
+def check_scenario(scenario):
+    """Raise ScenarioError unless the scenario flies in lockstep (breakdown's docstring)."""
+    if scenario.simulation.mode != "lockstep":
+        raise ScenarioError(f"simulation.mode: {scenario.simulation.mode!r}: the breakdown "
+                            "needs lockstep (in real time the re-plans run in a thread of "
+                            "their own)")
+
+
 def timed_flights(scenario, out_dir) -> tuple:
     """(bare RunResult, its Clocks, graph RunResult, its Clocks): the bare loop and the graph in
     one process (its recorder writing out_dir/bag, as bench fly's graph), with the clocks."""
@@ -168,7 +177,10 @@ def timed_flights(scenario, out_dir) -> tuple:
 
 def breakdown(scenario, floor_us: float) -> dict:
     """The per-step parts [us] of one bare and one one-process graph flight of `scenario`
-    (module docstring), and glue ratios against `floor_us` (rclpy's floor, one process)."""
+    (module docstring), and glue ratios against `floor_us` (rclpy's floor, one process).
+    Lockstep only: in real time the guidance re-plans in a thread of its own, which the clocks
+    (one count of nested core calls) cannot tell apart."""
+    check_scenario(scenario)
     with tempfile.TemporaryDirectory(prefix="wires_bench_") as out:
         bare, bare_clocks, graph, clocks = timed_flights(scenario, out)
     if (graph.steps, graph.terminated_reason) != (bare.steps, bare.terminated_reason):
