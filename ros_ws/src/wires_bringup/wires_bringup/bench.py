@@ -252,7 +252,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         result = BENCHES[args.what](args)
-    except (ScenarioError, FileNotFoundError) as error:
+    except ScenarioError as error:           # a missing file too
         print(f"bench: bad scenario: {error}", file=sys.stderr)
         return 2
     print_result(result, args.json)

@@ -3,9 +3,9 @@
 One flight through the bare loop and one through the graph in one process, each with wall
 clocks (time.perf_counter_ns) around the cores' entry points (CORE_CALLS, the calls both make);
 in the bare loop also around its recording (the in-memory Recording it builds as it goes), in
-the graph around every subscription callback (WiresNode.add_input), every contract publisher's
-send (the per-step messages' DDS publishes; diagnostics and plans) and the recorder's batch
-writes into the bag. The graph's clocks run from the plant's start to the last step's answers
+the graph around every subscription callback (WiresNode.add_input) and the plant's poll timer,
+every contract publisher's send (the per-step messages' DDS publishes; diagnostics and plans)
+and the recorder's batch writes into the bag. The graph's clocks run from the plant's start to the last step's answers
 (the drain), the window of its wall_time_s. Per step [us]:
 
 - rclpy_us: the executor outside every callback (and outside the recorder's writes), plus the
@@ -19,8 +19,8 @@ writes into the bag. The graph's clocks run from the plant's start to the last s
 
 glue_ratio_shell_free = (rclpy_us + recorder_window_us + cores_us - bare_cores_us -
 bare_recording_us) / floor_us is the glue_ratio of a graph whose shell cost what the bare
-loop's own conversions cost (shell_us = bare_shell_us), which any shell needs: its distance to
-a target is what a thinner shell could win at most. The cores run slower beside DDS than alone
+loop's own conversions cost (shell_us = bare_shell_us): an estimate of the best a shell could
+do, with rclpy's and the cores' figures as they are beside today's shell. The cores run slower beside DDS than alone
 (cores_us > bare_cores_us: the caches, branch predictors and the two cores shared with rclpy's
 and Fast DDS's threads); the GA's re-plans are a large and variable part of them. The clocks
 add about 0.1-1 us per call; the instrumented flights are the same bit for bit.
@@ -150,6 +150,8 @@ def graph_patches(clocks: Clocks) -> list:
     return _core_patches(clocks) + [
         (WiresNode, "add_input", timed_input), (WiresNode, "publisher", timed_publisher),
         (PlantNode, "start", opening_start), (graph_module, "_drain", closing_drain),
+        # the plant's poll timer: a callback too (its retransmits publish)
+        (PlantNode, "_poll", clocks.timed("callbacks", vars(PlantNode)["_poll"])),
         (RecorderNode, "write_tapped",
          clocks.timed("recorder", RecorderNode.write_tapped, otherwise="recorder_after"))]
 
