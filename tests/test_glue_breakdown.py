@@ -77,9 +77,12 @@ def test_the_breakdown_figures(monkeypatch):
         "rclpy_us", "cores_us", "shell_us", "recorder_us", "bare_cores_us",
         "bare_recording_us", "bare_shell_us"))
     assert 0.0 <= figures["recorder_window_us"] <= figures["recorder_us"]
-    shell_free = figures["glue_ratio_shell_free"] * 100.0     # us above the bare loop
-    assert shell_free == pytest.approx(
-        figures["graph_us"] - figures["bare_us"] - figures["shell_us"] + figures["bare_shell_us"])
+    # the graph's shell does more than the bare loop's conversions (CDR bytes, publish calls,
+    # lockstep checks): the shell-free ratio is the lower one; the callbacks, clocked within
+    # the wall time's window, leave rclpy a part of it
+    assert figures["shell_us"] > figures["bare_shell_us"]
+    assert figures["glue_ratio_shell_free"] < figures["glue_ratio"]
+    assert 0 < figures["rclpy_us"] < figures["graph_us"]
 
     # a graph flight that is not the bare loop's is an error, not a breakdown
     def flights(scenario, out_dir):

@@ -82,12 +82,17 @@ def _flown(run, what: str) -> dict:
     return _run_figures(run)
 
 
+def glue_ratio(graph_us: float, bare_us: float, floor_us: float) -> float:
+    """What our own per-message code costs above rclpy's floor (the speed issue's measure)."""
+    return (graph_us - bare_us) / floor_us
+
+
 def layout_figures(rounds: list, pattern: dict) -> dict:
     """One layout's figures from its rounds [(bare, graph, floor) run figures]: those of the
     round with the median glue_ratio (`round`, its index; the lower middle of an even count),
     so that glue_ratio = (graph_us - bare_us) / floor_us holds for them, and every round's
     ratio (glue_ratio_runs)."""
-    ratios = [(graph["step_us"] - bare["step_us"]) / floor["step_us"]
+    ratios = [glue_ratio(graph["step_us"], bare["step_us"], floor["step_us"])
               for bare, graph, floor in rounds]
     median = sorted(range(len(ratios)), key=ratios.__getitem__)[(len(ratios) - 1) // 2]
     bare, graph, floor = rounds[median]
@@ -97,8 +102,8 @@ def layout_figures(rounds: list, pattern: dict) -> dict:
                     "glue_ratio_runs": ratios, "round": median, "floor": floor,
                     "pattern": pattern})
     if graph["step_cpu_us"] is not None:    # one process: its CPU time too (steadier when busy)
-        figures["glue_ratio_cpu"] = ((graph["step_cpu_us"] - bare["step_cpu_us"])
-                                     / floor["step_cpu_us"])
+        figures["glue_ratio_cpu"] = glue_ratio(graph["step_cpu_us"], bare["step_cpu_us"],
+                                               floor["step_cpu_us"])
     return figures
 
 

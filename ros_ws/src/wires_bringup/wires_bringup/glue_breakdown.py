@@ -5,8 +5,8 @@ clocks (time.perf_counter_ns) around the cores' entry points (CORE_CALLS, the ca
 in the bare loop also around its recording (the in-memory Recording it builds as it goes), in
 the graph around every subscription callback (WiresNode.add_input) and the plant's poll timer,
 every contract publisher's send (the per-step messages' DDS publishes; diagnostics and plans)
-and the recorder's batch writes into the bag. The graph's clocks run from the plant's start to the last step's answers
-(the drain), the window of its wall_time_s. Per step [us]:
+and the recorder's batch writes into the bag. The graph's clocks run from the plant's start to
+the last step's answers (the drain), the window of its wall_time_s. Per step [us]:
 
 - rclpy_us: the executor outside every callback (and outside the recorder's writes), plus the
   publishes;
@@ -20,9 +20,10 @@ and the recorder's batch writes into the bag. The graph's clocks run from the pl
 glue_ratio_shell_free = (rclpy_us + recorder_window_us + cores_us - bare_cores_us -
 bare_recording_us) / floor_us is the glue_ratio of a graph whose shell cost what the bare
 loop's own conversions cost (shell_us = bare_shell_us): an estimate of the best a shell could
-do, with rclpy's and the cores' figures as they are beside today's shell. The cores run slower beside DDS than alone
-(cores_us > bare_cores_us: the caches, branch predictors and the two cores shared with rclpy's
-and Fast DDS's threads); the GA's re-plans are a large and variable part of them. The clocks
+do, with rclpy's and the cores' figures as they are beside today's shell. The cores run slower
+beside DDS than alone (cores_us > bare_cores_us: the caches, branch predictors and the two
+cores shared with rclpy's and Fast DDS's threads); the GA's re-plans are a large and variable
+part of them. The clocks
 add about 0.1-1 us per call; the instrumented flights are the same bit for bit.
 """
 from __future__ import annotations
@@ -32,6 +33,7 @@ import tempfile
 import time
 
 from wires_bringup import bare as bare_module, graph as graph_module
+from wires_bringup.bench import glue_ratio
 from wires_control.actuators_loop import ActuatorsLoop
 from wires_control.controller_loop import ControllerLoop
 from wires_guidance.guidance_loop import GuidanceLoop
@@ -120,11 +122,10 @@ def bare_patches(clocks: Clocks) -> list:
 
 
 def graph_patches(clocks: Clocks) -> list:
-    """The clocks of an in-process graph flight, active from the plant's start to the end of
-    the harness's drain (the window of the run's wall_time_s)."""
+    """The clocks of an in-process graph flight (`clocks` made inactive): they open at the
+    plant's start and close at the end of the harness's drain (the run's wall_time_s)."""
     add_input, publisher = WiresNode.add_input, WiresNode.publisher
     start, drain = PlantNode.start, graph_module._drain
-    clocks.active = False
 
     def timed_input(node, topic, receive):
         return add_input(node, topic, clocks.timed("callbacks", receive))
@@ -170,7 +171,7 @@ def timed_flights(scenario, out_dir) -> tuple:
     bare_clocks = Clocks()
     with patched(bare_patches(bare_clocks)):
         bare = bare_module.run_bare(scenario)
-    clocks = Clocks()
+    clocks = Clocks(active=False)
     with patched(graph_patches(clocks)):
         graph = graph_module.run_graph(scenario, nodes=graph_module.NODE_NAMES,
                                        processes=False, out_dir=out_dir)
@@ -206,8 +207,8 @@ def breakdown(scenario, floor_us: float) -> dict:
         "bare_shell_us": bare_us - bare_part["cores"] - bare_part["recording"],
         "floor_us": floor_us,
     }
-    result["glue_ratio"] = (graph_us - bare_us) / floor_us
-    result["glue_ratio_shell_free"] = (
-        result["rclpy_us"] + part["recorder"] + part["cores"] - bare_part["cores"]
-        - bare_part["recording"]) / floor_us
+    result["glue_ratio"] = glue_ratio(graph_us, bare_us, floor_us)
+    # the graph with shell_us = bare_shell_us
+    result["glue_ratio_shell_free"] = glue_ratio(
+        graph_us - result["shell_us"] + result["bare_shell_us"], bare_us, floor_us)
     return result
